@@ -15,7 +15,7 @@ pub fn spinning_cube(app: &mut App) -> Result<()> {
 
     let cube = app.add_mesh(shapes::cube(1.2)?);
     let cube_material = app.add_material(Material {
-        base_color_texture: Some(checker),
+        base_color_texture: Some(checker.into()),
         shininess: 48.0,
         ..Material::default()
     });

@@ -143,7 +143,7 @@ fn missing_texture_handle() {
     let (mut app, cube) = scene_with_cube();
     camera(&mut app);
     let material = app.add_material(Material {
-        base_color_texture: Some(Handle::from_index(42)),
+        base_color_texture: Some(Handle::from_index(42).into()),
         ..Material::default()
     });
     app.world_mut()

@@ -154,7 +154,7 @@ fn checker_texels_land_on_the_expected_pixels() {
             });
         let texture = app.add_texture(texture);
         let material = app.add_material(Material {
-            base_color_texture: Some(texture),
+            base_color_texture: Some(texture.into()),
             ..Material::unlit(Vec4::ONE)
         });
         spawn_plane(&mut app, 2.0, 2.0, 0.0, material);
@@ -197,7 +197,7 @@ fn wrap_modes_and_bilinear_filtering() {
             });
         let texture = app.add_texture(texture);
         let material = app.add_material(Material {
-            base_color_texture: Some(texture),
+            base_color_texture: Some(texture.into()),
             ..Material::unlit(Vec4::ONE)
         });
         // The view is 2 units wide (x ∈ [−1, 1]); u runs from −1 to 2 across it.

@@ -295,7 +295,7 @@ fn near_plane_and_screen_edges_agree() {
         let checker = app
             .add_texture(Texture::checker(16, 4, [230, 230, 230, 255], [40, 60, 90, 255]).unwrap());
         let m = app.add_material(Material {
-            base_color_texture: Some(checker),
+            base_color_texture: Some(checker.into()),
             ..Material::unlit(Vec4::ONE)
         });
         app.spawn((

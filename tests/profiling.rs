@@ -234,7 +234,7 @@ fn overdraw_and_texture_samples() {
     top_down_ortho(&mut app, 2.0);
     let texture = app.add_texture(Texture::checker(2, 2, [255; 4], [0, 0, 0, 255]).unwrap());
     let textured = app.add_material(Material {
-        base_color_texture: Some(texture),
+        base_color_texture: Some(texture.into()),
         ..Material::unlit(Vec4::ONE)
     });
     let plane = app.add_mesh(shapes::plane(2.0, 2.0).unwrap());

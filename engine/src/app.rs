@@ -47,6 +47,7 @@ impl App {
         world.init_resource::<Assets<Mesh>>();
         world.init_resource::<Assets<Material>>();
         world.init_resource::<Assets<Texture>>();
+        world.init_resource::<Assets<crate::animation::AnimationClip>>();
         world.init_resource::<AmbientLight>();
         world.init_resource::<RenderStats>();
         world.init_resource::<FrameErrors>();

@@ -43,6 +43,12 @@ pub enum LimnerError {
         /// Length of the index array.
         len: usize,
     },
+    /// A line list whose index array has an odd length.
+    #[error("line mesh has {len} indices, which is not a multiple of 2 (line list)")]
+    IndicesNotLines {
+        /// Length of the index array.
+        len: usize,
+    },
     /// A per-vertex attribute array does not match the position count.
     #[error(
         "mesh attribute {attribute} has {len} entries but the mesh has {vertex_count} vertices"
@@ -144,6 +150,17 @@ pub enum LimnerError {
         /// The file.
         path: PathBuf,
         /// What went wrong.
+        message: String,
+    },
+    /// A scene file (glTF) that cannot be loaded: names the file and the glTF path of the
+    /// offending element, e.g. `meshes[3].primitives[0].indices`.
+    #[error("{path}: {location}: {message}")]
+    Scene {
+        /// The file.
+        path: PathBuf,
+        /// JSON path inside the file (`(file)` when it concerns the whole file).
+        location: String,
+        /// What is wrong.
         message: String,
     },
     /// Encoding or decoding an image failed.

@@ -1,6 +1,7 @@
 //! limner's data model and frame schedule: components, assets, resources, the stage
 //! `SystemSet`s and the [`App`]. No stage algorithms live here (they are in `limner-systems`).
 
+pub mod animation;
 pub mod app;
 pub mod assets;
 pub mod camera;
@@ -18,14 +19,20 @@ pub mod threads;
 pub mod time;
 pub mod transform;
 
+pub use animation::{
+    AnimationClip, AnimationPlayer, Channel, ChannelValue, Interpolation, Keyframes, Skin,
+    SkinnedMesh,
+};
 pub use app::{App, Plugin};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, Projection, Viewport};
 pub use error::{LimnerError, Result};
 pub use frame::{Frame, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind};
-pub use material::{Material, MeshMaterial, ShadingModel, SpecularModel};
-pub use mesh::{Aabb, BoundingSphere, Mesh, Mesh3d, WorldBounds};
+pub use material::{
+    AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,
+};
+pub use mesh::{Aabb, BoundingSphere, Mesh, Mesh3d, SkinWeights, Topology, WorldBounds};
 pub use profiler::{FrameStats, ProfileSummary, Profiler, StageSystemsExt, Summary};
 pub use stage::{BuiltIn, FrameSchedule, Stage};
 pub use texture::{ColorSpace, FilterMode, Sampler, Texture, WrapMode};
@@ -36,10 +43,11 @@ pub use transform::{GlobalTransform, Transform};
 /// Everything a scene needs, in one import.
 pub mod prelude {
     pub use crate::{
-        AmbientLight, App, Assets, Camera, ColorSpace, FilterMode, Frame, GlobalTransform, Handle,
-        Light, LightKind, LimnerError, Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding,
-        Plugin, Projection, RenderTarget, Sampler, ShadingModel, SpecularModel, Stage,
-        StageSystemsExt, Texture, Time, Transform, Viewport, WrapMode,
+        AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, ColorSpace,
+        FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material, Mesh,
+        Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget, Sampler,
+        ShadingModel, SpecularModel, Stage, StageSystemsExt, Texture, Time, Transform, Viewport,
+        WrapMode,
     };
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,

@@ -36,15 +36,43 @@ pub struct BoundingSphere {
     pub radius: f32,
 }
 
-/// A triangle mesh: positions, normals, texture coordinates, optional vertex colors and a
-/// counter-clockwise triangle list. Fields are private so that every mesh stays valid.
+/// What the index list draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Topology {
+    /// Filled triangles.
+    #[default]
+    Triangles,
+    /// One-pixel-wide line segments (each "triangle" `[a, b, b]` is the segment `a`–`b`).
+    Lines,
+    /// One-pixel points (each "triangle" `[a, a, a]` is the point `a`).
+    Points,
+}
+
+/// Per-vertex skinning data: up to four joints (indices into the entity's
+/// [`crate::animation::Skin`]) and their weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkinWeights {
+    /// Joint indices per vertex.
+    pub joints: Vec<[u16; 4]>,
+    /// Weights per vertex (summing to 1).
+    pub weights: Vec<Vec4>,
+}
+
+/// A mesh: positions, normals, texture coordinates (up to two sets), optional vertex colors,
+/// tangents and skin weights, and a counter-clockwise triangle list (lines and points are
+/// stored as degenerate triangles, see [`Topology`]). Fields are private so that every mesh
+/// stays valid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
     positions: Vec<Vec3>,
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
+    uvs1: Option<Vec<Vec2>>,
     colors: Option<Vec<Vec4>>,
+    tangents: Option<Vec<Vec4>>,
+    skin: Option<SkinWeights>,
     indices: Vec<u32>,
+    topology: Topology,
     bounds: Option<Aabb>,
 }
 
@@ -93,27 +121,85 @@ impl Mesh {
                 });
             }
         }
-        let bounds = positions.split_first().map(|(first, rest)| {
-            rest.iter().fold(
-                Aabb {
-                    min: *first,
-                    max: *first,
-                },
-                |b, &p| Aabb {
-                    min: b.min.min(p),
-                    max: b.max.max(p),
-                },
-            )
-        });
+        let bounds = aabb_of(&positions);
         let mut mesh = Self {
             normals: Vec::new(),
             uvs: vec![Vec2::ZERO; vertex_count],
+            uvs1: None,
             colors: None,
+            tangents: None,
+            skin: None,
             positions,
             indices,
+            topology: Topology::Triangles,
             bounds,
         };
         mesh.normals = mesh.face_normals_per_vertex();
+        Ok(mesh)
+    }
+
+    /// Line segments between pairs of `indices` (so `indices.len()` must be even).
+    pub fn lines(positions: Vec<Vec3>, indices: &[u32]) -> Result<Self> {
+        if !indices.len().is_multiple_of(2) {
+            return Err(LimnerError::IndicesNotLines { len: indices.len() });
+        }
+        let triples = indices
+            .chunks_exact(2)
+            .flat_map(|s| [s[0], s[1], s[1]])
+            .collect();
+        let mut mesh = Self::new(positions, triples)?;
+        mesh.topology = Topology::Lines;
+        Ok(mesh)
+    }
+
+    /// One point per index.
+    pub fn points(positions: Vec<Vec3>, indices: &[u32]) -> Result<Self> {
+        let triples = indices.iter().flat_map(|&i| [i, i, i]).collect();
+        let mut mesh = Self::new(positions, triples)?;
+        mesh.topology = Topology::Points;
+        Ok(mesh)
+    }
+
+    /// The same surface with every triangle given its own three vertices and its face
+    /// normal: flat shading for meshes that come without normals (glTF's rule).
+    pub fn unwelded(&self) -> Self {
+        let order: Vec<usize> = self.indices.iter().map(|&i| i as usize).collect();
+        let gather2 = |v: &[Vec2]| order.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        let gather4 = |v: &[Vec4]| order.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        let positions: Vec<Vec3> = order.iter().map(|&i| self.positions[i]).collect();
+        let normals = positions
+            .chunks_exact(3)
+            .flat_map(|t| {
+                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+                [n; 3]
+            })
+            .collect();
+        Self {
+            normals,
+            uvs: gather2(&self.uvs),
+            uvs1: self.uvs1.as_deref().map(gather2),
+            colors: self.colors.as_deref().map(gather4),
+            tangents: self.tangents.as_deref().map(gather4),
+            skin: self.skin.as_ref().map(|s| SkinWeights {
+                joints: order.iter().map(|&i| s.joints[i]).collect(),
+                weights: gather4(&s.weights),
+            }),
+            indices: (0..order.len() as u32).collect(),
+            topology: self.topology,
+            bounds: self.bounds,
+            positions,
+        }
+    }
+
+    /// A copy with new positions and normals (same length), e.g. skinned ones.
+    pub fn with_deformed(&self, positions: Vec<Vec3>, normals: Vec<Vec3>) -> Result<Self> {
+        check_len("positions", positions.len(), self.positions.len())?;
+        check_len("normals", normals.len(), self.positions.len())?;
+        check_finite("positions", positions.iter().map(|p| p.to_array()))?;
+        let mut mesh = self.clone();
+        mesh.bounds = aabb_of(&positions);
+        mesh.positions = positions;
+        mesh.normals = normals;
         Ok(mesh)
     }
 
@@ -130,6 +216,72 @@ impl Mesh {
         check_len("uvs", uvs.len(), self.positions.len())?;
         check_finite("uvs", uvs.iter().map(|t| t.to_array()))?;
         self.uvs = uvs;
+        Ok(self)
+    }
+
+    /// Sets the second texture-coordinate set (`TEXCOORD_1`).
+    pub fn with_uvs1(mut self, uvs: Vec<Vec2>) -> Result<Self> {
+        check_len("uvs1", uvs.len(), self.positions.len())?;
+        check_finite("uvs1", uvs.iter().map(|t| t.to_array()))?;
+        self.uvs1 = Some(uvs);
+        Ok(self)
+    }
+
+    /// Sets tangents: `xyz` along increasing u, `w = ±1` the handedness of the bitangent.
+    pub fn with_tangents(mut self, tangents: Vec<Vec4>) -> Result<Self> {
+        check_len("tangents", tangents.len(), self.positions.len())?;
+        check_finite("tangents", tangents.iter().map(|t| t.to_array()))?;
+        self.tangents = Some(tangents);
+        Ok(self)
+    }
+
+    /// Computes tangents from the positions, normals and first uv set: per triangle the
+    /// direction of increasing u, summed per vertex, made orthogonal to the normal
+    /// (Gram–Schmidt), with the handedness of increasing v.
+    pub fn with_generated_tangents(mut self) -> Self {
+        let n = self.positions.len();
+        let (mut tan, mut bit) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+        for t in self.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+            let (e1, e2) = (
+                self.positions[b] - self.positions[a],
+                self.positions[c] - self.positions[a],
+            );
+            let (d1, d2) = (self.uvs[b] - self.uvs[a], self.uvs[c] - self.uvs[a]);
+            let det = d1.x * d2.y - d2.x * d1.y;
+            if det.abs() < 1e-12 {
+                continue;
+            }
+            let r = 1.0 / det;
+            let sdir = (e1 * d2.y - e2 * d1.y) * r;
+            let tdir = (e2 * d1.x - e1 * d2.x) * r;
+            for i in [a, b, c] {
+                tan[i] += sdir;
+                bit[i] += tdir;
+            }
+        }
+        let tangents = (0..n)
+            .map(|i| {
+                let nrm = self.normals[i];
+                let t = (tan[i] - nrm * nrm.dot(tan[i])).normalize_or(nrm.any_orthonormal_vector());
+                let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                t.extend(w)
+            })
+            .collect();
+        self.tangents = Some(tangents);
+        self
+    }
+
+    /// Sets per-vertex joints and weights for skinning.
+    pub fn with_skin_weights(mut self, joints: Vec<[u16; 4]>, weights: Vec<Vec4>) -> Result<Self> {
+        check_len("joints", joints.len(), self.positions.len())?;
+        check_len("weights", weights.len(), self.positions.len())?;
+        check_finite("weights", weights.iter().map(|w| w.to_array()))?;
+        self.skin = Some(SkinWeights { joints, weights });
         Ok(self)
     }
 
@@ -154,6 +306,29 @@ impl Mesh {
     /// Texture coordinates.
     pub fn uvs(&self) -> &[Vec2] {
         &self.uvs
+    }
+
+    /// Texture-coordinate set `set` (0 or 1); a missing set 1 falls back to set 0.
+    pub fn uv_set(&self, set: u32) -> &[Vec2] {
+        match (set, &self.uvs1) {
+            (1, Some(uvs1)) => uvs1,
+            _ => &self.uvs,
+        }
+    }
+
+    /// Tangents (`w` = handedness), if the mesh has them.
+    pub fn tangents(&self) -> Option<&[Vec4]> {
+        self.tangents.as_deref()
+    }
+
+    /// Skinning joints and weights, if any.
+    pub fn skin_weights(&self) -> Option<&SkinWeights> {
+        self.skin.as_ref()
+    }
+
+    /// What the index list draws.
+    pub fn topology(&self) -> Topology {
+        self.topology
     }
 
     /// Linear RGBA vertex colors, if the mesh has them.
@@ -197,6 +372,22 @@ impl Mesh {
         }
         sum.into_iter().map(Vec3::normalize_or_zero).collect()
     }
+}
+
+/// Axis-aligned bounds of a point set (`None` when empty).
+fn aabb_of(positions: &[Vec3]) -> Option<Aabb> {
+    positions.split_first().map(|(first, rest)| {
+        rest.iter().fold(
+            Aabb {
+                min: *first,
+                max: *first,
+            },
+            |b, &p| Aabb {
+                min: b.min.min(p),
+                max: b.max.max(p),
+            },
+        )
+    })
 }
 
 /// Points an entity at its [`Mesh`] in `Assets<Mesh>`.

@@ -4,7 +4,7 @@
 use crate::assets::Handle;
 use crate::camera::Viewport;
 use crate::error::LimnerError;
-use crate::material::Material;
+use crate::material::{AlphaMode, Material};
 use crate::mesh::Mesh;
 use bevy_ecs::prelude::*;
 use glam::{Affine3A, Mat3A, Mat4, Vec3, Vec4};
@@ -103,6 +103,11 @@ pub struct DrawRecord {
     pub first_vertex: u32,
     /// The world matrix mirrors (negative determinant): winding and face normals flip.
     pub mirrored: bool,
+    /// Model to world (for attributes transformed per pixel, like tangents).
+    pub world: Affine3A,
+    /// Its material's alpha mode: Rasterization alpha-tests `Mask` draws and leaves `Blend`
+    /// draws to the blend pass.
+    pub alpha_mode: AlphaMode,
 }
 
 /// Output of Projection: world-space vertices (transformed once per frame) and the

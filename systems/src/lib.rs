@@ -8,6 +8,7 @@ pub mod modeling;
 pub mod output;
 pub mod projection;
 pub mod raster;
+pub mod sampling;
 pub mod shading;
 pub mod surface;
 pub mod texturing;
@@ -40,6 +41,7 @@ pub fn add_scene_stages(app: &mut App) {
 impl Plugin for CpuPipeline {
     fn build(&self, app: &mut App) {
         add_scene_stages(app);
+        app.world_mut().init_resource::<shading::LightingInputs>();
         app.add_builtin_systems(Stage::Projection, projection::project_triangles)
             .add_builtin_systems(Stage::Rasterization, raster::rasterize)
             .add_builtin_systems(Stage::Shading, shading::shade_pixels)

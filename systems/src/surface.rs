@@ -1,10 +1,13 @@
 //! Rebuilding a pixel's surface from the visibility buffer: which draw and mesh triangle it
-//! shows and the barycentric weights over that triangle's vertices. Shared by Shading and
-//! Texturing, which both read attributes at the pixel.
+//! shows and the barycentric weights over that triangle's vertices, and each draw's mesh,
+//! material and textures resolved once per frame. Shared by the stages that read attributes
+//! at a pixel (Rasterization's alpha test, Shading, Texturing).
 
-use glam::Vec3;
-use limner_engine::pipeline::{NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer};
-use limner_engine::{Assets, Mesh};
+use crate::sampling::sample;
+use glam::{Vec3, Vec4};
+use limner_engine::pipeline::{FrameErrors, NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer};
+use limner_engine::{AlphaMode, Assets, Material, Mesh, Texture, TextureSlot};
+use std::sync::LazyLock;
 
 /// The surface seen through one pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,29 +34,17 @@ impl Surface {
     }
 }
 
-/// The meshes of the frame's draws, looked up once per frame (`None` if a handle dangles).
-pub fn draw_meshes<'a>(
-    geometry: &ProjectedGeometry,
-    meshes: &'a Assets<Mesh>,
-) -> Vec<Option<&'a Mesh>> {
-    geometry.draws.iter().map(|d| meshes.get(d.mesh)).collect()
-}
-
-/// The surface at pixel `index`, or `None` where no triangle was drawn.
+/// The surface of screen triangle `id` at perspective-correct barycentrics `(b1, b2)` of its
+/// screen vertices 1 and 2 (`None` if the draw's mesh is missing).
 #[inline]
-pub fn surface_at(
-    vis: &VisibilityBuffer,
-    index: usize,
+pub fn surface_of(
     geometry: &ProjectedGeometry,
-    draw_meshes: &[Option<&Mesh>],
+    draws: &[DrawInputs],
+    id: u32,
+    [b1, b2]: [f32; 2],
 ) -> Option<Surface> {
-    let id = vis.triangle[index];
-    if id == NO_TRIANGLE {
-        return None;
-    }
-    let [b1, b2] = vis.barycentrics[index];
     let source = &geometry.sources[id as usize];
-    let mesh = draw_meshes[source.draw as usize]?;
+    let mesh = draws[source.draw as usize].mesh?;
     let t = source.triangle as usize * 3;
     let indices = mesh.indices();
     let w = source.weights;
@@ -63,4 +54,129 @@ pub fn surface_at(
         weights: w[0] * (1.0 - b1 - b2) + w[1] * b1 + w[2] * b2,
         back_facing: source.back_facing,
     })
+}
+
+/// The surface at pixel `index`, or `None` where no triangle was drawn.
+#[inline]
+pub fn surface_at(
+    vis: &VisibilityBuffer,
+    index: usize,
+    geometry: &ProjectedGeometry,
+    draws: &[DrawInputs],
+) -> Option<Surface> {
+    let id = vis.triangle[index];
+    if id == NO_TRIANGLE {
+        return None;
+    }
+    surface_of(geometry, draws, id, vis.barycentrics[index])
+}
+
+/// A material texture slot with its texture looked up.
+#[derive(Debug, Clone, Copy)]
+pub struct ResolvedSlot<'a> {
+    /// The image.
+    pub texture: &'a Texture,
+    /// Which uv set and transform.
+    pub slot: TextureSlot,
+}
+
+impl ResolvedSlot<'_> {
+    /// Samples the slot at a surface point of `mesh`: linear RGBA and the texel reads made.
+    #[inline]
+    pub fn sample(&self, mesh: &Mesh, surface: &Surface) -> (Vec4, u64) {
+        let uv = surface.interpolate(mesh.uv_set(self.slot.tex_coord));
+        let uv = if self.slot.transform.is_identity() {
+            uv
+        } else {
+            self.slot.transform.apply(uv)
+        };
+        sample(self.texture, uv)
+    }
+}
+
+/// Everything about one draw that per-pixel work reads, resolved once per frame.
+#[derive(Debug, Clone, Copy)]
+pub struct DrawInputs<'a> {
+    /// The mesh (`None` if its handle dangles; the Transform stage reports it).
+    pub mesh: Option<&'a Mesh>,
+    /// The material (the default material when the draw has none).
+    pub material: &'a Material,
+    /// Base color texture.
+    pub base: Option<ResolvedSlot<'a>>,
+    /// Metallic-roughness texture.
+    pub metallic_roughness: Option<ResolvedSlot<'a>>,
+    /// Normal map.
+    pub normal: Option<ResolvedSlot<'a>>,
+    /// Occlusion texture.
+    pub occlusion: Option<ResolvedSlot<'a>>,
+    /// Emissive texture.
+    pub emissive: Option<ResolvedSlot<'a>>,
+}
+
+impl DrawInputs<'_> {
+    /// Base color × vertex color × base texture at a surface point, and the texel reads.
+    #[inline]
+    pub fn base_color(&self, mesh: &Mesh, surface: &Surface) -> (Vec4, u64) {
+        let mut base = self.material.base_color;
+        if let Some(colors) = mesh.colors() {
+            base *= surface.interpolate(colors);
+        }
+        match &self.base {
+            Some(slot) => {
+                let (texel, reads) = slot.sample(mesh, surface);
+                (base * texel, reads)
+            }
+            None => (base, 0),
+        }
+    }
+
+    /// Whether a fragment at this surface point survives the material's alpha test.
+    #[inline]
+    pub fn passes_alpha_test(&self, surface: &Surface) -> bool {
+        let (AlphaMode::Mask { cutoff }, Some(mesh)) = (self.material.alpha_mode, self.mesh) else {
+            return true;
+        };
+        self.base_color(mesh, surface).0.w >= cutoff
+    }
+}
+
+/// The default material, for draws without one.
+pub static DEFAULT_MATERIAL: LazyLock<Material> = LazyLock::new(Material::default);
+
+/// Looks up every draw's mesh, material and textures; a dangling texture handle is reported
+/// in `errors` and the slot left empty.
+pub fn resolve_draws<'a>(
+    geometry: &ProjectedGeometry,
+    meshes: &'a Assets<Mesh>,
+    materials: &'a Assets<Material>,
+    textures: &'a Assets<Texture>,
+    errors: &mut FrameErrors,
+) -> Vec<DrawInputs<'a>> {
+    geometry
+        .draws
+        .iter()
+        .map(|d| {
+            let material = d
+                .material
+                .and_then(|h| materials.get(h))
+                .unwrap_or(&DEFAULT_MATERIAL);
+            let mut resolve = |slot: Option<TextureSlot>| {
+                let slot = slot?;
+                textures
+                    .require(slot.texture, "texture", d.entity)
+                    .map_err(|e| errors.push(e))
+                    .ok()
+                    .map(|texture| ResolvedSlot { texture, slot })
+            };
+            DrawInputs {
+                mesh: meshes.get(d.mesh),
+                material,
+                base: resolve(material.base_color_texture),
+                metallic_roughness: resolve(material.metallic_roughness_texture),
+                normal: resolve(material.normal_texture),
+                occlusion: resolve(material.occlusion_texture),
+                emissive: resolve(material.emissive_texture),
+            }
+        })
+        .collect()
 }

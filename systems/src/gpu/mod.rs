@@ -677,7 +677,7 @@ pub fn extract(
         let index = match material_index.get(&draw.material) {
             Some(&i) => i,
             None => {
-                let texture = match material.base_color_texture {
+                let texture = match material.base_color_texture.map(|slot| slot.texture) {
                     None => None,
                     Some(h) => match textures.require(h, "texture", draw.entity) {
                         Err(e) => {
@@ -716,7 +716,7 @@ pub fn extract(
                 let shading = match material.shading {
                     ShadingModel::Flat => 0,
                     ShadingModel::Gouraud => 1,
-                    ShadingModel::Phong => 2,
+                    ShadingModel::Phong | ShadingModel::MetallicRoughness => 2,
                     ShadingModel::Unlit => 3,
                 };
                 let specular = match material.specular_model {

@@ -14,7 +14,7 @@ use limner_engine::pipeline::{
     ActiveView, DrawRecord, FrameErrors, ProjectedGeometry, RenderStats, SUBPIXEL_ONE,
     ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
 };
-use limner_engine::{Assets, Material, Mesh, Profiler, Stage, WorkerPool};
+use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
 
 /// How far (in pixels) beyond each side of the viewport triangles may reach before they
@@ -128,12 +128,12 @@ pub fn project_triangles(
         let Some(mesh) = meshes.get(draw.mesh) else {
             continue; // reported by the Transform stage
         };
-        let double_sided = match draw
+        let (double_sided, alpha_mode) = match draw
             .material
             .map(|h| materials.require(h, "material", draw.entity))
         {
-            None => false,
-            Some(Ok(m)) => m.double_sided,
+            None => (false, AlphaMode::Opaque),
+            Some(Ok(m)) => (m.double_sided, m.alpha_mode),
             Some(Err(e)) => {
                 errors.push(e);
                 continue;
@@ -150,6 +150,8 @@ pub fn project_triangles(
             material: draw.material,
             first_vertex: vertex_count as u32,
             mirrored,
+            world: draw.world,
+            alpha_mode,
         });
         vertex_count += mesh.positions().len();
         stats.triangles_in += mesh.triangle_count() as u64;

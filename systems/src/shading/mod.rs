@@ -1,10 +1,14 @@
 //! Stage **Shading**: the lighting equation for every visible pixel, once (deferred over the
 //! visibility buffer). Ambient + Lambert diffuse + Phong or Blinn-Phong specular, for any
 //! number of directional, point and spot lights; evaluated per face (Flat), per vertex and
-//! interpolated (Gouraud) or per pixel with interpolated normals (Phong).
+//! interpolated (Gouraud) or per pixel with interpolated normals (Phong); and glTF's
+//! metallic-roughness BRDF ([`pbr`]), whose material textures are inputs to the lighting and
+//! are therefore sampled here rather than in Texturing.
+
+pub mod pbr;
 
 use crate::ROWS_PER_TASK;
-use crate::surface::{Surface, draw_meshes, surface_at};
+use crate::surface::{DrawInputs, Surface, resolve_draws, surface_at};
 use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
@@ -12,7 +16,7 @@ use limner_engine::pipeline::{
 };
 use limner_engine::{
     AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
-    SpecularModel, WorkerPool,
+    SpecularModel, Texture, WorkerPool,
 };
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
@@ -201,12 +205,16 @@ pub fn specular_power(term: f32, shininess: f32) -> f32 {
     }
 }
 
-/// Per-frame scratch kept between frames.
-#[derive(Default)]
-pub struct ShadingScratch {
-    lights: Vec<LightSample>,
+/// The frame's prepared lights, written by Shading and read again by the blend pass
+/// (which shades transparent fragments after Texturing).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct LightingInputs {
+    /// Valid lights, in entity order.
+    pub lights: Vec<LightSample>,
+    /// Ambient radiance (`color · intensity`).
+    pub ambient: Vec3,
     /// Gouraud lighting per world vertex (only filled for Gouraud draws).
-    vertex_lighting: Vec<Lighting>,
+    pub vertex_lighting: Vec<Lighting>,
 }
 
 /// Shades every pixel of the visibility buffer into the [`ShadedBuffer`].
@@ -219,12 +227,13 @@ pub fn shade_pixels(
     geometry: Res<ProjectedGeometry>,
     meshes: Res<Assets<Mesh>>,
     materials: Res<Assets<Material>>,
+    textures: Res<Assets<Texture>>,
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     mut shaded: ResMut<ShadedBuffer>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
-    mut scratch: Local<ShadingScratch>,
+    mut scratch: ResMut<LightingInputs>,
 ) {
     let n = vis.depth.len();
     let shaded = &mut *shaded;
@@ -250,18 +259,9 @@ pub fn shade_pixels(
             Err(e) => errors.push(e),
         }
     }
-    let default_material = Material::default();
-    let draw_materials: Vec<&Material> = geometry
-        .draws
-        .iter()
-        .map(|d| {
-            d.material
-                .and_then(|h| materials.get(h))
-                .unwrap_or(&default_material)
-        })
-        .collect();
-    let meshes_of_draws = draw_meshes(&geometry, &meshes);
+    let draws = resolve_draws(&geometry, &meshes, &materials, &textures, &mut errors);
     let ambient = ambient.color * ambient.intensity;
+    scratch.ambient = ambient;
 
     // Gouraud: light every vertex of Gouraud draws once.
     scratch.vertex_lighting.clear();
@@ -269,10 +269,10 @@ pub fn shade_pixels(
         .vertex_lighting
         .resize(geometry.world_positions.len(), Lighting::default());
     for (d, record) in geometry.draws.iter().enumerate() {
-        if draw_materials[d].shading != ShadingModel::Gouraud {
+        if draws[d].material.shading != ShadingModel::Gouraud {
             continue;
         }
-        let Some(mesh) = meshes_of_draws[d] else {
+        let Some(mesh) = draws[d].mesh else {
             continue;
         };
         let first = record.first_vertex as usize;
@@ -281,23 +281,20 @@ pub fn shade_pixels(
             let nrm = geometry.world_normals[i];
             let v = view_vector(&view, p);
             scratch.vertex_lighting[i] =
-                light_point(draw_materials[d], ambient, &scratch.lights, p, nrm, v);
+                light_point(draws[d].material, ambient, &scratch.lights, p, nrm, v);
         }
     }
 
     let ctx = ShadeContext {
         view: &view,
         geometry: &geometry,
-        meshes: &meshes_of_draws,
-        materials: &draw_materials,
-        lights: &scratch.lights,
-        vertex_lighting: &scratch.vertex_lighting,
-        ambient,
+        draws: &draws,
+        lighting: &scratch,
     };
     let width = vis.width as usize;
     let vis = &*vis;
     let chunk = width * ROWS_PER_TASK;
-    let count: u64 = pool.install(|| {
+    let (count, samples): (u64, u64) = pool.install(|| {
         shaded
             .diffuse
             .par_chunks_mut(chunk)
@@ -306,21 +303,23 @@ pub fn shade_pixels(
             .map(|(task, (diffuse, specular))| {
                 let _timing = profiler.task(Stage::Shading);
                 let first = task * chunk;
-                let mut count = 0;
+                let (mut count, mut samples) = (0, 0);
                 for (k, (d, s)) in diffuse.iter_mut().zip(specular.iter_mut()).enumerate() {
                     // Uncovered pixels are left alone: Texturing never reads them.
-                    let Some(surface) = surface_at(vis, first + k, &geometry, &meshes_of_draws)
-                    else {
+                    let Some(surface) = surface_at(vis, first + k, &geometry, &draws) else {
                         continue;
                     };
-                    (*d, *s) = ctx.shade(&surface);
+                    let shaded = ctx.shade(&surface);
+                    (*d, *s) = (shaded.diffuse, shaded.specular);
                     count += 1;
+                    samples += shaded.texture_samples;
                 }
-                count
+                (count, samples)
             })
-            .sum()
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     });
     stats.pixels_shaded += count;
+    stats.texture_samples += samples;
 }
 
 /// Unit vector from `p` towards the viewer.
@@ -333,29 +332,43 @@ fn view_vector(view: &View, p: Vec3) -> Vec3 {
     }
 }
 
+/// One shaded surface point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadedPoint {
+    /// What [`ShadedBuffer::diffuse`] holds: base color × diffuse light, or for
+    /// metallic-roughness materials the final color (their textures are already applied).
+    pub diffuse: Vec4,
+    /// Light added on top.
+    pub specular: Vec3,
+    /// Texel reads made.
+    pub texture_samples: u64,
+}
+
 /// What shading one pixel needs, borrowed for the frame.
-struct ShadeContext<'a> {
-    view: &'a View,
-    geometry: &'a ProjectedGeometry,
-    meshes: &'a [Option<&'a Mesh>],
-    materials: &'a [&'a Material],
-    lights: &'a [LightSample],
-    vertex_lighting: &'a [Lighting],
-    ambient: Vec3,
+pub struct ShadeContext<'a> {
+    /// The camera.
+    pub view: &'a View,
+    /// The frame's geometry.
+    pub geometry: &'a ProjectedGeometry,
+    /// Per-draw mesh, material and textures.
+    pub draws: &'a [DrawInputs<'a>],
+    /// Lights.
+    pub lighting: &'a LightingInputs,
 }
 
 impl ShadeContext<'_> {
-    /// `(base color × diffuse light, specular light)` at one surface point.
+    /// Shades one surface point.
     #[inline]
-    fn shade(&self, s: &Surface) -> (Vec4, Vec3) {
-        let material = self.materials[s.draw];
-        let Some(mesh) = self.meshes[s.draw] else {
-            return (Vec4::ZERO, Vec3::ZERO);
+    pub fn shade(&self, s: &Surface) -> ShadedPoint {
+        let inputs = &self.draws[s.draw];
+        let material = inputs.material;
+        let Some(mesh) = inputs.mesh else {
+            return ShadedPoint {
+                diffuse: Vec4::ZERO,
+                specular: Vec3::ZERO,
+                texture_samples: 0,
+            };
         };
-        let mut base = material.base_color;
-        if let Some(colors) = mesh.colors() {
-            base *= s.interpolate(colors);
-        }
         let record = &self.geometry.draws[s.draw];
         let first = record.first_vertex;
         let world = Surface {
@@ -363,9 +376,21 @@ impl ShadeContext<'_> {
             ..*s
         };
         let facing = if s.back_facing { -1.0 } else { 1.0 };
+        let lights = &self.lighting.lights;
+        let ambient = self.lighting.ambient;
+        if material.shading == ShadingModel::MetallicRoughness {
+            return self.shade_metallic_roughness(inputs, mesh, s, &world, facing);
+        }
+        let mut base = material.base_color;
+        if let Some(colors) = mesh.colors() {
+            base *= s.interpolate(colors);
+        }
         let lighting = match material.shading {
-            ShadingModel::Unlit => return (base, Vec3::ZERO),
-            ShadingModel::Gouraud => world.interpolate(self.vertex_lighting),
+            ShadingModel::Unlit => Lighting {
+                diffuse: Vec3::ONE,
+                specular: Vec3::ZERO,
+            },
+            ShadingModel::Gouraud => world.interpolate(&self.lighting.vertex_lighting),
             ShadingModel::Flat => {
                 let [a, b, c] = world
                     .vertices
@@ -374,21 +399,90 @@ impl ShadeContext<'_> {
                 let n = (b - a).cross(c - a).normalize_or_zero() * (facing * outward);
                 let centroid = (a + b + c) / 3.0;
                 let v = view_vector(self.view, centroid);
-                light_point(material, self.ambient, self.lights, centroid, n, v)
+                light_point(material, ambient, lights, centroid, n, v)
             }
-            ShadingModel::Phong => {
+            ShadingModel::Phong | ShadingModel::MetallicRoughness => {
                 let p = world.interpolate(&self.geometry.world_positions);
                 let n = world
                     .interpolate(&self.geometry.world_normals)
                     .normalize_or_zero()
                     * facing;
                 let v = view_vector(self.view, p);
-                light_point(material, self.ambient, self.lights, p, n, v)
+                light_point(material, ambient, lights, p, n, v)
             }
         };
-        (
-            (base.truncate() * lighting.diffuse).extend(base.w),
-            lighting.specular,
-        )
+        ShadedPoint {
+            diffuse: (base.truncate() * lighting.diffuse).extend(base.w),
+            specular: lighting.specular,
+            texture_samples: 0,
+        }
+    }
+
+    /// glTF metallic-roughness: textures sampled, normal mapped, BRDF evaluated.
+    fn shade_metallic_roughness(
+        &self,
+        inputs: &DrawInputs,
+        mesh: &Mesh,
+        s: &Surface,
+        world: &Surface,
+        facing: f32,
+    ) -> ShadedPoint {
+        let material = inputs.material;
+        let (base, mut samples) = inputs.base_color(mesh, s);
+        let mut sample = |slot: &Option<crate::surface::ResolvedSlot>| {
+            slot.as_ref().map(|slot| {
+                let (texel, reads) = slot.sample(mesh, s);
+                samples += reads;
+                texel
+            })
+        };
+        let (mut metallic, mut roughness) = (material.metallic, material.roughness);
+        if let Some(mr) = sample(&inputs.metallic_roughness) {
+            roughness *= mr.y;
+            metallic *= mr.z;
+        }
+        let occlusion = sample(&inputs.occlusion)
+            .map_or(1.0, |ao| 1.0 + material.occlusion_strength * (ao.x - 1.0));
+        let mut emissive = material.emissive;
+        if let Some(e) = sample(&inputs.emissive) {
+            emissive *= e.truncate();
+        }
+        let normal_texel = sample(&inputs.normal);
+        let p = world.interpolate(&self.geometry.world_positions);
+        let mut n = world
+            .interpolate(&self.geometry.world_normals)
+            .normalize_or_zero()
+            * facing;
+        if let (Some(texel), Some(tangents)) = (normal_texel, mesh.tangents()) {
+            let record = &self.geometry.draws[s.draw];
+            let t = s.interpolate(tangents);
+            let handedness = if t.w < 0.0 { -1.0 } else { 1.0 };
+            let t = record.world.transform_vector3(t.truncate());
+            let t = (t - n * n.dot(t)).normalize_or_zero();
+            let b = n.cross(t) * handedness;
+            let m = (texel.truncate() * 2.0 - Vec3::ONE)
+                * Vec3::new(material.normal_scale, material.normal_scale, 1.0);
+            n = (t * m.x + b * m.y + n * m.z).normalize_or(n);
+        }
+        let v = view_vector(self.view, p);
+        let color = pbr::shade(
+            &pbr::PbrInputs {
+                base_color: base.truncate(),
+                metallic,
+                roughness,
+                occlusion,
+                emissive,
+            },
+            self.lighting.ambient,
+            &self.lighting.lights,
+            p,
+            n,
+            v,
+        );
+        ShadedPoint {
+            diffuse: color.extend(base.w),
+            specular: Vec3::ZERO,
+            texture_samples: samples,
+        }
     }
 }
