@@ -1,4 +1,5 @@
-//! The `limner` command line: render the demo scene, profile a scene frame by frame.
+//! The `limner` command line: render glTF files (one frame, or an animation as PNGs or a
+//! GIF), describe them, profile a scene frame by frame, time the benchmark scene.
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -16,8 +17,55 @@ struct Cli {
     command: Command,
 }
 
+/// Which file, scene, camera and time to render (shared by `render` and `profile`).
+#[derive(clap::Args, Clone)]
+struct SceneArgs {
+    /// Scene of the file: its index or name (default: the file's default scene).
+    #[arg(long)]
+    scene: Option<String>,
+    /// Camera: the file's camera index, or `auto` for a default camera framing the scene
+    /// (default: the file's first camera, else auto).
+    #[arg(long, default_value = "file")]
+    camera: limner::systems::io::gltf::CameraChoice,
+    /// Animation to play (index in the file's animations).
+    #[arg(long, default_value_t = 0)]
+    animation: usize,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Render a glTF 2.0 file (.gltf or .glb) to a PNG; with --frames, an animation to a
+    /// directory of PNGs or a GIF.
+    Render {
+        /// The .gltf or .glb file.
+        file: PathBuf,
+        /// Output: a .png for one frame; a directory (PNG per frame) or a .gif with --frames.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Frame size as WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+        size: (u32, u32),
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Renderer: cpu (the software pipeline) or gpu (wgpu: a GPU, or lavapipe).
+        #[arg(long, default_value = "cpu")]
+        backend: limner::Backend,
+        /// Scene time of the (first) frame in seconds.
+        #[arg(long, default_value_t = 0.0)]
+        time: f32,
+        /// Frames to render (an animation).
+        #[arg(long, default_value_t = 1)]
+        frames: u64,
+        /// Frames per second of the animation.
+        #[arg(long, default_value_t = 24.0)]
+        fps: f32,
+    },
+    /// Describe a glTF file: scenes, node tree, meshes and triangles, materials, textures,
+    /// cameras, lights, animations, skins.
+    Info {
+        /// The .gltf or .glb file.
+        file: PathBuf,
+    },
     /// Render the built-in `spinning_cube` scene at a given time to a PNG file.
     Demo {
         /// Output PNG path.
@@ -57,11 +105,18 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Render a built-in scene for some frames and report the time of every system and stage.
+    /// Render a glTF file or a built-in scene for some frames and report the time of every
+    /// system and stage.
     Profile {
-        /// Scene name: spinning_cube or spheres (the standard benchmark scene).
-        #[arg(long, default_value = "spinning_cube")]
-        scene: String,
+        /// A .gltf or .glb file to profile (instead of a built-in scene).
+        file: Option<PathBuf>,
+        /// Built-in scene: spinning_cube or spheres (the standard benchmark scene); with a
+        /// FILE, the file's scene index or name.
+        #[arg(long)]
+        scene: Option<String>,
+        /// With a FILE: camera index or auto.
+        #[arg(long, default_value = "file")]
+        camera: limner::systems::io::gltf::CameraChoice,
         /// Frames to render and record.
         #[arg(long, default_value_t = 120)]
         frames: u64,
@@ -161,8 +216,25 @@ fn run(cli: Cli) -> limner::Result<()> {
             app.render()?.save_png(&output)?;
             println!("wrote {}", output.display());
         }
-        Command::Profile {
+        Command::Render {
+            file,
+            output,
+            size: (w, h),
             scene,
+            backend,
+            time,
+            frames,
+            fps,
+        } => render(&file, &output, (w, h), &scene, backend, time, frames, fps)?,
+        Command::Info { file } => {
+            let info = limner::systems::io::gltf::GltfFile::open(&file)?.info();
+            println!("{}", file.display());
+            print!("{info}");
+        }
+        Command::Profile {
+            file,
+            scene,
+            camera,
             frames,
             size: (w, h),
             triangles,
@@ -178,7 +250,24 @@ fn run(cli: Cli) -> limner::Result<()> {
             }
             let frames = frames.max(1);
             app.set_profile_capacity(frames as usize);
-            let animated = limner::scenes::by_name(&scene, &mut app, triangles)?;
+            let (animated, scene) = match &file {
+                Some(path) => {
+                    let args = SceneArgs {
+                        scene: scene.clone(),
+                        camera,
+                        animation: 0,
+                    };
+                    load(&mut app, path, &args)?;
+                    (
+                        limner::scenes::Animated::Clock { fps: 30.0 },
+                        path.display().to_string(),
+                    )
+                }
+                None => {
+                    let name = scene.unwrap_or_else(|| "spinning_cube".into());
+                    (limner::scenes::by_name(&name, &mut app, triangles)?, name)
+                }
+            };
             let bar = ProgressBar::new(frames).with_style(
                 ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({eta} left)")
                     .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -214,6 +303,97 @@ fn run(cli: Cli) -> limner::Result<()> {
             print!("{}", profile.table());
         }
     }
+    Ok(())
+}
+
+/// Spawns a glTF file's scene into `app` with its view set up.
+fn load(
+    app: &mut limner::engine::App,
+    file: &std::path::Path,
+    args: &SceneArgs,
+) -> limner::Result<()> {
+    use limner::systems::io::gltf::{SceneChoice, SpawnOptions};
+    let scene = match &args.scene {
+        None => SceneChoice::Default,
+        Some(s) => match s.parse() {
+            Ok(i) => SceneChoice::Index(i),
+            Err(_) => SceneChoice::Name(s.clone()),
+        },
+    };
+    let options = SpawnOptions {
+        scene,
+        animation: Some(args.animation),
+    };
+    limner::systems::io::gltf::load(app, file, &options, args.camera)?;
+    Ok(())
+}
+
+/// `limner render`: one PNG, or `frames` frames at `fps` into a directory or a GIF.
+#[allow(clippy::too_many_arguments)]
+fn render(
+    file: &std::path::Path,
+    output: &std::path::Path,
+    (w, h): (u32, u32),
+    args: &SceneArgs,
+    backend: limner::Backend,
+    time: f32,
+    frames: u64,
+    fps: f32,
+) -> limner::Result<()> {
+    if !(fps > 0.0 && fps.is_finite()) {
+        return Err(limner::LimnerError::InvalidParameter {
+            name: "fps",
+            value: fps.to_string(),
+            expected: "finite and > 0",
+        });
+    }
+    let mut app = limner::app(w, h, backend)?;
+    load(&mut app, file, args)?;
+    app.update(time)?;
+    let start = std::time::Instant::now();
+    if frames <= 1 {
+        app.render()?.save_png(output)?;
+        println!(
+            "wrote {} ({:.0} ms)",
+            output.display(),
+            start.elapsed().as_secs_f64() * 1e3
+        );
+        return Ok(());
+    }
+    let gif = output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    let mut writer = if gif {
+        Some(limner::engine::GifWriter::create(output, fps)?)
+    } else {
+        std::fs::create_dir_all(output).map_err(|e| limner::LimnerError::Io {
+            path: output.to_owned(),
+            message: e.to_string(),
+        })?;
+        None
+    };
+    let bar = ProgressBar::new(frames).with_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({eta} left)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("rendering {}", file.display()));
+    for frame in 0..frames {
+        if frame > 0 {
+            app.update(1.0 / fps)?;
+        }
+        let image = app.render()?;
+        match &mut writer {
+            Some(gif) => gif.add(image)?,
+            None => image.save_png(output.join(format!("frame_{frame:04}.png")))?,
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "wrote {frames} frames to {} ({:.1} ms per frame)",
+        output.display(),
+        start.elapsed().as_secs_f64() * 1e3 / frames as f64
+    );
     Ok(())
 }
 

@@ -168,8 +168,11 @@ pub const NAMES: [&str; 2] = ["spinning_cube", "spheres"];
 /// A built scene and how it moves from frame to frame.
 #[derive(Debug, Clone, Copy)]
 pub enum Animated {
-    /// [`spinning_cube`], advanced by 1/30 s per frame.
-    SpinningCube,
+    /// Time advanced by `1/fps` s per frame (the spinning cube, glTF animations).
+    Clock {
+        /// Frames per second.
+        fps: f32,
+    },
     /// [`spheres`], its camera set for each frame number.
     Spheres {
         /// The camera entity.
@@ -181,9 +184,9 @@ impl Animated {
     /// Gets the scene ready to render frame number `frame` (0 is the first).
     pub fn advance(&self, app: &mut App, frame: u64) -> Result<()> {
         match *self {
-            Animated::SpinningCube => {
+            Animated::Clock { fps } => {
                 if frame > 0 {
-                    app.update(1.0 / 30.0)?;
+                    app.update(1.0 / fps)?;
                 }
             }
             Animated::Spheres { camera } => {
@@ -199,7 +202,7 @@ impl Animated {
 /// Builds the scene called `name` (one of [`NAMES`]); `triangles` sizes the spheres scene.
 pub fn by_name(name: &str, app: &mut App, triangles: usize) -> Result<Animated> {
     match name {
-        "spinning_cube" => spinning_cube(app).map(|()| Animated::SpinningCube),
+        "spinning_cube" => spinning_cube(app).map(|()| Animated::Clock { fps: 30.0 }),
         "spheres" => spheres(app, triangles).map(|s| Animated::Spheres { camera: s.camera }),
         _ => Err(crate::LimnerError::InvalidParameter {
             name: "scene",

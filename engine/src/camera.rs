@@ -56,6 +56,10 @@ pub struct Camera {
     pub active: bool,
     /// Among active cameras the lowest order renders.
     pub order: i32,
+    /// A fixed width/height ratio (glTF's `aspectRatio`): the view is then the largest
+    /// centered rectangle of that ratio inside the viewport (letterboxed), so the picture
+    /// is never stretched. `None` follows the viewport.
+    pub aspect_ratio: Option<f32>,
 }
 
 impl Camera {
@@ -76,6 +80,7 @@ impl Camera {
             clear_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
             active: true,
             order: 0,
+            aspect_ratio: None,
         };
         camera.validate()?;
         Ok(camera)
@@ -157,7 +162,7 @@ impl Camera {
             width,
             height,
         };
-        match self.viewport {
+        let area = match self.viewport {
             None => full,
             Some(v) => {
                 let x = v.x.min(width);
@@ -169,6 +174,40 @@ impl Camera {
                     height: v.height.min(height - y),
                 }
             }
+        };
+        match self.aspect_ratio {
+            Some(aspect) if aspect.is_finite() && aspect > 0.0 && area.height > 0 => {
+                letterbox(area, aspect)
+            }
+            _ => area,
         }
+    }
+
+    /// Returns this camera with a fixed aspect ratio (see [`Camera::aspect_ratio`]).
+    pub fn with_aspect_ratio(mut self, aspect: f32) -> Self {
+        self.aspect_ratio = Some(aspect);
+        self
+    }
+}
+
+/// The largest rectangle of ratio `aspect` centered in `area` (at least one pixel each way).
+fn letterbox(area: Viewport, aspect: f32) -> Viewport {
+    let (w, h) = (area.width as f32, area.height as f32);
+    let (width, height) = if w / h > aspect {
+        (
+            ((h * aspect).round() as u32).clamp(1, area.width),
+            area.height,
+        )
+    } else {
+        (
+            area.width,
+            ((w / aspect).round() as u32).clamp(1, area.height),
+        )
+    };
+    Viewport {
+        x: area.x + (area.width - width) / 2,
+        y: area.y + (area.height - height) / 2,
+        width,
+        height,
     }
 }

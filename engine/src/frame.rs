@@ -146,3 +146,65 @@ impl Frame {
         })
     }
 }
+
+/// Writes frames one by one into an animated GIF (256-color palette per frame, looping).
+pub struct GifWriter {
+    path: std::path::PathBuf,
+    encoder: image::codecs::gif::GifEncoder<std::io::BufWriter<std::fs::File>>,
+    delay: image::Delay,
+}
+
+impl std::fmt::Debug for GifWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GifWriter")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+impl GifWriter {
+    /// Creates the file; frames will show for `1/fps` seconds each (GIF rounds to 10 ms).
+    pub fn create(path: impl AsRef<Path>, fps: f32) -> Result<Self> {
+        let path = path.as_ref().to_owned();
+        if !(fps > 0.0 && fps.is_finite()) {
+            return Err(LimnerError::InvalidParameter {
+                name: "fps",
+                value: fps.to_string(),
+                expected: "finite and > 0",
+            });
+        }
+        let file = std::fs::File::create(&path).map_err(|e| LimnerError::Io {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        let mut encoder = image::codecs::gif::GifEncoder::new(std::io::BufWriter::new(file));
+        let gif_error = |e: image::ImageError, path: &Path| LimnerError::Image {
+            path: path.to_owned(),
+            message: e.to_string(),
+        };
+        encoder
+            .set_repeat(image::codecs::gif::Repeat::Infinite)
+            .map_err(|e| gif_error(e, &path))?;
+        let delay = image::Delay::from_numer_denom_ms((1000.0 / fps).round().max(10.0) as u32, 1);
+        Ok(Self {
+            path,
+            encoder,
+            delay,
+        })
+    }
+
+    /// Appends one frame.
+    pub fn add(&mut self, frame: &Frame) -> Result<()> {
+        let buffer = image::RgbaImage::from_raw(frame.width, frame.height, frame.color.clone())
+            .ok_or_else(|| LimnerError::Image {
+                path: self.path.clone(),
+                message: "frame buffer has the wrong size".into(),
+            })?;
+        self.encoder
+            .encode_frame(image::Frame::from_parts(buffer, 0, 0, self.delay))
+            .map_err(|e| LimnerError::Image {
+                path: self.path.clone(),
+                message: e.to_string(),
+            })
+    }
+}

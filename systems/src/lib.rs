@@ -4,6 +4,7 @@
 
 #[cfg(feature = "gpu")]
 pub mod gpu;
+pub mod io;
 pub mod modeling;
 pub mod output;
 pub mod projection;
@@ -26,16 +27,20 @@ pub struct CpuPipeline;
 
 /// The stages every backend shares: Modeling, Transform and Visibility.
 pub fn add_scene_stages(app: &mut App) {
-    app.add_builtin_systems(Stage::Modeling, (modeling::spin, modeling::orbit))
-        .add_builtin_systems(
-            Stage::Transform,
-            (
-                transform::propagate_transforms,
-                transform::update_world_bounds,
-            )
-                .chained(),
+    app.add_builtin_systems(
+        Stage::Modeling,
+        (modeling::spin, modeling::orbit, modeling::play_animations),
+    )
+    .add_builtin_systems(
+        Stage::Transform,
+        (
+            transform::propagate_transforms,
+            transform::skin_meshes,
+            transform::update_world_bounds,
         )
-        .add_builtin_systems(Stage::Visibility, visibility::cull_to_frustum);
+            .chained(),
+    )
+    .add_builtin_systems(Stage::Visibility, visibility::cull_to_frustum);
 }
 
 impl Plugin for CpuPipeline {

@@ -1,11 +1,13 @@
 //! Stage **Transform**: local `Transform`s to world `GlobalTransform`s through the
-//! `ChildOf`/`Children` hierarchy, and each mesh's world bounding sphere.
+//! `ChildOf`/`Children` hierarchy, skinned meshes deformed by their joints, and each
+//! mesh's world bounding sphere.
 
 use bevy_ecs::prelude::*;
-use glam::Affine3A;
+use glam::{Affine3A, Mat3, Mat4, Vec3};
 use limner_engine::pipeline::FrameErrors;
 use limner_engine::{
-    Assets, BoundingSphere, GlobalTransform, LimnerError, Mesh, Mesh3d, Transform, WorldBounds,
+    Assets, BoundingSphere, GlobalTransform, LimnerError, Mesh, Mesh3d, Result, Skin, SkinnedMesh,
+    Transform, WorldBounds,
 };
 
 /// Computes `GlobalTransform = parent's GlobalTransform · Transform` from every root down.
@@ -72,5 +74,82 @@ pub fn update_world_bounds(
                 radius: s.radius * scale,
             }
         });
+    }
+}
+
+/// Linear-blend skinning: each vertex moved by the weighted sum of its joints' matrices
+/// (`joint world · inverse bind`), normals by the same blend's inverse transpose.
+/// Fails if a vertex names a joint the skin does not have.
+pub fn skin_vertices(mesh: &Mesh, joint_matrices: &[Mat4]) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+    let Some(skin) = mesh.skin_weights() else {
+        return Ok((mesh.positions().to_vec(), mesh.normals().to_vec()));
+    };
+    let mut positions = Vec::with_capacity(mesh.positions().len());
+    let mut normals = Vec::with_capacity(mesh.positions().len());
+    for (i, (&p, &n)) in mesh.positions().iter().zip(mesh.normals()).enumerate() {
+        let (joints, weights) = (skin.joints[i], skin.weights[i]);
+        let mut m = Mat4::ZERO;
+        for k in 0..4 {
+            if weights[k] == 0.0 {
+                continue;
+            }
+            let Some(joint) = joint_matrices.get(joints[k] as usize) else {
+                return Err(LimnerError::InvalidParameter {
+                    name: "mesh joints",
+                    value: format!("vertex {i} uses joint {}", joints[k]),
+                    expected: "a joint index below the skin's joint count",
+                });
+            };
+            m += *joint * weights[k];
+        }
+        // Weights that sum to zero leave the vertex where it is.
+        if m == Mat4::ZERO {
+            m = Mat4::IDENTITY;
+        }
+        positions.push(m.transform_point3(p));
+        let normal_matrix = Mat3::from_mat4(m).inverse().transpose();
+        normals.push((normal_matrix * n).normalize_or_zero());
+    }
+    Ok((positions, normals))
+}
+
+/// Deforms every skinned mesh for this frame: joint matrices from the joints'
+/// `GlobalTransform`s, the bind-pose mesh skinned into world space and written to the
+/// entity's `skinned` mesh; the entity's own `GlobalTransform` becomes the identity (glTF:
+/// a skinned mesh's node transform is not applied). Runs after propagation.
+pub fn skin_meshes(
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut errors: ResMut<FrameErrors>,
+    mut skinned: Query<(Entity, &Skin, &SkinnedMesh), With<Mesh3d>>,
+    mut globals: Query<&mut GlobalTransform>,
+    mut joint_matrices: Local<Vec<Mat4>>,
+) {
+    for (entity, skin, handles) in &mut skinned {
+        joint_matrices.clear();
+        for (joint, ibm) in skin.joints.iter().zip(&skin.inverse_bind_matrices) {
+            match globals.get(*joint) {
+                Ok(global) => joint_matrices.push(global.to_matrix() * *ibm),
+                Err(_) => joint_matrices.push(Mat4::IDENTITY),
+            }
+        }
+        let Some(bind) = meshes.get(handles.bind_pose) else {
+            errors.push(LimnerError::MissingAsset {
+                kind: "mesh",
+                index: handles.bind_pose.index(),
+                entity: format!("{entity}"),
+            });
+            continue;
+        };
+        let deformed =
+            skin_vertices(bind, &joint_matrices).and_then(|(p, n)| bind.with_deformed(p, n));
+        match deformed {
+            Ok(mesh) => {
+                meshes.replace(handles.skinned, mesh);
+            }
+            Err(e) => errors.push(e),
+        }
+        if let Ok(mut global) = globals.get_mut(entity) {
+            global.0 = Affine3A::IDENTITY;
+        }
     }
 }

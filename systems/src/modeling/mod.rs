@@ -2,6 +2,8 @@
 //! writes `Transform`s (and, with the generators, `Mesh` assets).
 
 pub mod animation;
+pub mod keyframes;
 pub mod shapes;
 
 pub use animation::{Orbit, Spin, orbit, spin};
+pub use keyframes::play_animations;

@@ -1,0 +1,259 @@
+//! glTF 2.0 import (`.gltf` with separate or embedded buffers, `.glb`) with the `gltf` crate.
+//!
+//! [`GltfFile::open`] reads and checks the file, its buffers and images; [`GltfFile::info`]
+//! describes it; [`GltfFile::spawn`] builds one of its scenes into an [`App`]: node
+//! hierarchy, meshes, materials, textures, cameras, `KHR_lights_punctual` lights, skins and
+//! animations. Every problem comes back as [`LimnerError::Scene`], naming the file and the
+//! glTF path of the element (`meshes[3].primitives[0].indices`).
+
+mod defaults;
+mod info;
+mod materials;
+mod meshes;
+mod scene;
+
+pub use defaults::{CameraChoice, add_default_lights, default_camera, set_up_view};
+pub use info::{FileInfo, MeshSummary};
+pub use scene::{SceneChoice, SpawnOptions, SpawnedScene};
+
+use gltf::Document;
+use limner_engine::{App, LimnerError, Result};
+use std::path::{Path, PathBuf};
+
+/// Extensions limner implements; a file that *requires* any other is refused.
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_unlit",
+    "KHR_texture_transform",
+];
+
+/// A decoded image, RGBA8, top row first.
+#[derive(Debug, Clone)]
+pub(crate) struct DecodedImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
+/// A parsed glTF file with its buffers and images loaded, ready to describe or spawn.
+pub struct GltfFile {
+    path: PathBuf,
+    document: Document,
+    buffers: Vec<gltf::buffer::Data>,
+    images: Vec<DecodedImage>,
+}
+
+impl std::fmt::Debug for GltfFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GltfFile")
+            .field("path", &self.path)
+            .field("buffers", &self.buffers.len())
+            .field("images", &self.images.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// A [`LimnerError::Scene`] for `path` at glTF location `location`.
+pub(crate) fn scene_error(
+    path: &Path,
+    location: impl Into<String>,
+    message: impl Into<String>,
+) -> LimnerError {
+    LimnerError::Scene {
+        path: path.to_owned(),
+        location: location.into(),
+        message: message.into(),
+    }
+}
+
+/// Maps the `gltf` crate's errors to ours, keeping the JSON path where it gives one.
+fn from_gltf_error(path: &Path, error: gltf::Error) -> LimnerError {
+    match error {
+        gltf::Error::Validation(problems) => {
+            let (location, message) = problems
+                .first()
+                .map(|(p, e)| (p.to_string(), e.to_string()))
+                .unwrap_or_default();
+            let more = match problems.len() {
+                0 | 1 => String::new(),
+                n => format!(" (and {} more problems)", n - 1),
+            };
+            scene_error(path, location, format!("{message}{more}"))
+        }
+        gltf::Error::Deserialize(e) => scene_error(
+            path,
+            "(json)",
+            format!(
+                "not valid glTF JSON at line {}, column {}: {e}",
+                e.line(),
+                e.column()
+            ),
+        ),
+        gltf::Error::Io(e) => scene_error(path, "(file)", format!("cannot read: {e}")),
+        gltf::Error::Binary(e) => scene_error(path, "(glb)", format!("not a valid GLB: {e:?}")),
+        gltf::Error::BufferLength {
+            buffer,
+            expected,
+            actual,
+        } => scene_error(
+            path,
+            format!("buffers[{buffer}]"),
+            format!("buffer holds {actual} bytes but declares byteLength {expected}"),
+        ),
+        other => scene_error(path, "(file)", other.to_string()),
+    }
+}
+
+impl GltfFile {
+    /// Reads a `.gltf` or `.glb` file: parses and validates the JSON, refuses files that
+    /// need a newer glTF or an extension limner lacks, loads every buffer (files next to it
+    /// or `data:` URIs), checks every accessor against its buffer and decodes every image.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path)
+            .map_err(|e| scene_error(path, "(file)", format!("cannot read: {e}")))?;
+        let gltf::Gltf { document, blob } =
+            gltf::Gltf::from_slice(&bytes).map_err(|e| from_gltf_error(path, e))?;
+        check_version(path, &document)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let buffers = gltf::import_buffers(&document, Some(base), blob)
+            .map_err(|e| from_gltf_error(path, e))?;
+        for accessor in document.accessors() {
+            meshes::check_accessor(path, &accessor, &buffers)?;
+        }
+        let images = document
+            .images()
+            .map(|image| decode_image(path, base, &image, &buffers))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self {
+            path: path.to_owned(),
+            document,
+            buffers,
+            images,
+        })
+    }
+
+    /// The file this was read from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// A description of the file's contents (what `limner info` prints).
+    pub fn info(&self) -> FileInfo {
+        info::describe(self)
+    }
+
+    /// Builds a scene of the file into `app` (see [`SpawnOptions`]).
+    pub fn spawn(&self, app: &mut App, options: &SpawnOptions) -> Result<SpawnedScene> {
+        scene::spawn(self, app, options)
+    }
+}
+
+/// Refuses files whose `asset.minVersion` or `asset.version` asks for more than glTF 2.0,
+/// and files that require an extension limner does not implement.
+fn check_version(path: &Path, document: &Document) -> Result<()> {
+    let asset = &document.as_json().asset;
+    let parse = |v: &str| -> Option<(u32, u32)> {
+        let (major, minor) = v.split_once('.')?;
+        Some((major.parse().ok()?, minor.parse().ok()?))
+    };
+    let major = parse(&asset.version).map(|v| v.0);
+    if major != Some(2) {
+        return Err(scene_error(
+            path,
+            "asset.version",
+            format!("glTF version {:?} is not 2.x", asset.version),
+        ));
+    }
+    if let Some(min) = &asset.min_version
+        && parse(min).is_none_or(|v| v > (2, 0))
+    {
+        return Err(scene_error(
+            path,
+            "asset.minVersion",
+            format!("the file needs glTF {min}; limner reads glTF 2.0"),
+        ));
+    }
+    for (i, ext) in document.extensions_required().enumerate() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext) {
+            return Err(scene_error(
+                path,
+                format!("extensionsRequired[{i}]"),
+                format!("required extension {ext} is not supported"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Decodes one image (PNG or JPEG, from a file, a `data:` URI or a buffer view) to RGBA8.
+fn decode_image(
+    path: &Path,
+    base: &Path,
+    image: &gltf::Image,
+    buffers: &[gltf::buffer::Data],
+) -> Result<DecodedImage> {
+    let location = format!("images[{}]", image.index());
+    let data = gltf::image::Data::from_source(image.source(), Some(base), buffers)
+        .map_err(|e| scene_error(path, &location, format!("cannot decode image: {e}")))?;
+    let (w, h) = (data.width, data.height);
+    let n = w as usize * h as usize;
+    use gltf::image::Format;
+    let rgba = match data.format {
+        Format::R8G8B8A8 => data.pixels,
+        Format::R8G8B8 => data
+            .pixels
+            .chunks_exact(3)
+            .flat_map(|c| [c[0], c[1], c[2], 255])
+            .collect(),
+        Format::R8G8 => data
+            .pixels
+            .chunks_exact(2)
+            .flat_map(|c| [c[0], c[0], c[0], c[1]])
+            .collect(),
+        Format::R8 => data.pixels.iter().flat_map(|&c| [c, c, c, 255]).collect(),
+        Format::R16G16B16A16 => high_bytes(&data.pixels, 4, |c| [c[0], c[1], c[2], c[3]]),
+        Format::R16G16B16 => high_bytes(&data.pixels, 3, |c| [c[0], c[1], c[2], 255]),
+        Format::R16G16 => high_bytes(&data.pixels, 2, |c| [c[0], c[0], c[0], c[1]]),
+        Format::R16 => high_bytes(&data.pixels, 1, |c| [c[0], c[0], c[0], 255]),
+        other => {
+            return Err(scene_error(
+                path,
+                location,
+                format!("unsupported image pixel format {other:?}"),
+            ));
+        }
+    };
+    if rgba.len() != n * 4 {
+        return Err(scene_error(
+            path,
+            location,
+            "decoded image has the wrong size",
+        ));
+    }
+    Ok(DecodedImage {
+        width: w,
+        height: h,
+        rgba,
+    })
+}
+
+/// 16-bit channels (little endian, as the image decoder gives them) to their high bytes.
+fn high_bytes(pixels: &[u8], channels: usize, pack: impl Fn(&[u8]) -> [u8; 4]) -> Vec<u8> {
+    let highs: Vec<u8> = pixels.chunks_exact(2).map(|c| c[1]).collect();
+    highs.chunks_exact(channels).flat_map(pack).collect()
+}
+
+/// Opens `path`, spawns the chosen scene into `app` and sets up its view (camera and, when
+/// the file has none, the default lights): everything `limner render` does before drawing.
+pub fn load(
+    app: &mut App,
+    path: impl AsRef<Path>,
+    options: &SpawnOptions,
+    camera: CameraChoice,
+) -> Result<(SpawnedScene, bevy_ecs::prelude::Entity)> {
+    let file = GltfFile::open(path)?;
+    let scene = file.spawn(app, options)?;
+    let camera = set_up_view(app, &scene, camera)?;
+    Ok((scene, camera))
+}

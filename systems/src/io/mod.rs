@@ -1,0 +1,3 @@
+//! Reading scenes made elsewhere: glTF 2.0.
+
+pub mod gltf;
