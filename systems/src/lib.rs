@@ -2,6 +2,7 @@
 //! [`modeling`], [`transform`], [`visibility`], [`projection`], [`raster`], [`shading`],
 //! [`texturing`], [`output`]. [`CpuPipeline`] adds them all to an `App`.
 
+pub mod blending;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod io;
@@ -50,7 +51,10 @@ impl Plugin for CpuPipeline {
         app.add_builtin_systems(Stage::Projection, projection::project_triangles)
             .add_builtin_systems(Stage::Rasterization, raster::rasterize)
             .add_builtin_systems(Stage::Shading, shading::shade_pixels)
-            .add_builtin_systems(Stage::Texturing, texturing::apply_textures)
+            .add_builtin_systems(
+                Stage::Texturing,
+                (texturing::apply_textures, blending::blend_transparent).chained(),
+            )
             .add_builtin_systems(Stage::Output, output::encode_frame);
     }
 }

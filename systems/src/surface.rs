@@ -5,8 +5,8 @@
 
 use crate::sampling::sample;
 use glam::{Vec3, Vec4};
-use limner_engine::pipeline::{FrameErrors, NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer};
-use limner_engine::{AlphaMode, Assets, Material, Mesh, Texture, TextureSlot};
+use limner_engine::pipeline::{NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer};
+use limner_engine::{AlphaMode, Assets, LimnerError, Material, Mesh, Texture, TextureSlot};
 use std::sync::LazyLock;
 
 /// The surface seen through one pixel.
@@ -143,16 +143,16 @@ impl DrawInputs<'_> {
 /// The default material, for draws without one.
 pub static DEFAULT_MATERIAL: LazyLock<Material> = LazyLock::new(Material::default);
 
-/// Looks up every draw's mesh, material and textures; a dangling texture handle is reported
-/// in `errors` and the slot left empty.
+/// Looks up every draw's mesh, material and textures. A dangling texture handle leaves its
+/// slot empty and is returned as an error (Shading reports them; other stages ignore them).
 pub fn resolve_draws<'a>(
     geometry: &ProjectedGeometry,
     meshes: &'a Assets<Mesh>,
     materials: &'a Assets<Material>,
     textures: &'a Assets<Texture>,
-    errors: &mut FrameErrors,
-) -> Vec<DrawInputs<'a>> {
-    geometry
+) -> (Vec<DrawInputs<'a>>, Vec<LimnerError>) {
+    let mut errors = Vec::new();
+    let draws = geometry
         .draws
         .iter()
         .map(|d| {
@@ -178,5 +178,6 @@ pub fn resolve_draws<'a>(
                 emissive: resolve(material.emissive_texture),
             }
         })
-        .collect()
+        .collect();
+    (draws, errors)
 }

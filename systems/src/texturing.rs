@@ -9,8 +9,8 @@ use crate::surface::{resolve_draws, surface_at};
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{
-    ActiveView, ColorBuffer, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats,
-    ShadedBuffer, VisibilityBuffer,
+    ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
+    VisibilityBuffer,
 };
 use limner_engine::{Assets, Material, Mesh, ShadingModel, Texture, WorkerPool};
 use limner_engine::{Profiler, Stage};
@@ -30,7 +30,6 @@ pub fn apply_textures(
     textures: Res<Assets<Texture>>,
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
-    mut errors: ResMut<FrameErrors>,
 ) {
     let n = vis.depth.len();
     let clear = view
@@ -42,7 +41,8 @@ pub fn apply_textures(
         out.color.fill(clear);
         return;
     }
-    let draws = resolve_draws(&geometry, &meshes, &materials, &textures, &mut errors);
+    // Missing textures were reported by Shading.
+    let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
     let width = vis.width as usize;
     let (vis, shaded) = (&*vis, &*shaded);
     let chunk = width * ROWS_PER_TASK;
@@ -80,6 +80,9 @@ pub fn apply_textures(
                         }
                         _ => diffuse + specular,
                     };
+                    // Opaque and alpha-tested surfaces cover the pixel fully; blended ones
+                    // are composed over this by the blend pass.
+                    pixel.w = 1.0;
                 }
                 samples
             })

@@ -2,15 +2,19 @@
 //! center: depth test ("less") and write, and the perspective-correct barycentrics stored for
 //! Shading and Texturing. The target is cut into horizontal bands rasterized in parallel;
 //! each band walks the triangles in submission order, so the result does not depend on the
-//! thread count.
+//! thread count. Triangles of alpha-masked materials are alpha-tested per fragment (the
+//! base color's alpha against the cutoff); blended materials are left to the blend pass.
 
 pub mod triangle;
 
+use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use limner_engine::pipeline::{
     ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, ScreenTriangle, VisibilityBuffer,
 };
-use limner_engine::{Profiler, RenderTarget, Stage, WorkerPool};
+use limner_engine::{
+    AlphaMode, Assets, Material, Mesh, Profiler, RenderTarget, Stage, Texture, WorkerPool,
+};
 use rayon::prelude::*;
 pub use triangle::{PixelRect, bounding_rect, for_each_covered_pixel};
 
@@ -41,6 +45,9 @@ pub fn rasterize(
     profiler: Res<Profiler>,
     view: Res<ActiveView>,
     geometry: Res<ProjectedGeometry>,
+    meshes: Res<Assets<Mesh>>,
+    materials: Res<Assets<Material>>,
+    textures: Res<Assets<Texture>>,
     mut vis: ResMut<VisibilityBuffer>,
     mut stats: ResMut<RenderStats>,
     mut bins: Local<Bins>,
@@ -63,6 +70,20 @@ pub fn rasterize(
     let triangles = &geometry.triangles;
     bins.sort(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
     let bins = &*bins;
+    // Per-draw inputs are only needed when some draw is not opaque.
+    let any_alpha = geometry
+        .draws
+        .iter()
+        .any(|d| d.alpha_mode != AlphaMode::Opaque);
+    let draws = if any_alpha {
+        resolve_draws(&geometry, &meshes, &materials, &textures).0
+    } else {
+        Vec::new()
+    };
+    let alpha = any_alpha.then_some(AlphaContext {
+        geometry: &geometry,
+        draws: &draws,
+    });
     let (tested, passed) = pool.install(|| {
         vis.depth
             .par_chunks_mut(band_len)
@@ -94,6 +115,7 @@ pub fn rasterize(
                     bary,
                     tested: 0,
                     passed: 0,
+                    alpha,
                 };
                 for &index in bins.band(band) {
                     rows_out.draw(index, &triangles[index as usize], rect);
@@ -158,6 +180,13 @@ impl Bins {
     }
 }
 
+/// What the alpha test reads: which draw a triangle belongs to and its material inputs.
+#[derive(Clone, Copy)]
+struct AlphaContext<'a> {
+    geometry: &'a ProjectedGeometry,
+    draws: &'a [DrawInputs<'a>],
+}
+
 /// The rows of the visibility buffer one worker owns.
 struct Band<'a> {
     width: u32,
@@ -167,20 +196,40 @@ struct Band<'a> {
     bary: &'a mut [[f32; 2]],
     tested: u64,
     passed: u64,
+    /// `Some` when some draw is alpha-masked or blended.
+    alpha: Option<AlphaContext<'a>>,
 }
 
 impl Band<'_> {
     fn draw(&mut self, index: u32, tri: &ScreenTriangle, rect: PixelRect) {
         let (width, y0) = (self.width as usize, self.y0);
+        let masked = match self.alpha {
+            None => None,
+            Some(ctx) => {
+                let draw = ctx.geometry.sources[index as usize].draw as usize;
+                match ctx.geometry.draws[draw].alpha_mode {
+                    AlphaMode::Blend => return,
+                    AlphaMode::Mask { .. } => Some(ctx),
+                    AlphaMode::Opaque => None,
+                }
+            }
+        };
         for_each_covered_pixel(tri, rect, |x, y, l| {
             self.tested += 1;
             let i = (y - y0) as usize * width + x as usize;
             let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
             if z < self.depth[i] {
+                let b = perspective_correct(l, tri.inv_w);
+                if let Some(ctx) = masked {
+                    let surface = surface_of(ctx.geometry, ctx.draws, index, [b[1], b[2]]);
+                    let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
+                    if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
+                        return;
+                    }
+                }
                 self.passed += 1;
                 self.depth[i] = z;
                 self.ids[i] = index;
-                let b = perspective_correct(l, tri.inv_w);
                 self.bary[i] = [b[1], b[2]];
             }
         });

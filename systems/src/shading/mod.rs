@@ -259,7 +259,8 @@ pub fn shade_pixels(
             Err(e) => errors.push(e),
         }
     }
-    let draws = resolve_draws(&geometry, &meshes, &materials, &textures, &mut errors);
+    let (draws, missing) = resolve_draws(&geometry, &meshes, &materials, &textures);
+    errors.0.extend(missing);
     let ambient = ambient.color * ambient.intensity;
     scratch.ambient = ambient;
 

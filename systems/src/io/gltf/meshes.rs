@@ -153,10 +153,23 @@ pub(crate) fn primitive_mesh(
         .map(Vec3::from)
         .collect();
     let count = positions.len();
-    let indices: Vec<u32> = match reader.read_indices() {
-        Some(indices) => indices.into_u32().collect(),
-        None => (0..count as u32).collect(),
+    use gltf::mesh::util::ReadIndices;
+    // The largest value of the index type is the primitive-restart marker, which glTF forbids.
+    let (indices, restart): (Vec<u32>, u32) = match reader.read_indices() {
+        Some(ReadIndices::U8(i)) => (i.map(u32::from).collect(), u32::from(u8::MAX)),
+        Some(ReadIndices::U16(i)) => (i.map(u32::from).collect(), u32::from(u16::MAX)),
+        Some(ReadIndices::U32(i)) => (i.collect(), u32::MAX),
+        None => ((0..count as u32).collect(), u32::MAX),
     };
+    if let Some(bad) = indices.iter().position(|&i| i == restart) {
+        return Err(scene_error(
+            path,
+            at("indices"),
+            format!(
+                "index [{bad}] is {restart}, the primitive-restart value, which glTF does not allow"
+            ),
+        ));
+    }
     if let Some(bad) = indices.iter().position(|&i| i as usize >= count) {
         return Err(scene_error(
             path,

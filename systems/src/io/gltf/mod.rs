@@ -112,9 +112,29 @@ impl GltfFile {
         let path = path.as_ref();
         let bytes = std::fs::read(path)
             .map_err(|e| scene_error(path, "(file)", format!("cannot read: {e}")))?;
-        let gltf::Gltf { document, blob } =
-            gltf::Gltf::from_slice(&bytes).map_err(|e| from_gltf_error(path, e))?;
-        check_version(path, &document)?;
+        let (json, blob) = if bytes.starts_with(b"glTF") {
+            let glb = gltf::Glb::from_slice(&bytes)
+                .map_err(|e| scene_error(path, "(glb)", format!("not a valid GLB: {e}")))?;
+            (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+        } else {
+            (bytes, None)
+        };
+        let mut value: serde_json::Value = serde_json::from_slice(&json).map_err(|e| {
+            scene_error(
+                path,
+                "(json)",
+                format!(
+                    "not valid JSON at line {}, column {}: {e}",
+                    e.line(),
+                    e.column()
+                ),
+            )
+        })?;
+        check_version(path, &value)?;
+        drop_untargeted_channels(&mut value);
+        let root: gltf::json::Root = serde_json::from_value(value)
+            .map_err(|e| scene_error(path, "(json)", format!("not a valid glTF document: {e}")))?;
+        let document = Document::from_json(root).map_err(|e| from_gltf_error(path, e))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let buffers = gltf::import_buffers(&document, Some(base), blob)
             .map_err(|e| from_gltf_error(path, e))?;
@@ -149,23 +169,24 @@ impl GltfFile {
     }
 }
 
-/// Refuses files whose `asset.minVersion` or `asset.version` asks for more than glTF 2.0,
-/// and files that require an extension limner does not implement.
-fn check_version(path: &Path, document: &Document) -> Result<()> {
-    let asset = &document.as_json().asset;
+/// Refuses files whose `asset.version` or `asset.minVersion` asks for more than glTF 2.0,
+/// and files that require an extension limner does not implement (checked on the raw JSON,
+/// before anything else, so such files fail for that reason and no other).
+fn check_version(path: &Path, json: &serde_json::Value) -> Result<()> {
     let parse = |v: &str| -> Option<(u32, u32)> {
         let (major, minor) = v.split_once('.')?;
         Some((major.parse().ok()?, minor.parse().ok()?))
     };
-    let major = parse(&asset.version).map(|v| v.0);
-    if major != Some(2) {
+    let asset = &json["asset"];
+    let version = asset["version"].as_str().unwrap_or("");
+    if parse(version).map(|v| v.0) != Some(2) {
         return Err(scene_error(
             path,
             "asset.version",
-            format!("glTF version {:?} is not 2.x", asset.version),
+            format!("glTF version {version:?} is not 2.x"),
         ));
     }
-    if let Some(min) = &asset.min_version
+    if let Some(min) = asset["minVersion"].as_str()
         && parse(min).is_none_or(|v| v > (2, 0))
     {
         return Err(scene_error(
@@ -174,16 +195,34 @@ fn check_version(path: &Path, document: &Document) -> Result<()> {
             format!("the file needs glTF {min}; limner reads glTF 2.0"),
         ));
     }
-    for (i, ext) in document.extensions_required().enumerate() {
-        if !SUPPORTED_EXTENSIONS.contains(&ext) {
+    let required = json["extensionsRequired"]
+        .as_array()
+        .map(Vec::as_slice)
+        .unwrap_or(&[]);
+    for (i, ext) in required.iter().enumerate() {
+        let name = ext.as_str().unwrap_or("");
+        if !SUPPORTED_EXTENSIONS.contains(&name) {
             return Err(scene_error(
                 path,
                 format!("extensionsRequired[{i}]"),
-                format!("required extension {ext} is not supported"),
+                format!("required extension {name} is not supported"),
             ));
         }
     }
     Ok(())
+}
+
+/// Removes animation channels without a target node, which glTF allows (for extensions)
+/// and loaders must ignore, but the `gltf` crate cannot represent.
+fn drop_untargeted_channels(json: &mut serde_json::Value) {
+    let Some(animations) = json.get_mut("animations").and_then(|a| a.as_array_mut()) else {
+        return;
+    };
+    for animation in animations {
+        if let Some(channels) = animation.get_mut("channels").and_then(|c| c.as_array_mut()) {
+            channels.retain(|c| c["target"].get("node").is_some());
+        }
+    }
 }
 
 /// Decodes one image (PNG or JPEG, from a file, a `data:` URI or a buffer view) to RGBA8.

@@ -1,0 +1,157 @@
+//! The blend pass, the last system of the Texturing stage: triangles of `AlphaMode::Blend`
+//! materials, which Rasterization left out of the visibility buffer, are drawn over the
+//! opaque image back to front. Each fragment in front of the opaque depth is shaded and
+//! textured like any other pixel and composed with the "over" operator
+//! (`rgb = src·a + dst·(1 − a)`, `a = a + dst.a·(1 − a)`); depth is tested, not written.
+//!
+//! Order (both backends follow it): draws sorted by the view-space depth of their world
+//! bounding-sphere center, farthest first, ties by draw order; a draw's triangles keep their
+//! order. Bands of rows are composed in parallel; each walks the same order, so the result
+//! does not depend on the thread count.
+
+use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
+use crate::shading::{LightingInputs, ShadeContext};
+use crate::surface::{DrawInputs, resolve_draws, surface_of};
+use bevy_ecs::prelude::*;
+use glam::Vec4;
+use limner_engine::pipeline::{
+    ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, VisibilityBuffer,
+};
+use limner_engine::{
+    AlphaMode, Assets, Material, Mesh, Profiler, ShadingModel, Stage, Texture, WorkerPool,
+};
+use rayon::prelude::*;
+
+/// The linear RGBA color of a surface point: shading, then the base texture for the
+/// classic models (metallic-roughness surfaces are textured while shaded). Also returns
+/// the texel reads made.
+#[inline]
+pub fn surface_color(
+    ctx: &ShadeContext,
+    draws: &[DrawInputs],
+    surface: &crate::surface::Surface,
+) -> (Vec4, u64) {
+    let shaded = ctx.shade(surface);
+    let inputs = &draws[surface.draw];
+    let specular = shaded.specular.extend(0.0);
+    match (&inputs.base, inputs.mesh) {
+        (Some(slot), Some(mesh)) if inputs.material.shading != ShadingModel::MetallicRoughness => {
+            let (texel, reads) = slot.sample(mesh, surface);
+            (
+                shaded.diffuse * texel + specular,
+                shaded.texture_samples + reads,
+            )
+        }
+        _ => (shaded.diffuse + specular, shaded.texture_samples),
+    }
+}
+
+/// Draws the blended triangles over the [`ColorBuffer`].
+#[allow(clippy::too_many_arguments)]
+pub fn blend_transparent(
+    pool: Res<WorkerPool>,
+    profiler: Res<Profiler>,
+    view: Res<ActiveView>,
+    vis: Res<VisibilityBuffer>,
+    geometry: Res<ProjectedGeometry>,
+    lighting: Res<LightingInputs>,
+    meshes: Res<Assets<Mesh>>,
+    materials: Res<Assets<Material>>,
+    textures: Res<Assets<Texture>>,
+    mut out: ResMut<ColorBuffer>,
+    mut stats: ResMut<RenderStats>,
+    mut order: Local<Vec<u32>>,
+) {
+    let Some(view) = view.0 else { return };
+    if !geometry
+        .draws
+        .iter()
+        .any(|d| d.alpha_mode == AlphaMode::Blend)
+    {
+        return;
+    }
+    let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
+    // Farthest draw first: view-space z is negative in front of the camera.
+    let mut blended: Vec<(f32, usize)> = geometry
+        .draws
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.alpha_mode == AlphaMode::Blend)
+        .map(|(i, d)| {
+            let center = draws[i]
+                .mesh
+                .and_then(Mesh::bounding_sphere)
+                .map_or(glam::Vec3::ZERO, |s| s.center);
+            let world = d.world.transform_point3(center);
+            (view.view.transform_point3(world).z, i)
+        })
+        .collect();
+    blended.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut rank = vec![u32::MAX; geometry.draws.len()];
+    for (r, &(_, d)) in blended.iter().enumerate() {
+        rank[d] = r as u32;
+    }
+    order.clear();
+    order.extend(
+        (0..geometry.sources.len() as u32)
+            .filter(|&t| rank[geometry.sources[t as usize].draw as usize] != u32::MAX),
+    );
+    order.sort_by_key(|&t| (rank[geometry.sources[t as usize].draw as usize], t));
+
+    let ctx = ShadeContext {
+        view: &view,
+        geometry: &geometry,
+        draws: &draws,
+        lighting: &lighting,
+    };
+    let vp = view.viewport;
+    let width = vis.width as usize;
+    let band_len = BAND_ROWS as usize * width;
+    let (vis, order, geometry) = (&*vis, &*order, &*geometry);
+    let (fragments, samples) = pool.install(|| {
+        out.color
+            .par_chunks_mut(band_len)
+            .enumerate()
+            .map(|(band, pixels)| {
+                let _timing = profiler.task(Stage::Texturing);
+                let y0 = band as u32 * BAND_ROWS;
+                let rows = (pixels.len() / width) as u32;
+                let rect = PixelRect {
+                    x0: vp.x,
+                    x1: vp.x + vp.width,
+                    y0: y0.max(vp.y),
+                    y1: (y0 + rows).min(vp.y + vp.height),
+                };
+                let (mut fragments, mut samples) = (0u64, 0u64);
+                if rect.y0 >= rect.y1 {
+                    return (0, 0);
+                }
+                for &t in order {
+                    let tri = &geometry.triangles[t as usize];
+                    for_each_covered_pixel(tri, rect, |x, y, l| {
+                        let i = y as usize * width + x as usize;
+                        let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
+                        if z >= vis.depth[i] {
+                            return;
+                        }
+                        let b = perspective_correct(l, tri.inv_w);
+                        let Some(surface) = surface_of(geometry, &draws, t, [b[1], b[2]]) else {
+                            return;
+                        };
+                        let (src, reads) = surface_color(&ctx, &draws, &surface);
+                        let a = src.w.clamp(0.0, 1.0);
+                        let dst = &mut pixels[i - y0 as usize * width];
+                        let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
+                        *dst = rgb.extend(a + dst.w * (1.0 - a));
+                        fragments += 1;
+                        samples += reads;
+                    });
+                }
+                (fragments, samples)
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    });
+    stats.fragments_tested += fragments;
+    stats.pixels_shaded += fragments;
+    stats.texture_samples += samples;
+}
