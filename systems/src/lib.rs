@@ -2,6 +2,7 @@
 //! [`modeling`], [`transform`], [`visibility`], [`projection`], [`raster`], [`shading`],
 //! [`texturing`], [`output`]. [`CpuPipeline`] adds them all to an `App`.
 
+pub mod blend_order;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod modeling;

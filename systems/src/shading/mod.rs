@@ -289,7 +289,7 @@ pub fn shade_pixels(
         view: &view,
         geometry: &geometry,
         draws: &draws,
-        lighting: &scratch,
+        lighting: scratch,
     };
     let width = vis.width as usize;
     let vis = &*vis;
