@@ -1,30 +1,37 @@
 //! The wgpu backend: the same World rendered on a GPU, or on Mesa's lavapipe where there is
 //! none. Modeling, Transform and Visibility run as on the CPU; then
-//! - Projection: [`extract`] copies what the frame needs into wgpu buffers. Meshes and
-//!   textures upload once and again only when their asset's version changes; per-frame data
-//!   (camera, lights, instances, materials) goes to uniform and storage buffers; draws of the
-//!   same mesh and material become one instanced draw call;
+//! - Projection: [`extract`] copies what the frame needs into wgpu buffers. Meshes
+//!   ([`meshes`]) and textures ([`materials`]) upload once and again only when their asset's
+//!   version changes; per-frame data (camera, lights, instances, materials) goes to uniform
+//!   and storage buffers; opaque and alpha-masked draws of the same mesh, material and
+//!   pipeline ([`pipelines`]) become one instanced draw call; alpha-blended draws follow,
+//!   back to front ([`crate::blend_order`]);
 //! - Rasterization: [`draw`] records and submits the render pass (vertex and fragment
 //!   shaders in `shader.wgsl` do projection, rasterization, shading and texturing) and the
 //!   copies of color and depth into readback buffers;
 //! - Output: [`read_back`] maps them into the same [`Frame`] the CPU path fills.
 
 pub mod context;
+mod materials;
+mod meshes;
+mod pipelines;
 
 use crate::add_scene_stages;
+use crate::blend_order;
 use bevy_ecs::prelude::*;
 use bytemuck::{Pod, Zeroable};
 pub use context::GpuContext;
 use glam::{Mat4, Vec3};
 use limner_engine::camera::Viewport;
-use limner_engine::pipeline::{ActiveView, FrameErrors, VisibleSet, normal_matrix};
+use limner_engine::pipeline::{ActiveView, Draw, FrameErrors, View, VisibleSet, normal_matrix};
 use limner_engine::{
-    AmbientLight, Assets, ColorSpace, FilterMode, Frame, GlobalTransform, Handle, Light, LightKind,
-    LimnerError, Material, Mesh, OutputEncoding, Plugin, RenderTarget, ShadingModel, SpecularModel,
-    Stage, Texture, WrapMode,
+    AmbientLight, Assets, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material,
+    Mesh, OutputEncoding, Plugin, RenderTarget, ShadingModel, Stage, Texture, Topology,
 };
+use materials::{BASE_COLOR_BIT, GpuMaterial, MaterialCache};
+use meshes::{MeshCache, MeshKey};
+use pipelines::{PipelineInputs, PipelineKey};
 use std::collections::HashMap;
-use wgpu::util::DeviceExt;
 
 /// The GPU pipeline as a plugin; [`GpuPipeline::new`] opens the device (and fails with a
 /// typed error when there is no adapter).
@@ -63,18 +70,6 @@ impl Plugin for GpuPipeline {
     }
 }
 
-/// One vertex as the shader reads it.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuVertex {
-    position: [f32; 3],
-    normal: [f32; 3],
-    uv: [f32; 2],
-    color: [f32; 4],
-    /// Flat shading: the triangle's centroid (the mesh is uploaded de-indexed).
-    centroid: [f32; 3],
-}
-
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct FrameUniform {
@@ -98,28 +93,8 @@ struct GpuLight {
 struct GpuInstance {
     model: [[f32; 4]; 4],
     normal: [[f32; 4]; 4],
+    /// Material index, 1 when the mesh has tangents, unused, unused.
     material: [u32; 4],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuMaterial {
-    base_color: [f32; 4],
-    coeffs: [f32; 4],
-    flags: [u32; 4],
-}
-
-struct GpuMesh {
-    version: u32,
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    index_count: u32,
-}
-
-/// An uploaded texture with its sampler, bound once into a material bind group.
-struct GpuTexture {
-    version: u32,
-    group: wgpu::BindGroup,
 }
 
 struct Targets {
@@ -132,22 +107,6 @@ struct Targets {
     color_readback: wgpu::Buffer,
     depth_readback: wgpu::Buffer,
     padded_row: u32,
-}
-
-/// A mesh as uploaded: the handle, and whether it is the de-indexed copy for flat shading.
-type MeshKey = (Handle<Mesh>, bool);
-/// A pipeline variant: culling and winding, and the material kind its shader is
-/// specialized for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-struct PipelineKey {
-    double_sided: bool,
-    mirrored: bool,
-    /// The shader's `SHADING` constant (0 flat, 1 Gouraud, 2 Phong, 3 unlit).
-    shading: u32,
-    /// The shader's `SPECULAR` constant (0 Phong, 1 Blinn-Phong).
-    specular: u32,
-    /// The shader's `TEXTURED` constant.
-    textured: bool,
 }
 
 /// A batch of instances of one mesh with one material and pipeline.
@@ -166,6 +125,9 @@ struct Keyed {
     pipeline: PipelineKey,
     world: Mat4,
     normal: Mat4,
+    has_tangents: bool,
+    /// World-space center of the bounding sphere (orders blended draws).
+    center: Vec3,
 }
 
 /// A growable storage buffer.
@@ -222,18 +184,18 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct GpuState {
     shader: wgpu::ShaderModule,
     frame_layout: wgpu::BindGroupLayout,
-    material_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    meshes: HashMap<MeshKey, GpuMesh>,
-    textures: HashMap<Handle<Texture>, GpuTexture>,
-    white: GpuTexture,
+    meshes: MeshCache,
+    material_cache: MaterialCache,
     frame_uniform: wgpu::Buffer,
     lights: wgpu::Buffer,
     instances: Storage,
     materials: Storage,
     frame_group: Option<wgpu::BindGroup>,
+    /// This frame's materials' bind groups, by material index.
     material_groups: Vec<wgpu::BindGroup>,
+    /// Opaque and masked batches, then blended ones back to front.
     batches: Vec<Batch>,
     targets: Option<Targets>,
     viewport: Option<Viewport>,
@@ -275,35 +237,12 @@ impl GpuState {
                 buffer_entry(3, storage),
             ],
         });
-        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("limner material"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let material_cache = MaterialCache::new(ctx);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("limner"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
+            bind_group_layouts: &[Some(&frame_layout), Some(&material_cache.layout)],
             immediate_size: 0,
         });
-        let white_texture = Texture::from_rgba8(1, 1, &[255; 4], ColorSpace::Linear)
-            .expect("a 1×1 texture is valid");
-        let white = upload_texture(ctx, &material_layout, &white_texture, 0);
         let frame_uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("limner frame uniform"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -313,12 +252,10 @@ impl GpuState {
         Self {
             shader,
             frame_layout,
-            material_layout,
             pipeline_layout,
             pipelines: HashMap::new(),
-            meshes: HashMap::new(),
-            textures: HashMap::new(),
-            white,
+            meshes: MeshCache::default(),
+            material_cache,
             frame_uniform,
             lights: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("limner lights"),
@@ -339,79 +276,17 @@ impl GpuState {
         }
     }
 
+    /// Builds the pipeline for `key` unless it is cached.
     fn pipeline(&mut self, ctx: &GpuContext, key: PipelineKey) {
-        if self.pipelines.contains_key(&key) {
-            return;
+        if !self.pipelines.contains_key(&key) {
+            let inputs = PipelineInputs {
+                device: &ctx.device,
+                shader: &self.shader,
+                layout: &self.pipeline_layout,
+                color_format: self.color_format,
+            };
+            self.pipelines.insert(key, pipelines::create(&inputs, key));
         }
-        let PipelineKey {
-            double_sided,
-            mirrored,
-            ..
-        } = key;
-        let constants = [
-            ("SHADING", f64::from(key.shading)),
-            ("SPECULAR", f64::from(key.specular)),
-            ("TEXTURED", f64::from(u8::from(key.textured))),
-        ];
-        let options = wgpu::PipelineCompilationOptions {
-            constants: &constants,
-            ..Default::default()
-        };
-        let attributes = wgpu::vertex_attr_array![
-            0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x3
-        ];
-        let pipeline = ctx
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("limner draw"),
-                layout: Some(&self.pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &self.shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: options.clone(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<GpuVertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &attributes,
-                    })],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    // A mirroring world matrix reverses the winding (as on the CPU).
-                    front_face: if mirrored {
-                        wgpu::FrontFace::Cw
-                    } else {
-                        wgpu::FrontFace::Ccw
-                    },
-                    cull_mode: if double_sided {
-                        None
-                    } else {
-                        Some(wgpu::Face::Back)
-                    },
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &self.shader,
-                    entry_point: Some("fs_main"),
-                    compilation_options: options,
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: self.color_format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-        self.pipelines.insert(key, pipeline);
     }
 
     fn ensure_targets(&mut self, ctx: &GpuContext, width: u32, height: u32) {
@@ -464,103 +339,6 @@ impl GpuState {
     }
 }
 
-fn address_mode(mode: WrapMode) -> wgpu::AddressMode {
-    match mode {
-        WrapMode::Repeat => wgpu::AddressMode::Repeat,
-        WrapMode::ClampToEdge => wgpu::AddressMode::ClampToEdge,
-        WrapMode::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
-    }
-}
-
-fn upload_texture(
-    ctx: &GpuContext,
-    layout: &wgpu::BindGroupLayout,
-    texture: &Texture,
-    version: u32,
-) -> GpuTexture {
-    let format = match texture.color_space {
-        ColorSpace::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
-        ColorSpace::Linear => wgpu::TextureFormat::Rgba8Unorm,
-    };
-    let size = wgpu::Extent3d {
-        width: texture.width(),
-        height: texture.height(),
-        depth_or_array_layers: 1,
-    };
-    let gpu = ctx.device.create_texture_with_data(
-        &ctx.queue,
-        &wgpu::TextureDescriptor {
-            label: Some("limner texture"),
-            size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        },
-        wgpu::util::TextureDataOrder::LayerMajor,
-        bytemuck::cast_slice(texture.texels()),
-    );
-    let filter = match texture.sampler.filter {
-        FilterMode::Nearest => wgpu::FilterMode::Nearest,
-        FilterMode::Linear => wgpu::FilterMode::Linear,
-    };
-    let sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("limner sampler"),
-        address_mode_u: address_mode(texture.sampler.wrap_u),
-        address_mode_v: address_mode(texture.sampler.wrap_v),
-        mag_filter: filter,
-        min_filter: filter,
-        ..Default::default()
-    });
-    let view = gpu.create_view(&Default::default());
-    let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("limner material"),
-        layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&sampler),
-            },
-        ],
-    });
-    GpuTexture { version, group }
-}
-
-/// Builds the vertex and index data of a mesh; `flat` de-indexes it so every triangle has
-/// its own vertices carrying the face normal and centroid.
-fn mesh_data(mesh: &Mesh, flat: bool) -> (Vec<GpuVertex>, Vec<u32>) {
-    let colors = mesh.colors();
-    let vertex = |i: usize, normal: Vec3, centroid: Vec3| GpuVertex {
-        position: mesh.positions()[i].to_array(),
-        normal: normal.to_array(),
-        uv: mesh.uvs()[i].to_array(),
-        color: colors.map_or([1.0; 4], |c| c[i].to_array()),
-        centroid: centroid.to_array(),
-    };
-    if !flat {
-        let vertices = (0..mesh.positions().len())
-            .map(|i| vertex(i, mesh.normals()[i], Vec3::ZERO))
-            .collect();
-        return (vertices, mesh.indices().to_vec());
-    }
-    let p = mesh.positions();
-    let mut vertices = Vec::with_capacity(mesh.indices().len());
-    for tri in mesh.indices().chunks_exact(3) {
-        let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
-        let normal = (p[b] - p[a]).cross(p[c] - p[a]).normalize_or_zero();
-        let centroid = (p[a] + p[b] + p[c]) / 3.0;
-        vertices.extend([a, b, c].map(|i| vertex(i, normal, centroid)));
-    }
-    let indices = (0..vertices.len() as u32).collect();
-    (vertices, indices)
-}
-
 /// The valid lights in entity order (like the CPU pipeline); invalid ones become errors.
 fn prepare_lights(
     lights: &Query<(Entity, &Light, &GlobalTransform)>,
@@ -603,6 +381,13 @@ fn prepare_lights(
 
 fn mat(m: Mat4) -> [[f32; 4]; 4] {
     m.to_cols_array_2d()
+}
+
+/// This frame's materials: packed for the storage buffer, by material handle.
+#[derive(Default)]
+struct FrameMaterials {
+    index: HashMap<Option<Handle<Material>>, usize>,
+    packed: Vec<GpuMaterial>,
 }
 
 /// Stage Projection (GPU): uploads changed meshes and textures, writes the frame's uniform
@@ -648,14 +433,10 @@ pub fn extract(
         a: f64::from(c.w),
     };
 
-    let mut gpu_lights = prepare_lights(&lights, &mut errors);
-
-    // Materials used this frame, each with its bind group.
+    let gpu_lights = prepare_lights(&lights, &mut errors);
+    let mut frame_materials = FrameMaterials::default();
     let default_material = Material::default();
-    let mut material_index: HashMap<Option<Handle<Material>>, usize> = HashMap::new();
-    let mut gpu_materials: Vec<GpuMaterial> = Vec::new();
-    let max_side = ctx.device.limits().max_texture_dimension_2d;
-    let mut keyed: Vec<Keyed> = Vec::new();
+    let mut keyed: Vec<Keyed> = Vec::with_capacity(visible.draws.len());
     for draw in &visible.draws {
         let Some(mesh) = meshes.get(draw.mesh) else {
             continue;
@@ -674,161 +455,134 @@ pub fn extract(
                 continue;
             }
         };
-        let index = match material_index.get(&draw.material) {
+        let index = match frame_materials.index.get(&draw.material) {
             Some(&i) => i,
             None => {
-                let texture = match material.base_color_texture.map(|slot| slot.texture) {
-                    None => None,
-                    Some(h) => match textures.require(h, "texture", draw.entity) {
-                        Err(e) => {
-                            errors.push(e);
-                            None
-                        }
-                        Ok(t) if t.width() > max_side || t.height() > max_side => {
-                            errors.push(LimnerError::GpuUnsupportedTexture {
-                                adapter: ctx.adapter_name(),
-                                message: format!(
-                                    "texture {} is {}x{}, the device allows {max_side} per side",
-                                    h.index(),
-                                    t.width(),
-                                    t.height()
-                                ),
-                            });
-                            None
-                        }
-                        Ok(t) => {
-                            let version = textures.version(h).unwrap_or(0);
-                            let stale = state.textures.get(&h).is_none_or(|g| g.version != version);
-                            if stale {
-                                state.textures.insert(
-                                    h,
-                                    upload_texture(&ctx, &state.material_layout, t, version),
-                                );
-                            }
-                            Some(h)
-                        }
-                    },
-                };
-                let bound = texture
-                    .and_then(|h| state.textures.get(&h))
-                    .unwrap_or(&state.white);
-                state.material_groups.push(bound.group.clone());
-                let shading = match material.shading {
-                    ShadingModel::Flat => 0,
-                    ShadingModel::Gouraud => 1,
-                    ShadingModel::Phong | ShadingModel::MetallicRoughness => 2,
-                    ShadingModel::Unlit => 3,
-                };
-                let specular = match material.specular_model {
-                    SpecularModel::Phong => 0,
-                    SpecularModel::BlinnPhong => 1,
-                };
-                gpu_materials.push(GpuMaterial {
-                    base_color: material.base_color.to_array(),
-                    coeffs: [
-                        material.ambient,
-                        material.diffuse,
-                        material.specular,
-                        material.shininess,
-                    ],
-                    flags: [shading, specular, u32::from(texture.is_some()), 0],
-                });
-                material_index.insert(draw.material, gpu_materials.len() - 1);
-                gpu_materials.len() - 1
+                let (packed, group) = state.material_cache.prepare(
+                    &ctx,
+                    material,
+                    &textures,
+                    draw.entity,
+                    &mut errors,
+                );
+                state.material_groups.push(group);
+                frame_materials.packed.push(packed);
+                let i = frame_materials.packed.len() - 1;
+                frame_materials.index.insert(draw.material, i);
+                i
             }
         };
-        let flat = material.shading == ShadingModel::Flat;
-        let key = (draw.mesh, flat);
-        let version = meshes.version(draw.mesh).unwrap_or(0);
-        if state.meshes.get(&key).is_none_or(|m| m.version != version) {
-            let (vertices, indices) = mesh_data(mesh, flat);
-            let usage = wgpu::BufferUsages::COPY_DST;
-            let vertices_buffer =
-                ctx.device
-                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("limner vertices"),
-                        contents: if vertices.is_empty() {
-                            &[0; 64]
-                        } else {
-                            bytemuck::cast_slice(&vertices)
-                        },
-                        usage: wgpu::BufferUsages::VERTEX | usage,
-                    });
-            let index_buffer = ctx
-                .device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("limner indices"),
-                    contents: if indices.is_empty() {
-                        &[0; 16]
-                    } else {
-                        bytemuck::cast_slice(&indices)
-                    },
-                    usage: wgpu::BufferUsages::INDEX | usage,
-                });
-            state.meshes.insert(
-                key,
-                GpuMesh {
-                    version,
-                    vertices: vertices_buffer,
-                    indices: index_buffer,
-                    index_count: indices.len() as u32,
-                },
-            );
-        }
-        let mirrored = draw.world.matrix3.determinant() < 0.0;
-        let world = Mat4::from(draw.world);
-        let normal = Mat4::from_mat3a(normal_matrix(&draw.world));
-        let [shading, specular, textured, _] = gpu_materials[index].flags;
-        let pipeline = PipelineKey {
-            double_sided: material.double_sided,
-            mirrored,
-            shading,
-            specular,
-            textured: textured == 1,
-        };
-        keyed.push(Keyed {
-            mesh: key,
-            material: index,
-            pipeline,
-            world,
-            normal,
-        });
+        let textured = frame_materials.packed[index].flags[2] & BASE_COLOR_BIT != 0;
+        keyed.push(upload_draw(
+            &ctx,
+            &mut state.meshes,
+            &meshes,
+            draw,
+            mesh,
+            material,
+            index,
+            textured,
+        ));
     }
-    // Group into instanced batches: same mesh, material and pipeline.
-    keyed.sort_by_key(|k| (k.mesh.0, k.mesh.1, k.material, k.pipeline));
-    let mut instances: Vec<GpuInstance> = Vec::with_capacity(keyed.len());
-    for Keyed {
-        mesh,
-        material,
-        pipeline,
-        world,
-        normal,
-    } in keyed
-    {
+    state.material_cache.end_frame();
+    let instances = batch(&view, keyed, &mut state.batches);
+    let keys: Vec<_> = state.batches.iter().map(|b| b.pipeline).collect();
+    for key in keys {
+        state.pipeline(&ctx, key);
+    }
+    write_frame_buffers(
+        &ctx,
+        state,
+        &view,
+        &ambient,
+        gpu_lights,
+        &instances,
+        &frame_materials.packed,
+        &mut errors,
+    );
+}
+
+/// Uploads the draw's mesh if stale and keys the draw for batching.
+#[allow(clippy::too_many_arguments)]
+fn upload_draw(
+    ctx: &GpuContext,
+    cache: &mut MeshCache,
+    meshes: &Assets<Mesh>,
+    draw: &Draw,
+    mesh: &Mesh,
+    material: &Material,
+    material_index: usize,
+    textured: bool,
+) -> Keyed {
+    // Flat shading needs the de-indexed copy of a triangle mesh (lines and points shade with
+    // their vertex normals).
+    let flat = material.shading == ShadingModel::Flat && mesh.topology() == Topology::Triangles;
+    let key = (draw.mesh, flat);
+    cache.ensure(ctx, key, mesh, meshes.version(draw.mesh).unwrap_or(0));
+    let mirrored = draw.world.matrix3.determinant() < 0.0;
+    Keyed {
+        mesh: key,
+        material: material_index,
+        pipeline: PipelineKey::new(material, mesh.topology(), mirrored, textured),
+        world: Mat4::from(draw.world),
+        normal: Mat4::from_mat3a(normal_matrix(&draw.world)),
+        has_tangents: mesh.tangents().is_some(),
+        center: blend_order::world_center(mesh, &draw.world),
+    }
+}
+
+/// Orders the draws into `batches` and returns their instances: opaque and masked draws
+/// grouped by mesh, material and pipeline (one instanced call each), then blended draws back
+/// to front ([`blend_order`]), consecutive ones sharing mesh, material and pipeline merged.
+fn batch(view: &View, keyed: Vec<Keyed>, batches: &mut Vec<Batch>) -> Vec<GpuInstance> {
+    let (mut opaque, mut blended): (Vec<Keyed>, Vec<Keyed>) =
+        keyed.into_iter().partition(|k| !k.pipeline.blends());
+    opaque.sort_by_key(|k| (k.mesh.0, k.mesh.1, k.material, k.pipeline));
+    blend_order::sort_back_to_front(view, &mut blended, |k| k.center);
+    let mut instances: Vec<GpuInstance> = Vec::with_capacity(opaque.len() + blended.len());
+    for k in opaque.into_iter().chain(blended) {
         let i = instances.len() as u32;
         instances.push(GpuInstance {
-            model: mat(world),
-            normal: mat(normal),
-            material: [material as u32, 0, 0, 0],
+            model: mat(k.world),
+            normal: mat(k.normal),
+            material: [k.material as u32, u32::from(k.has_tangents), 0, 0],
         });
-        match state.batches.last_mut() {
-            Some(b) if b.mesh == mesh && b.material == material && b.pipeline == pipeline => {
+        match batches.last_mut() {
+            Some(b) if b.mesh == k.mesh && b.material == k.material && b.pipeline == k.pipeline => {
                 b.count += 1
             }
-            _ => state.batches.push(Batch {
-                mesh,
-                material,
-                pipeline,
+            _ => batches.push(Batch {
+                mesh: k.mesh,
+                material: k.material,
+                pipeline: k.pipeline,
                 first_instance: i,
                 count: 1,
             }),
         }
     }
-    let keys: Vec<_> = state.batches.iter().map(|b| b.pipeline).collect();
-    for key in keys {
-        state.pipeline(&ctx, key);
-    }
+    instances
+}
 
+/// Writes the frame uniform, lights, instances and materials, and remakes the frame bind
+/// group when a storage buffer grew.
+#[allow(clippy::too_many_arguments)]
+fn write_frame_buffers(
+    ctx: &GpuContext,
+    state: &mut GpuState,
+    view: &View,
+    ambient: &AmbientLight,
+    mut gpu_lights: Vec<GpuLight>,
+    instances: &[GpuInstance],
+    gpu_materials: &[GpuMaterial],
+    errors: &mut FrameErrors,
+) {
+    if gpu_lights.len() > MAX_LIGHTS {
+        errors.push(ctx.error(format!(
+            "{} lights in the scene; the GPU backend draws at most {MAX_LIGHTS} (the CPU pipeline has no limit)",
+            gpu_lights.len()
+        )));
+        gpu_lights.truncate(MAX_LIGHTS);
+    }
     let frame = FrameUniform {
         view_proj: mat(view.view_projection),
         eye: view
@@ -842,24 +596,15 @@ pub fn extract(
     };
     ctx.queue
         .write_buffer(&state.frame_uniform, 0, bytemuck::bytes_of(&frame));
-    let mut regrown = state.frame_group.is_none();
-    if gpu_lights.len() > MAX_LIGHTS {
-        errors.push(ctx.error(format!(
-            "{} lights in the scene; the GPU backend draws at most {MAX_LIGHTS} (the CPU pipeline has no limit)",
-            gpu_lights.len()
-        )));
-        gpu_lights.truncate(MAX_LIGHTS);
-    }
     if !gpu_lights.is_empty() {
         ctx.queue
             .write_buffer(&state.lights, 0, bytemuck::cast_slice(&gpu_lights));
     }
-    regrown |= state
-        .instances
-        .write(&ctx, bytemuck::cast_slice(&instances));
+    let mut regrown = state.frame_group.is_none();
+    regrown |= state.instances.write(ctx, bytemuck::cast_slice(instances));
     regrown |= state
         .materials
-        .write(&ctx, bytemuck::cast_slice(&gpu_materials));
+        .write(ctx, bytemuck::cast_slice(gpu_materials));
     if regrown {
         state.frame_group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("limner frame"),
@@ -887,7 +632,7 @@ pub fn extract(
 }
 
 /// Stage Rasterization (GPU): records the render pass (clear, then one instanced draw per
-/// batch) and the copies of color and depth into the readback buffers, and submits them.
+/// batch: opaque and masked first, blended last, back to front) and the copies of color and depth into the readback buffers, and submits them.
 pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
     let state = &mut *state;
     let Some(targets) = state.targets.as_ref() else {

@@ -1,5 +1,6 @@
-// limner's GPU shading: the same lighting equation, shading models and samplers as the CPU
-// pipeline (systems/src/shading.rs, texturing.rs), for cross-checking and for speed.
+// limner's GPU shading: the same lighting equation, shading models, metallic-roughness BRDF,
+// alpha modes and samplers as the CPU pipeline (systems/src/shading/, surface.rs,
+// sampling.rs, texturing.rs), for cross-checking and for speed.
 
 struct FrameUniform {
     view_proj: mat4x4<f32>,
@@ -18,19 +19,39 @@ struct Light {
 struct Instance {
     model: mat4x4<f32>,
     normal: mat4x4<f32>,
-    material: vec4<u32>, // x: material index
+    material: vec4<u32>, // x: material index, y: 1 when the mesh has tangents
+};
+
+// A texture slot's coordinate mapping: uv' = R(rotation) · (scale ∘ uv) + offset
+// (`UvTransform::apply`).
+struct TextureSlot {
+    scale_offset: vec4<f32>, // scale x, y, offset x, y
+    rotation: vec4<f32>,     // cos, sin, uv set (0 or 1), unused
 };
 
 struct Material {
     base_color: vec4<f32>,
-    coeffs: vec4<f32>,  // ambient, diffuse, specular, shininess
-    flags: vec4<u32>,   // x: shading, y: specular, z: textured (the pipeline's constants repeat them)
+    coeffs: vec4<f32>,   // ambient, diffuse, specular, shininess
+    pbr: vec4<f32>,      // metallic, roughness, normal scale, occlusion strength
+    emissive: vec4<f32>, // rgb: emissive; w: alpha cutoff
+    flags: vec4<u32>,    // x: shading, y: specular, z: texture bits, w: alpha mode
+    slots: array<TextureSlot, 5>, // base color, metallic-roughness, normal, occlusion, emissive
 };
 
+// Bits of Material.flags.z: which slots have a texture bound.
+const HAS_BASE: u32 = 1u;
+const HAS_MR: u32 = 2u;
+const HAS_NORMAL: u32 = 4u;
+const HAS_OCCLUSION: u32 = 8u;
+const HAS_EMISSIVE: u32 = 16u;
+
+const PI: f32 = 3.14159265358979323846;
+
 // Each pipeline is specialized for one material kind, so the shading branches fold away.
-override SHADING: u32 = 2u;  // 0 flat, 1 gouraud, 2 phong, 3 unlit
-override SPECULAR: u32 = 1u; // 0 phong, 1 blinn-phong
-override TEXTURED: bool = false;
+override SHADING: u32 = 2u;    // 0 flat, 1 gouraud, 2 phong, 3 unlit, 4 metallic-roughness
+override SPECULAR: u32 = 1u;   // 0 phong, 1 blinn-phong
+override TEXTURED: bool = false; // a base color texture is bound
+override ALPHA_MODE: u32 = 0u; // 0 opaque, 1 mask, 2 blend
 
 @group(0) @binding(0) var<uniform> frame: FrameUniform;
 @group(0) @binding(1) var<uniform> lights: array<Light, 64>;
@@ -38,20 +59,30 @@ override TEXTURED: bool = false;
 @group(0) @binding(3) var<storage, read> materials: array<Material>;
 @group(1) @binding(0) var base_texture: texture_2d<f32>;
 @group(1) @binding(1) var base_sampler: sampler;
+@group(1) @binding(2) var mr_texture: texture_2d<f32>;
+@group(1) @binding(3) var mr_sampler: sampler;
+@group(1) @binding(4) var normal_texture: texture_2d<f32>;
+@group(1) @binding(5) var normal_sampler: sampler;
+@group(1) @binding(6) var occlusion_texture: texture_2d<f32>;
+@group(1) @binding(7) var occlusion_sampler: sampler;
+@group(1) @binding(8) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(9) var emissive_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) color: vec4<f32>,
-    @location(4) centroid: vec3<f32>,
+    @location(3) uv1: vec2<f32>,
+    @location(4) color: vec4<f32>,
+    @location(5) tangent: vec4<f32>,
+    @location(6) centroid: vec3<f32>,
 };
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
+    @location(2) uvs: vec4<f32>, // xy: set 0, zw: set 1
     @location(3) color: vec4<f32>,
     @location(4) gouraud_diffuse: vec3<f32>,
     @location(5) gouraud_specular: vec3<f32>,
@@ -60,6 +91,10 @@ struct VertexOut {
     // The material, read once per vertex rather than per fragment.
     @location(8) @interpolate(flat) base_color: vec4<f32>,
     @location(9) @interpolate(flat) coeffs: vec4<f32>,
+    // World-space tangent (the model matrix applied, as on the CPU) and handedness.
+    @location(10) tangent: vec4<f32>,
+    // x: material index, y: 1 when the mesh has tangents.
+    @location(11) @interpolate(flat) ids: vec2<u32>,
 };
 
 fn distance_attenuation(d: f32, range: f32) -> f32 {
@@ -84,6 +119,38 @@ fn view_vector(p: vec3<f32>) -> vec3<f32> {
     return -frame.forward.xyz;
 }
 
+// The unit direction towards light `i` and the radiance arriving at `p`
+// (`LightSample::incidence`); `valid` is false when `p` sits on a point or spot light.
+struct Incidence {
+    l: vec3<f32>,
+    radiance: vec3<f32>,
+    valid: bool,
+};
+
+fn incidence(i: u32, p: vec3<f32>) -> Incidence {
+    let light = lights[i];
+    let kind = u32(light.position.w);
+    var out: Incidence;
+    out.radiance = light.radiance.rgb;
+    out.valid = true;
+    if kind == 0u {
+        out.l = light.direction.xyz;
+        return out;
+    }
+    let d = light.position.xyz - p;
+    let dist = length(d);
+    if dist <= 0.0 {
+        out.valid = false;
+        return out;
+    }
+    out.l = d / dist;
+    out.radiance = out.radiance * distance_attenuation(dist, light.direction.w);
+    if kind == 2u {
+        out.radiance = out.radiance * spot_attenuation(dot(-out.l, light.cone.yzw), light.radiance.w, light.cone.x);
+    }
+    return out;
+}
+
 struct Lighting {
     diffuse: vec3<f32>,
     specular: vec3<f32>,
@@ -95,24 +162,12 @@ fn light_point(coeffs: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> L
     out.specular = vec3<f32>(0.0);
     let count = u32(frame.ambient.w);
     for (var i = 0u; i < count; i = i + 1u) {
-        let light = lights[i];
-        let kind = u32(light.position.w);
-        var l: vec3<f32>;
-        var radiance = light.radiance.rgb;
-        if kind == 0u {
-            l = light.direction.xyz;
-        } else {
-            let d = light.position.xyz - p;
-            let dist = length(d);
-            if dist <= 0.0 {
-                continue;
-            }
-            l = d / dist;
-            radiance = radiance * distance_attenuation(dist, light.direction.w);
-            if kind == 2u {
-                radiance = radiance * spot_attenuation(dot(-l, light.cone.yzw), light.radiance.w, light.cone.x);
-            }
+        let inc = incidence(i, p);
+        if !inc.valid {
+            continue;
         }
+        let l = inc.l;
+        let radiance = inc.radiance;
         let n_dot_l = dot(n, l);
         if n_dot_l <= 0.0 {
             continue;
@@ -137,26 +192,110 @@ fn light_point(coeffs: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> L
     return out;
 }
 
+// glTF metallic-roughness (systems/src/shading/pbr.rs `shade`).
+struct PbrInputs {
+    base_color: vec3<f32>,
+    metallic: f32,
+    roughness: f32,
+    occlusion: f32,
+    emissive: vec3<f32>,
+};
+
+fn distribution_ggx(n_dot_h: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let d = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
+    return a2 / (PI * d * d);
+}
+
+fn visibility_smith_ggx(n_dot_l: f32, n_dot_v: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let gv = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2);
+    let gl = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
+    let sum = gv + gl;
+    if sum > 0.0 {
+        return 0.5 / sum;
+    }
+    return 0.0;
+}
+
+fn fresnel_schlick(f0: vec3<f32>, v_dot_h: f32) -> vec3<f32> {
+    let k = clamp(1.0 - v_dot_h, 0.0, 1.0);
+    let k2 = k * k;
+    return f0 + (vec3<f32>(1.0) - f0) * (k2 * k2 * k);
+}
+
+fn shade_pbr(inputs: PbrInputs, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let metallic = clamp(inputs.metallic, 0.0, 1.0);
+    let r = clamp(inputs.roughness, 0.0, 1.0);
+    let alpha = max(r * r, 1e-3);
+    let c_diff = inputs.base_color * (1.0 - metallic);
+    // glam's lerp: a + (b − a)·t.
+    let f0 = vec3<f32>(0.04) + (inputs.base_color - vec3<f32>(0.04)) * metallic;
+    let n_dot_v = max(abs(dot(n, v)), 1e-4);
+    var color = frame.ambient.rgb * inputs.base_color * inputs.occlusion + inputs.emissive;
+    let count = u32(frame.ambient.w);
+    for (var i = 0u; i < count; i = i + 1u) {
+        let inc = incidence(i, p);
+        if !inc.valid {
+            continue;
+        }
+        let l = inc.l;
+        let n_dot_l = dot(n, l);
+        if n_dot_l <= 0.0 {
+            continue;
+        }
+        var h = n;
+        let hv = l + v;
+        if dot(hv, hv) > 0.0 {
+            h = normalize(hv);
+        }
+        let fresnel = fresnel_schlick(f0, max(dot(v, h), 0.0));
+        let d = distribution_ggx(max(dot(n, h), 0.0), alpha);
+        let vis = visibility_smith_ggx(n_dot_l, n_dot_v, alpha);
+        let diffuse = (vec3<f32>(1.0) - fresnel) * c_diff / PI;
+        let specular = fresnel * (d * vis);
+        color = color + (diffuse + specular) * inc.radiance * n_dot_l;
+    }
+    return color;
+}
+
+// The coordinates slot `k` of material `m` samples at: its uv set, then its transform.
+fn slot_uv(m: u32, k: u32, uvs: vec4<f32>) -> vec2<f32> {
+    let slot = materials[m].slots[k];
+    let uv = select(uvs.xy, uvs.zw, slot.rotation.z > 0.5);
+    let x = uv.x * slot.scale_offset.x;
+    let y = uv.y * slot.scale_offset.y;
+    let c = slot.rotation.x;
+    let s = slot.rotation.y;
+    return vec2<f32>(c * x + s * y, -s * x + c * y) + slot.scale_offset.zw;
+}
+
+fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    if dot(v, v) > 0.0 {
+        return normalize(v);
+    }
+    return vec3<f32>(0.0);
+}
+
 @vertex
 fn vs_main(v: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
     let inst = instances[instance_index];
     let m = materials[inst.material.x];
     let world = (inst.model * vec4<f32>(v.position, 1.0)).xyz;
     let n3 = mat3x3<f32>(inst.normal[0].xyz, inst.normal[1].xyz, inst.normal[2].xyz);
-    var normal = n3 * v.normal;
-    if dot(normal, normal) > 0.0 {
-        normal = normalize(normal);
-    }
+    let normal = normalize_or_zero(n3 * v.normal);
     var out: VertexOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.world = world;
     out.normal = normal;
-    out.uv = v.uv;
+    out.uvs = vec4<f32>(v.uv, v.uv1);
     out.color = v.color;
     out.base_color = m.base_color;
     out.coeffs = m.coeffs;
     out.flat_centroid = (inst.model * vec4<f32>(v.centroid, 1.0)).xyz;
     out.flat_normal = normal;
+    out.tangent = vec4<f32>((inst.model * vec4<f32>(v.tangent.xyz, 0.0)).xyz, v.tangent.w);
+    out.ids = inst.material.xy;
     out.gouraud_diffuse = vec3<f32>(0.0);
     out.gouraud_specular = vec3<f32>(0.0);
     if SHADING == 1u {
@@ -167,31 +306,84 @@ fn vs_main(v: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexO
     return out;
 }
 
+// Metallic-roughness: the material textures sampled, the normal mapped, the BRDF evaluated
+// (`ShadeContext::shade_metallic_roughness`). `base` has the base texture applied already.
+fn metallic_roughness(in: VertexOut, base: vec3<f32>, facing: f32) -> vec3<f32> {
+    let m = in.ids.x;
+    let bits = materials[m].flags.z;
+    let factors = materials[m].pbr;
+    var inputs: PbrInputs;
+    inputs.base_color = base;
+    inputs.metallic = factors.x;
+    inputs.roughness = factors.y;
+    if (bits & HAS_MR) != 0u {
+        let mr = textureSampleLevel(mr_texture, mr_sampler, slot_uv(m, 1u, in.uvs), 0.0);
+        inputs.roughness = inputs.roughness * mr.g;
+        inputs.metallic = inputs.metallic * mr.b;
+    }
+    inputs.occlusion = 1.0;
+    if (bits & HAS_OCCLUSION) != 0u {
+        let ao = textureSampleLevel(occlusion_texture, occlusion_sampler, slot_uv(m, 3u, in.uvs), 0.0);
+        inputs.occlusion = 1.0 + factors.w * (ao.r - 1.0);
+    }
+    inputs.emissive = materials[m].emissive.rgb;
+    if (bits & HAS_EMISSIVE) != 0u {
+        let e = textureSampleLevel(emissive_texture, emissive_sampler, slot_uv(m, 4u, in.uvs), 0.0);
+        inputs.emissive = inputs.emissive * e.rgb;
+    }
+    var n = normalize_or_zero(in.normal) * facing;
+    if (bits & HAS_NORMAL) != 0u && in.ids.y == 1u {
+        let texel = textureSampleLevel(normal_texture, normal_sampler, slot_uv(m, 2u, in.uvs), 0.0);
+        let handedness = select(1.0, -1.0, in.tangent.w < 0.0);
+        let t = normalize_or_zero(in.tangent.xyz - n * dot(n, in.tangent.xyz));
+        let b = cross(n, t) * handedness;
+        let mapped = (texel.rgb * 2.0 - vec3<f32>(1.0)) * vec3<f32>(factors.z, factors.z, 1.0);
+        let bent = t * mapped.x + b * mapped.y + n * mapped.z;
+        if dot(bent, bent) > 0.0 {
+            n = normalize(bent);
+        }
+    }
+    return shade_pbr(inputs, in.world, n, view_vector(in.world));
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let base = in.base_color * in.color;
-    let facing = select(-1.0, 1.0, front);
-    var lit: Lighting;
-    if SHADING == 3u {
-        lit.diffuse = vec3<f32>(1.0);
-        lit.specular = vec3<f32>(0.0);
-    } else if SHADING == 1u {
-        lit.diffuse = in.gouraud_diffuse;
-        lit.specular = in.gouraud_specular;
-    } else if SHADING == 0u {
-        let n = in.flat_normal * facing;
-        lit = light_point(in.coeffs, in.flat_centroid, n, view_vector(in.flat_centroid));
-    } else {
-        var n = in.normal;
-        if dot(n, n) > 0.0 {
-            n = normalize(n);
-        }
-        lit = light_point(in.coeffs, in.world, n * facing, view_vector(in.world));
-    }
+    // Base color × vertex color × base texture (`DrawInputs::base_color`).
+    let untextured = in.base_color * in.color;
     var texel = vec4<f32>(1.0);
     if TEXTURED {
-        texel = textureSample(base_texture, base_sampler, in.uv);
+        texel = textureSampleLevel(base_texture, base_sampler, slot_uv(in.ids.x, 0u, in.uvs), 0.0);
     }
-    let rgb = base.rgb * lit.diffuse * texel.rgb + lit.specular;
-    return vec4<f32>(rgb, base.a * texel.a);
+    let base = untextured * texel;
+    if ALPHA_MODE == 1u && base.a < materials[in.ids.x].emissive.w {
+        discard;
+    }
+    let facing = select(-1.0, 1.0, front);
+    var rgb: vec3<f32>;
+    if SHADING == 4u {
+        rgb = metallic_roughness(in, base.rgb, facing);
+    } else {
+        var lit: Lighting;
+        if SHADING == 3u {
+            lit.diffuse = vec3<f32>(1.0);
+            lit.specular = vec3<f32>(0.0);
+        } else if SHADING == 1u {
+            lit.diffuse = in.gouraud_diffuse;
+            lit.specular = in.gouraud_specular;
+        } else if SHADING == 0u {
+            let n = in.flat_normal * facing;
+            lit = light_point(in.coeffs, in.flat_centroid, n, view_vector(in.flat_centroid));
+        } else {
+            let n = normalize_or_zero(in.normal);
+            lit = light_point(in.coeffs, in.world, n * facing, view_vector(in.world));
+        }
+        // Shading's `base · diffuse`, then Texturing's `· texture + specular`.
+        rgb = untextured.rgb * lit.diffuse * texel.rgb + lit.specular;
+    }
+    // Opaque and masked surfaces are opaque; blended ones keep their alpha for the blend.
+    var alpha = 1.0;
+    if ALPHA_MODE == 2u {
+        alpha = base.a;
+    }
+    return vec4<f32>(rgb, alpha);
 }
