@@ -11,6 +11,7 @@
 //! adapter fails them instead of skipping.
 #![cfg(feature = "gpu")]
 
+use limner::engine::{TextureSlot, UvTransform};
 use limner::prelude::*;
 use limner::{Backend, LimnerError};
 
@@ -383,4 +384,519 @@ fn linear_output_encoding_agrees() {
     let srgb = srgb.render().unwrap().clone();
     let mean = |f: &Frame| f.color().iter().map(|&b| u64::from(b)).sum::<u64>();
     assert!(mean(&cpu) < mean(&srgb));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The glTF material model: metallic-roughness, texture slots, alpha modes, lines and points.
+//
+// Tolerance for these: at least 99.5 % of the *covered* pixels (drawn by either backend)
+// within 3/255 per channel. The rest: silhouette edges, texel boundaries of nearest-filtered
+// textures (uv transforms round differently), and GGX highlights, whose steep peaks amplify
+// float differences between the shader and the CPU.
+
+/// How the pixels either backend covered (depth < 1) compare.
+struct Covered {
+    /// Pixels covered by either frame.
+    total: usize,
+    /// Of those, within the tolerance in every channel.
+    within: usize,
+    /// Largest channel difference among them.
+    max: u8,
+    /// Pixels covered by exactly one frame.
+    coverage_mismatch: usize,
+}
+
+fn diff_covered(cpu: &Frame, gpu: &Frame, tolerance: u8) -> Covered {
+    let mut d = Covered {
+        total: 0,
+        within: 0,
+        max: 0,
+        coverage_mismatch: 0,
+    };
+    let pixels = cpu.color().chunks(4).zip(gpu.color().chunks(4));
+    for ((a, b), (za, zb)) in pixels.zip(cpu.depth().iter().zip(gpu.depth())) {
+        let (ca, cb) = (*za < 1.0, *zb < 1.0);
+        if !ca && !cb {
+            continue;
+        }
+        d.coverage_mismatch += usize::from(ca != cb);
+        let m = (0..4).map(|i| a[i].abs_diff(b[i])).max().unwrap();
+        d.total += 1;
+        d.within += usize::from(m <= tolerance);
+        d.max = d.max.max(m);
+    }
+    d
+}
+
+/// Asserts ≥ 99.5 % of covered pixels agree within 3/255 (and that something was drawn);
+/// prints the measured agreement either way.
+fn assert_covered_close(name: &str, cpu: &Frame, gpu: &Frame) -> Covered {
+    let d = diff_covered(cpu, gpu, 3);
+    let share = d.within as f64 / d.total.max(1) as f64;
+    eprintln!(
+        "{name}: {:.3} % of {} covered pixels within 3/255, max difference {}, coverage mismatch {}",
+        100.0 * share,
+        d.total,
+        d.max,
+        d.coverage_mismatch
+    );
+    assert!(d.total > 1000, "{name}: only {} pixels covered", d.total);
+    if std::env::var("LIMNER_DUMP").is_ok() {
+        dump(name, cpu, gpu);
+    }
+    if share < 0.995 {
+        let where_ = dump(name, cpu, gpu);
+        panic!(
+            "{name}: {:.3} % of covered pixels within 3/255 (max difference {}); {where_}",
+            100.0 * share,
+            d.max
+        );
+    }
+    d
+}
+
+/// An RGBA8 texture from a per-texel function.
+fn texture_from(
+    size: u32,
+    color_space: ColorSpace,
+    sampler: Sampler,
+    f: impl Fn(u32, u32) -> [u8; 4],
+) -> Texture {
+    let bytes: Vec<u8> = (0..size * size)
+        .flat_map(|i| f(i % size, i / size))
+        .collect();
+    let mut t = Texture::from_rgba8(size, size, &bytes, color_space).unwrap();
+    t.sampler = sampler;
+    t
+}
+
+fn sampler(wrap: WrapMode, filter: FilterMode) -> Sampler {
+    Sampler {
+        wrap_u: wrap,
+        wrap_v: wrap,
+        filter,
+    }
+}
+
+fn pbr_lights(app: &mut App) {
+    app.world_mut().insert_resource(AmbientLight {
+        color: Vec3::new(0.6, 0.7, 1.0),
+        intensity: 0.08,
+    });
+    app.spawn((
+        Light::directional(2.5).with_color(Vec3::new(1.0, 0.95, 0.85)),
+        Transform::IDENTITY.looking_to(Vec3::new(-0.4, -1.0, -0.6), Vec3::Y),
+    ));
+    app.spawn((
+        Light::point(25.0, 30.0).with_color(Vec3::new(0.7, 0.8, 1.0)),
+        Transform::from_xyz(2.5, 3.0, 3.5),
+    ));
+}
+
+#[test]
+fn metallic_roughness_spheres_agree() {
+    let Some((cpu, gpu)) = both(256, 192, |app| {
+        app.spawn((
+            Camera::perspective(0.8, 0.1, 50.0).unwrap(),
+            Transform::from_xyz(0.0, 2.0, 7.5).looking_at(Vec3::new(0.0, 0.3, 0.0), Vec3::Y),
+        ));
+        pbr_lights(app);
+        let sphere = app.add_mesh(shapes::uv_sphere(0.42, 32, 16).unwrap());
+        for (i, roughness) in [0.05f32, 0.3, 0.6, 1.0].into_iter().enumerate() {
+            for (j, metallic) in [0.0f32, 0.5, 1.0].into_iter().enumerate() {
+                let base = Vec4::new(0.9 - 0.25 * j as f32, 0.4 + 0.15 * i as f32, 0.3, 1.0);
+                let m = app.add_material(Material::metallic_roughness(base, metallic, roughness));
+                app.spawn((
+                    Mesh3d(sphere),
+                    MeshMaterial(m),
+                    Transform::from_xyz(-1.65 + 1.1 * i as f32, 0.45 + 1.0 * j as f32, 0.0),
+                ));
+            }
+        }
+        // A floor, and a double-sided quad seen from its back (normals flip towards the eye).
+        let floor = app.add_mesh(shapes::plane(8.0, 6.0).unwrap());
+        let m = app.add_material(Material {
+            emissive: Vec3::new(0.02, 0.0, 0.01),
+            ..Material::metallic_roughness(Vec4::new(0.5, 0.5, 0.55, 1.0), 0.0, 0.7)
+        });
+        app.spawn((Mesh3d(floor), MeshMaterial(m), Transform::IDENTITY));
+        let quad = app.add_mesh(shapes::plane(1.2, 1.2).unwrap());
+        let m = app.add_material(Material {
+            double_sided: true,
+            ..Material::metallic_roughness(Vec4::new(0.2, 0.6, 0.9, 1.0), 0.3, 0.4)
+        });
+        app.spawn((
+            Mesh3d(quad),
+            MeshMaterial(m),
+            Transform::from_xyz(2.7, 1.4, 0.6)
+                .with_rotation(Quat::from_rotation_y(-0.4) * Quat::from_rotation_x(-2.0)),
+        ));
+    }) else {
+        return;
+    };
+    assert_covered_close("pbr_spheres", &cpu, &gpu);
+}
+
+/// A metallic-roughness quad using all five texture slots: a normal map with generated
+/// tangents, the occlusion texture on uv set 1, a non-identity `UvTransform` on the
+/// metallic-roughness texture, sRGB color textures and linear data textures, every wrap mode
+/// and both filters.
+#[test]
+fn metallic_roughness_texture_slots_agree() {
+    let scene = |app: &mut App| {
+        app.spawn((
+            Camera::perspective(0.9, 0.1, 50.0).unwrap(),
+            Transform::from_xyz(0.0, 2.6, 2.4).looking_at(Vec3::new(0.0, 0.0, -0.2), Vec3::Y),
+        ));
+        pbr_lights(app);
+        // Strong ambient light, so that the occlusion texture shows.
+        app.world_mut().insert_resource(AmbientLight {
+            color: Vec3::new(0.6, 0.7, 1.0),
+            intensity: 0.7,
+        });
+        let base = texture_from(
+            8,
+            ColorSpace::Srgb,
+            sampler(WrapMode::Repeat, FilterMode::Linear),
+            |x, y| {
+                [
+                    40 + 25 * x as u8,
+                    200 - 20 * y as u8,
+                    90 + 15 * ((x + y) % 4) as u8,
+                    255,
+                ]
+            },
+        );
+        let mr = texture_from(
+            4,
+            ColorSpace::Linear,
+            sampler(WrapMode::MirroredRepeat, FilterMode::Nearest),
+            |x, y| [0, 50 + 60 * x as u8, 85 * y as u8, 255],
+        );
+        // Bumps: the tangent-space normal tilts along u and v in a 4-texel period.
+        let normal = texture_from(
+            8,
+            ColorSpace::Linear,
+            sampler(WrapMode::Repeat, FilterMode::Linear),
+            |x, y| {
+                let tilt = |i: u32| [128u8, 200, 128, 56][(i % 4) as usize];
+                [tilt(x), tilt(y + 1), 230, 255]
+            },
+        );
+        let occlusion = texture_from(
+            4,
+            ColorSpace::Linear,
+            sampler(WrapMode::Repeat, FilterMode::Linear),
+            |x, y| [255 - 50 * ((x + 2 * y) % 5) as u8, 0, 0, 255],
+        );
+        let emissive = texture_from(
+            2,
+            ColorSpace::Srgb,
+            sampler(WrapMode::ClampToEdge, FilterMode::Linear),
+            |x, y| [255 * x as u8, 128, 255 * y as u8, 255],
+        );
+        let [base, mr, normal, occlusion, emissive] =
+            [base, mr, normal, occlusion, emissive].map(|t| app.add_texture(t));
+        let plane = shapes::plane(3.0, 3.0).unwrap();
+        let uv1: Vec<Vec2> = plane
+            .uvs()
+            .iter()
+            .map(|uv| Vec2::new(1.0 - uv.y, uv.x) * 1.5)
+            .collect();
+        let mesh = app.add_mesh(plane.with_uvs1(uv1).unwrap().with_generated_tangents());
+        let m = app.add_material(Material {
+            base_color_texture: Some(base.into()),
+            metallic_roughness_texture: Some(TextureSlot {
+                texture: mr,
+                tex_coord: 0,
+                transform: UvTransform {
+                    offset: Vec2::new(0.25, -0.1),
+                    rotation: 0.4,
+                    scale: Vec2::new(1.5, 2.0),
+                },
+            }),
+            normal_texture: Some(normal.into()),
+            normal_scale: 0.8,
+            occlusion_texture: Some(TextureSlot {
+                texture: occlusion,
+                tex_coord: 1,
+                transform: UvTransform::default(),
+            }),
+            occlusion_strength: 0.9,
+            emissive: Vec3::new(0.2, 0.1, 0.05),
+            emissive_texture: Some(emissive.into()),
+            ..Material::metallic_roughness(Vec4::new(1.0, 0.9, 0.8, 1.0), 1.0, 1.0)
+        });
+        app.spawn((
+            Mesh3d(mesh),
+            MeshMaterial(m),
+            Transform::from_rotation(Quat::from_rotation_y(0.35)),
+        ));
+    };
+    let Some((cpu, gpu)) = both(240, 180, scene) else {
+        return;
+    };
+    let d = assert_covered_close("pbr_texture_slots", &cpu, &gpu);
+    assert!(
+        d.total > 240 * 180 / 3,
+        "the quad should fill the view: {}",
+        d.total
+    );
+}
+
+/// A mask texture: alpha falls off from the center (`1 − r/R` over the quad), so the
+/// default 0.5 cutoff keeps a disk; the quad's base alpha and vertex colors scale it too.
+fn masked_quad(app: &mut App) {
+    common_top_down(app);
+    let size = 32u32;
+    let alpha = texture_from(
+        size,
+        ColorSpace::Srgb,
+        sampler(WrapMode::ClampToEdge, FilterMode::Linear),
+        |x, y| {
+            let c = (size as f32 - 1.0) / 2.0;
+            let r = ((x as f32 - c).powi(2) + (y as f32 - c).powi(2)).sqrt() / c;
+            let a = (1.0 - r).clamp(0.0, 1.0);
+            [
+                200,
+                120 + 4 * x as u8,
+                60 + 5 * y as u8,
+                (a * 255.0).round() as u8,
+            ]
+        },
+    );
+    let alpha = app.add_texture(alpha);
+    let plane = shapes::plane(4.0, 4.0).unwrap();
+    let colors = vec![
+        Vec4::new(1.0, 1.0, 1.0, 1.0),
+        Vec4::new(1.0, 0.8, 0.8, 0.9),
+        Vec4::new(0.8, 1.0, 1.0, 1.0),
+        Vec4::new(1.0, 1.0, 0.7, 1.0),
+    ];
+    let mesh = app.add_mesh(plane.with_colors(colors).unwrap());
+    let m = app.add_material(Material {
+        base_color_texture: Some(alpha.into()),
+        alpha_mode: AlphaMode::Mask { cutoff: 0.5 },
+        ..Material::metallic_roughness(Vec4::new(1.0, 1.0, 1.0, 0.95), 0.0, 0.5)
+    });
+    app.spawn((Mesh3d(mesh), MeshMaterial(m), Transform::IDENTITY));
+    app.spawn((
+        Light::directional(2.0),
+        Transform::IDENTITY.looking_to(Vec3::new(0.3, -1.0, 0.2), Vec3::Y),
+    ));
+}
+
+/// A camera high above the origin looking straight down, −Z up on screen, 5 units tall.
+fn common_top_down(app: &mut App) {
+    app.spawn((
+        Camera::orthographic(5.0, 0.1, 100.0).unwrap(),
+        Transform::from_xyz(0.0, 10.0, 0.0).looking_at(Vec3::ZERO, Vec3::NEG_Z),
+    ));
+}
+
+#[test]
+fn alpha_mask_cuts_the_gpu_frame_where_alpha_is_low() {
+    // GPU only: the disk is drawn, the quad's corners are not, and what is drawn is opaque.
+    let Some(mut gpu) = gpu_app(128, 128) else {
+        return;
+    };
+    masked_quad(&mut gpu);
+    let frame = gpu.render().unwrap().clone();
+    let at = |x: usize, y: usize| {
+        (
+            frame.depth()[y * 128 + x],
+            &frame.color()[(y * 128 + x) * 4..][..4],
+        )
+    };
+    let (center_depth, center) = at(64, 64);
+    assert!(
+        center_depth < 1.0 && center[3] == 255,
+        "{center_depth} {center:?}"
+    );
+    // 4 of 5 world units are the quad: pixel 20 is inside it, near its corner (r ≈ 0.9 R).
+    assert_eq!(at(20, 20).0, 1.0, "the quad's corner is masked out");
+    let covered = frame.depth().iter().filter(|&&d| d < 1.0).count();
+    // A disk of radius ≈ R/2 = 1 world unit ≈ 25.6 px: π r² ≈ 2060 pixels.
+    assert!((1500..2700).contains(&covered), "{covered} pixels covered");
+}
+
+#[test]
+#[ignore = "needs CPU alpha mask (in progress)"]
+fn alpha_mask_agrees() {
+    // Needs the CPU side of AlphaMode::Mask (Rasterization's alpha test), being written in main.
+    let Some((cpu, gpu)) = both(128, 128, masked_quad) else {
+        return;
+    };
+    let d = assert_covered_close("alpha_mask", &cpu, &gpu);
+    let share = d.coverage_mismatch as f64 / d.total as f64;
+    if share > 0.005 {
+        let where_ = dump("alpha_mask_coverage", &cpu, &gpu);
+        panic!(
+            "alpha_mask: {} of {} covered pixels drawn by one backend only; {where_}",
+            d.coverage_mismatch, d.total
+        );
+    }
+}
+
+/// A quad in the XY plane facing +Z, `[x0, x1] × [y0, y1]` at depth `z`.
+fn xy_quad(x0: f32, y0: f32, x1: f32, y1: f32, z: f32) -> Mesh {
+    let p = vec![
+        Vec3::new(x0, y0, z),
+        Vec3::new(x1, y0, z),
+        Vec3::new(x1, y1, z),
+        Vec3::new(x0, y1, z),
+    ];
+    Mesh::new(p, vec![0, 1, 2, 0, 2, 3]).unwrap()
+}
+
+/// Blend colors (linear): the back quad, and the two translucent quads over it.
+const BACK: Vec3 = Vec3::new(0.2, 0.8, 0.2);
+const NEAR_RED: Vec4 = Vec4::new(1.0, 0.0, 0.0, 0.6);
+const FAR_BLUE: Vec4 = Vec4::new(0.0, 0.0, 1.0, 0.6);
+
+/// An orthographic camera looking down −Z at an opaque green quad, a translucent blue one
+/// in front of it and a translucent red one in front of that, overlapping in the middle; a
+/// small opaque white quad in front of everything covers part of the overlap. The red one is
+/// spawned first, so draw order is front to back: only the back-to-front sort composites
+/// it right. 1 world unit = 10 pixels on the 160 × 120 frame.
+fn blend_scene(app: &mut App) {
+    app.spawn((
+        Camera::orthographic(12.0, 0.5, 100.0).unwrap(),
+        Transform::IDENTITY,
+    ));
+    let quad = |app: &mut App, mesh: Mesh, material: Material| {
+        let mesh = app.add_mesh(mesh);
+        let m = app.add_material(material);
+        app.spawn((Mesh3d(mesh), MeshMaterial(m), Transform::IDENTITY));
+    };
+    let blend = |c: Vec4| Material {
+        alpha_mode: AlphaMode::Blend,
+        ..Material::unlit(c)
+    };
+    quad(app, xy_quad(-5.0, -3.0, 3.0, 3.0, -5.0), blend(NEAR_RED));
+    quad(app, xy_quad(-3.0, -4.0, 5.0, 4.0, -7.0), blend(FAR_BLUE));
+    quad(
+        app,
+        xy_quad(-7.0, -5.0, 7.0, 5.0, -10.0),
+        Material::unlit(BACK.extend(1.0)),
+    );
+    quad(
+        app,
+        xy_quad(1.0, 1.0, 2.0, 2.0, -3.0),
+        Material::unlit(Vec4::ONE),
+    );
+}
+
+/// "Over", linear: `src·a + dst·(1 − a)`.
+fn over(dst: Vec3, src: Vec4) -> Vec3 {
+    src.truncate() * src.w + dst * (1.0 - src.w)
+}
+
+fn srgb_byte(c: f32) -> u8 {
+    let c = c.clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0).round() as u8
+}
+
+#[test]
+fn alpha_blend_composites_back_to_front_on_the_gpu() {
+    // GPU only, against the "over" operator written out.
+    let Some(mut gpu) = gpu_app(160, 120) else {
+        return;
+    };
+    blend_scene(&mut gpu);
+    let frame = gpu.render().unwrap().clone();
+    let pixel = |wx: f32, wy: f32| {
+        let (x, y) = ((wx * 10.0 + 80.0) as usize, (60.0 - wy * 10.0) as usize);
+        let i = y * 160 + x;
+        (frame.depth()[i], frame.color()[i * 4..][..4].to_vec())
+    };
+    let expect = |c: Vec3| [c.x, c.y, c.z].map(srgb_byte).to_vec();
+    let right = over(over(BACK, FAR_BLUE), NEAR_RED);
+    let wrong = over(over(BACK, NEAR_RED), FAR_BLUE);
+    let (depth, overlap) = pixel(0.25, -1.25);
+    for (k, want) in expect(right).into_iter().enumerate() {
+        assert!(
+            overlap[k].abs_diff(want) <= 2,
+            "overlap {overlap:?}, want {right} (the wrong order gives {wrong})"
+        );
+    }
+    assert_eq!(
+        overlap[3], 255,
+        "alpha: a + dst.a·(1 − a) over an opaque quad is 1"
+    );
+    // Blended quads do not write depth: the overlap keeps the back quad's depth.
+    assert_eq!(depth, pixel(6.5, 4.5).0);
+    // The opaque quad in front hides both.
+    assert_eq!(pixel(1.5, 1.5).1, vec![255; 4]);
+    // Blue alone, red alone.
+    assert_eq!(pixel(4.0, -3.5).1[..3], expect(over(BACK, FAR_BLUE))[..]);
+    assert_eq!(pixel(-4.5, 2.5).1[..3], expect(over(BACK, NEAR_RED))[..]);
+}
+
+#[test]
+#[ignore = "needs CPU alpha blend (in progress)"]
+fn alpha_blend_agrees() {
+    // Needs the CPU side of AlphaMode::Blend (the blend pass), being written in main. The
+    // overlap's color depends on the order: compositing red under blue fails by ~90/255.
+    let Some((cpu, gpu)) = both(160, 120, blend_scene) else {
+        return;
+    };
+    assert_covered_close("alpha_blend", &cpu, &gpu);
+}
+
+#[test]
+fn gpu_points_and_lines_are_one_pixel_wide() {
+    // GPU only (the CPU side of lines and points is not in yet): an orthographic camera mapping
+    // 1 world unit to 1 pixel; points at pixel centers and a horizontal segment along a row
+    // of pixel centers.
+    let Some(mut gpu) = gpu_app(64, 32) else {
+        return;
+    };
+    gpu.spawn((
+        Camera::orthographic(32.0, 0.5, 100.0).unwrap(),
+        Transform::IDENTITY,
+    ));
+    // Pixel (px, py)'s center in world units.
+    let at = |px: f32, py: f32| Vec3::new(px + 0.5 - 32.0, 16.0 - (py + 0.5), -5.0);
+    let points = Mesh::points(
+        vec![at(3.0, 4.0), at(40.0, 20.0), at(63.0, 31.0)],
+        &[0, 1, 2],
+    )
+    .unwrap();
+    let line = Mesh::lines(vec![at(10.0, 10.0), at(30.0, 10.0)], &[0, 1]).unwrap();
+    for (mesh, color) in [
+        (points, Vec4::new(1.0, 0.0, 0.0, 1.0)),
+        (line, Vec4::new(0.0, 1.0, 0.0, 1.0)),
+    ] {
+        let mesh = gpu.add_mesh(mesh);
+        let m = gpu.add_material(Material::unlit(color));
+        gpu.spawn((Mesh3d(mesh), MeshMaterial(m), Transform::IDENTITY));
+    }
+    let frame = gpu.render().unwrap().clone();
+    let lit: Vec<(usize, usize, u8, u8)> = frame
+        .color()
+        .chunks(4)
+        .enumerate()
+        .filter(|(_, p)| p[..3] != [0, 0, 0])
+        .map(|(i, p)| (i % 64, i / 64, p[0], p[1]))
+        .collect();
+    let red: Vec<_> = lit
+        .iter()
+        .filter(|p| p.2 == 255)
+        .map(|p| (p.0, p.1))
+        .collect();
+    assert_eq!(red, [(3, 4), (40, 20), (63, 31)]);
+    let green: Vec<_> = lit
+        .iter()
+        .filter(|p| p.3 == 255)
+        .map(|p| (p.0, p.1))
+        .collect();
+    assert!(green.iter().all(|p| p.1 == 10), "{green:?}");
+    assert!((19..=21).contains(&green.len()), "{green:?}");
+    assert_eq!(lit.len(), red.len() + green.len());
 }
