@@ -540,7 +540,7 @@ fn metallic_roughness_spheres_agree() {
 /// A metallic-roughness quad using all five texture slots: a normal map with generated
 /// tangents, the occlusion texture on uv set 1, a non-identity `UvTransform` on the
 /// metallic-roughness texture, sRGB color textures and linear data textures, every wrap mode
-/// and both filters.
+/// and both filters; and a Phong quad with a transformed base color texture on uv set 1.
 #[test]
 fn metallic_roughness_texture_slots_agree() {
     let scene = |app: &mut App| {
@@ -631,6 +631,25 @@ fn metallic_roughness_texture_slots_agree() {
             Mesh3d(mesh),
             MeshMaterial(m),
             Transform::from_rotation(Quat::from_rotation_y(0.35)),
+        ));
+        // A Phong quad whose base color texture reads uv set 1 through a transform (the
+        // non-PBR path applies the slot's mapping too).
+        let m = app.add_material(Material {
+            base_color_texture: Some(TextureSlot {
+                texture: base,
+                tex_coord: 1,
+                transform: UvTransform {
+                    offset: Vec2::new(0.1, 0.3),
+                    rotation: -0.7,
+                    scale: Vec2::new(0.8, 1.3),
+                },
+            }),
+            ..Material::default()
+        });
+        app.spawn((
+            Mesh3d(mesh),
+            MeshMaterial(m),
+            Transform::from_xyz(0.9, 0.6, 0.4).with_scale(Vec3::splat(0.3)),
         ));
     };
     let Some((cpu, gpu)) = both(240, 180, scene) else {

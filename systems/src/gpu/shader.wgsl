@@ -95,6 +95,10 @@ struct VertexOut {
     @location(10) tangent: vec4<f32>,
     // x: material index, y: 1 when the mesh has tangents.
     @location(11) @interpolate(flat) ids: vec2<u32>,
+    // The base color slot's mapping (read per vertex, as the material above); `.w` of the
+    // rotation carries the alpha cutoff.
+    @location(12) @interpolate(flat) base_scale_offset: vec4<f32>,
+    @location(13) @interpolate(flat) base_rotation: vec4<f32>,
 };
 
 fn distance_attenuation(d: f32, range: f32) -> f32 {
@@ -259,15 +263,20 @@ fn shade_pbr(inputs: PbrInputs, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec
     return color;
 }
 
-// The coordinates slot `k` of material `m` samples at: its uv set, then its transform.
+// The coordinates a slot samples at: its uv set, then its transform.
+fn mapped_uv(scale_offset: vec4<f32>, rotation: vec4<f32>, uvs: vec4<f32>) -> vec2<f32> {
+    let uv = select(uvs.xy, uvs.zw, rotation.z > 0.5);
+    let x = uv.x * scale_offset.x;
+    let y = uv.y * scale_offset.y;
+    let c = rotation.x;
+    let s = rotation.y;
+    return vec2<f32>(c * x + s * y, -s * x + c * y) + scale_offset.zw;
+}
+
+// The coordinates slot `k` of material `m` samples at.
 fn slot_uv(m: u32, k: u32, uvs: vec4<f32>) -> vec2<f32> {
     let slot = materials[m].slots[k];
-    let uv = select(uvs.xy, uvs.zw, slot.rotation.z > 0.5);
-    let x = uv.x * slot.scale_offset.x;
-    let y = uv.y * slot.scale_offset.y;
-    let c = slot.rotation.x;
-    let s = slot.rotation.y;
-    return vec2<f32>(c * x + s * y, -s * x + c * y) + slot.scale_offset.zw;
+    return mapped_uv(slot.scale_offset, slot.rotation, uvs);
 }
 
 fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
@@ -296,6 +305,8 @@ fn vs_main(v: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexO
     out.flat_normal = normal;
     out.tangent = vec4<f32>((inst.model * vec4<f32>(v.tangent.xyz, 0.0)).xyz, v.tangent.w);
     out.ids = inst.material.xy;
+    out.base_scale_offset = m.slots[0].scale_offset;
+    out.base_rotation = vec4<f32>(m.slots[0].rotation.xyz, m.emissive.w);
     out.gouraud_diffuse = vec3<f32>(0.0);
     out.gouraud_specular = vec3<f32>(0.0);
     if SHADING == 1u {
@@ -352,10 +363,11 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let untextured = in.base_color * in.color;
     var texel = vec4<f32>(1.0);
     if TEXTURED {
-        texel = textureSampleLevel(base_texture, base_sampler, slot_uv(in.ids.x, 0u, in.uvs), 0.0);
+        let uv = mapped_uv(in.base_scale_offset, in.base_rotation, in.uvs);
+        texel = textureSampleLevel(base_texture, base_sampler, uv, 0.0);
     }
     let base = untextured * texel;
-    if ALPHA_MODE == 1u && base.a < materials[in.ids.x].emissive.w {
+    if ALPHA_MODE == 1u && base.a < in.base_rotation.w {
         discard;
     }
     let facing = select(-1.0, 1.0, front);
