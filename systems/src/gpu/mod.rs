@@ -1,10 +1,10 @@
 //! The wgpu backend: the same World rendered on a GPU, or on Mesa's lavapipe where there is
 //! none. Modeling, Transform and Visibility run as on the CPU; then
 //! - Projection: [`extract`] copies what the frame needs into wgpu buffers. Meshes
-//!   ([`meshes`]) and textures ([`materials`]) upload once and again only when their asset's
+//!   (`meshes.rs`) and textures (`materials.rs`) upload once and again only when their asset's
 //!   version changes; per-frame data (camera, lights, instances, materials) goes to uniform
 //!   and storage buffers; opaque and alpha-masked draws of the same mesh, material and
-//!   pipeline ([`pipelines`]) become one instanced draw call; alpha-blended draws follow,
+//!   pipeline (`pipelines.rs`) become one instanced draw call; alpha-blended draws follow,
 //!   back to front ([`crate::blend_order`]);
 //! - Rasterization: [`draw`] records and submits the render pass (vertex and fragment
 //!   shaders in `shader.wgsl` do projection, rasterization, shading and texturing) and the
