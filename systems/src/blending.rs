@@ -4,11 +4,10 @@
 //! textured like any other pixel and composed with the "over" operator
 //! (`rgb = src·a + dst·(1 − a)`, `a = a + dst.a·(1 − a)`); depth is tested, not written.
 //!
-//! Order (both backends follow it): draws sorted by the view-space depth of their world
-//! bounding-sphere center, farthest first, ties by draw order; a draw's triangles keep their
-//! order. Bands of rows are composed in parallel; each walks the same order, so the result
-//! does not depend on the thread count.
+//! Order: [`crate::blend_order`] (shared with the GPU backend). Bands of rows are composed
+//! in parallel; each walks the same order, so the result does not depend on the thread count.
 
+use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
 use crate::shading::{LightingInputs, ShadeContext};
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
@@ -71,24 +70,16 @@ pub fn blend_transparent(
         return;
     }
     let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
-    // Farthest draw first: view-space z is negative in front of the camera.
-    let mut blended: Vec<(f32, usize)> = geometry
-        .draws
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.alpha_mode == AlphaMode::Blend)
-        .map(|(i, d)| {
-            let center = draws[i]
-                .mesh
-                .and_then(Mesh::bounding_sphere)
-                .map_or(glam::Vec3::ZERO, |s| s.center);
-            let world = d.world.transform_point3(center);
-            (view.view.transform_point3(world).z, i)
-        })
+    let mut blended: Vec<usize> = (0..geometry.draws.len())
+        .filter(|&i| geometry.draws[i].alpha_mode == AlphaMode::Blend)
         .collect();
-    blended.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let center = |&i: &usize| match draws[i].mesh {
+        Some(mesh) => blend_order::world_center(mesh, &geometry.draws[i].world),
+        None => geometry.draws[i].world.translation.into(),
+    };
+    blend_order::sort_back_to_front(&view, &mut blended, center);
     let mut rank = vec![u32::MAX; geometry.draws.len()];
-    for (r, &(_, d)) in blended.iter().enumerate() {
+    for (r, &d) in blended.iter().enumerate() {
         rank[d] = r as u32;
     }
     order.clear();
