@@ -77,3 +77,101 @@ fn demo_writes_a_png() {
     let img = image::open(&path).unwrap();
     assert_eq!((img.width(), img.height()), (80, 60));
 }
+
+fn model(rel: &str) -> String {
+    format!("{}/tests/assets/gltf/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn render_writes_a_png_of_a_gltf_file() {
+    let out = std::env::temp_dir().join(format!("limner-cli-duck-{}.png", std::process::id()));
+    let (ok, stdout, stderr) = limner(&[
+        "render",
+        &model("Duck/glTF/Duck.gltf"),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "160x90",
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("wrote"), "{stdout}");
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (160, 90));
+    // The duck is yellow: many pixels with red and green well above blue.
+    let yellow = img
+        .pixels()
+        .filter(|p| p[0] > 120 && p[1] > 100 && p[2] < 60)
+        .count();
+    assert!(yellow > 200, "{yellow} yellow pixels");
+}
+
+#[test]
+fn render_frames_writes_a_gif_and_a_directory() {
+    let dir = std::env::temp_dir().join(format!("limner-cli-anim-{}", std::process::id()));
+    let gif = dir.with_extension("gif");
+    for out in [&gif, &dir] {
+        let (ok, _, stderr) = limner(&[
+            "render",
+            &model("BoxAnimated/glTF/BoxAnimated.gltf"),
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "64x48",
+            "--frames",
+            "4",
+            "--fps",
+            "2",
+        ]);
+        assert!(ok, "{stderr}");
+    }
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    use image::AnimationDecoder;
+    assert_eq!(decoder.into_frames().count(), 4);
+    for i in 0..4 {
+        assert!(dir.join(format!("frame_{i:04}.png")).exists());
+    }
+}
+
+#[test]
+fn info_prints_the_scene_contents() {
+    let (ok, stdout, stderr) =
+        limner(&["info", &model("CesiumMilkTruck/glTF/CesiumMilkTruck.gltf")]);
+    assert!(ok, "{stderr}");
+    for needle in [
+        "triangles in the default scene: 3624",
+        "materials: 4",
+        "animations: 1",
+    ] {
+        assert!(stdout.contains(needle), "{needle} missing from:\n{stdout}");
+    }
+}
+
+#[test]
+fn render_reports_a_broken_file_with_its_path_and_fails() {
+    let (ok, _, stderr) = limner(&["render", "/nonexistent/scene.glb", "-o", "/tmp/x.png"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("/nonexistent/scene.glb") && stderr.contains("cannot read"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn profile_accepts_a_gltf_file() {
+    let (ok, stdout, stderr) = limner(&[
+        "profile",
+        &model("Fox/glTF/Fox.gltf"),
+        "--frames",
+        "3",
+        "--size",
+        "64x48",
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("Fox.gltf") && stdout.contains("shade_pixels"),
+        "{stdout}"
+    );
+}

@@ -5,6 +5,7 @@
 //! give 24.8 fixed-point pixel positions.
 
 pub mod clip;
+mod lines;
 
 use bevy_ecs::prelude::*;
 use clip::{ClipPlane, ClipVertex, Polygon};
@@ -14,7 +15,7 @@ use limner_engine::pipeline::{
     ActiveView, DrawRecord, FrameErrors, ProjectedGeometry, RenderStats, SUBPIXEL_ONE,
     ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
 };
-use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, WorkerPool};
+use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Topology, WorkerPool};
 use rayon::prelude::*;
 
 /// How far (in pixels) beyond each side of the viewport triangles may reach before they
@@ -241,20 +242,29 @@ fn project_draw(
         *normal = (normal_matrix * n).normalize_or_zero();
         output.clip.push(*view_projection * world.extend(1.0));
     }
+    let topology = mesh.topology();
+    let planes = clip_planes(guard);
     for (t, tri) in mesh.indices().chunks_exact(3).enumerate() {
         let corners = [tri[0], tri[1], tri[2]].map(|i| output.clip[i as usize]);
         let key = TriangleKey {
             triangle: t as u32,
             ..job.key
         };
-        let fate = project_one(
-            corners,
-            key,
-            viewport,
-            guard,
-            &mut output.triangles,
-            &mut output.sources,
-        );
+        let (triangles, sources) = (&mut output.triangles, &mut output.sources);
+        let fate = match topology {
+            Topology::Triangles => project_one(corners, key, viewport, guard, triangles, sources),
+            Topology::Lines => lines::project_segment(
+                [corners[0], corners[1]],
+                key,
+                viewport,
+                &planes,
+                triangles,
+                sources,
+            ),
+            Topology::Points => {
+                lines::project_point(corners[0], key, viewport, &planes, triangles, sources)
+            }
+        };
         match fate {
             Fate::Outside => output.counts.outside += 1,
             Fate::Degenerate => output.counts.degenerate += 1,
@@ -275,6 +285,18 @@ struct TriangleKey {
     mirrored: bool,
 }
 
+/// The planes triangles are clipped against: near, far and the guard band.
+fn clip_planes((gx, gy): (f32, f32)) -> [ClipPlane; 6] {
+    [
+        ClipPlane::Near,
+        ClipPlane::Far,
+        ClipPlane::Left(gx),
+        ClipPlane::Right(gx),
+        ClipPlane::Bottom(gy),
+        ClipPlane::Top(gy),
+    ]
+}
+
 fn project_one(
     corners: [Vec4; 3],
     key: TriangleKey,
@@ -291,14 +313,7 @@ fn project_one(
         return Fate::Outside; // all three beyond the same plane
     }
     let identity = [Vec3::X, Vec3::Y, Vec3::Z];
-    let planes = [
-        ClipPlane::Near,
-        ClipPlane::Far,
-        ClipPlane::Left(gx),
-        ClipPlane::Right(gx),
-        ClipPlane::Bottom(gy),
-        ClipPlane::Top(gy),
-    ];
+    let planes = clip_planes((gx, gy));
     let needs = |plane: ClipPlane| corners.iter().any(|&c| plane.distance(c) < 0.0);
     if !planes.iter().any(|&p| needs(p)) {
         let screen = corners.map(|c| to_screen(c, viewport));

@@ -16,7 +16,7 @@ use limner_engine::pipeline::{
 };
 use limner_engine::{
     AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
-    SpecularModel, Texture, WorkerPool,
+    SpecularModel, Texture, Topology, WorkerPool,
 };
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
@@ -392,6 +392,15 @@ impl ShadeContext<'_> {
                 specular: Vec3::ZERO,
             },
             ShadingModel::Gouraud => world.interpolate(&self.lighting.vertex_lighting),
+            // Lines and points have no face: the first vertex's normal and position.
+            ShadingModel::Flat if mesh.topology() != Topology::Triangles => {
+                let i = world.vertices[0] as usize;
+                let (p, n) = (
+                    self.geometry.world_positions[i],
+                    self.geometry.world_normals[i],
+                );
+                light_point(material, ambient, lights, p, n, view_vector(self.view, p))
+            }
             ShadingModel::Flat => {
                 let [a, b, c] = world
                     .vertices

@@ -136,6 +136,7 @@ impl GltfFile {
             .map_err(|e| scene_error(path, "(json)", format!("not a valid glTF document: {e}")))?;
         let document = Document::from_json(root).map_err(|e| from_gltf_error(path, e))?;
         let base = path.parent().unwrap_or(Path::new("."));
+        check_buffer_files(path, base, &document)?;
         let buffers = gltf::import_buffers(&document, Some(base), blob)
             .map_err(|e| from_gltf_error(path, e))?;
         for accessor in document.accessors() {
@@ -207,6 +208,27 @@ fn check_version(path: &Path, json: &serde_json::Value) -> Result<()> {
                 format!("extensionsRequired[{i}]"),
                 format!("required extension {name} is not supported"),
             ));
+        }
+    }
+    Ok(())
+}
+
+/// Names the buffer whose external file cannot be read (the `gltf` crate's reader only
+/// reports an I/O error).
+fn check_buffer_files(path: &Path, base: &Path, document: &Document) -> Result<()> {
+    for buffer in document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = buffer.source()
+            && !uri.contains(':')
+        {
+            let decoded = urlencoding::decode(uri).map_or_else(|_| uri.into(), |d| d.into_owned());
+            let file = base.join(decoded);
+            if let Err(e) = std::fs::metadata(&file) {
+                return Err(scene_error(
+                    path,
+                    format!("buffers[{}]", buffer.index()),
+                    format!("cannot read {}: {e}", file.display()),
+                ));
+            }
         }
     }
     Ok(())

@@ -60,6 +60,8 @@ pub struct SpawnedScene {
     pub player: Option<Entity>,
     /// World-space bounds of the meshes at time 0 (`None`: nothing to draw).
     pub bounds: Option<Aabb>,
+    /// The entity of each spawned node, by glTF node index.
+    pub nodes: HashMap<usize, Entity>,
 }
 
 struct Builder<'a> {
@@ -407,6 +409,7 @@ pub(super) fn spawn(
         animations,
         player,
         bounds,
+        nodes: b.nodes,
     })
 }
 
