@@ -479,7 +479,7 @@ fn broken_box(name: &str, edit: impl FnOnce(&mut serde_json::Value, &mut Vec<u8>
 }
 
 #[test]
-fn broken_files_fail_with_the_file_and_the_glTF_path() {
+fn broken_files_fail_with_the_file_and_the_json_path() {
     let open = |p: &Path| GltfFile::open(p).map(|_| ()).unwrap_err();
     let location = |e: LimnerError| match e {
         LimnerError::Scene { location, .. } => location,

@@ -12,9 +12,10 @@ use limner_engine::{
 use std::collections::HashMap;
 use std::path::Path;
 
-/// Textures made so far, one per (image, sampler, color space).
-#[derive(Default)]
-pub(crate) struct TextureCache {
+/// Textures made so far from one file's images, one per (image, sampler, color space).
+pub(crate) struct TextureCache<'a> {
+    path: &'a Path,
+    images: &'a [DecodedImage],
     made: HashMap<(usize, Option<usize>, bool), Handle<Texture>>,
 }
 
@@ -39,12 +40,18 @@ pub(crate) fn sampler(s: &gltf::texture::Sampler) -> Sampler {
     }
 }
 
-impl TextureCache {
+impl<'a> TextureCache<'a> {
+    pub(crate) fn new(path: &'a Path, images: &'a [DecodedImage]) -> Self {
+        Self {
+            path,
+            images,
+            made: HashMap::new(),
+        }
+    }
+
     fn texture(
         &mut self,
         app: &mut App,
-        path: &Path,
-        images: &[DecodedImage],
         texture: &gltf::Texture,
         color_space: ColorSpace,
     ) -> Result<Handle<Texture>> {
@@ -57,7 +64,7 @@ impl TextureCache {
         if let Some(&h) = self.made.get(&key) {
             return Ok(h);
         }
-        let decoded = &images[image];
+        let (path, decoded) = (self.path, &self.images[image]);
         let made = Texture::from_rgba8(decoded.width, decoded.height, &decoded.rgba, color_space)
             .map_err(|e| scene_error(path, format!("images[{image}]"), e.to_string()))?
             .with_sampler(sampler(&texture.sampler()));
@@ -70,14 +77,12 @@ impl TextureCache {
     fn slot(
         &mut self,
         app: &mut App,
-        path: &Path,
-        images: &[DecodedImage],
         texture: gltf::Texture,
         tex_coord: u32,
         transform: Option<gltf::texture::TextureTransform>,
         color_space: ColorSpace,
     ) -> Result<TextureSlot> {
-        let handle = self.texture(app, path, images, &texture, color_space)?;
+        let handle = self.texture(app, &texture, color_space)?;
         let (tex_coord, transform) = match transform {
             Some(t) => (
                 t.tex_coord().unwrap_or(tex_coord),
@@ -109,8 +114,6 @@ pub(crate) fn default_material() -> Material {
 /// Converts one glTF material, creating its textures in `app`.
 pub(crate) fn material(
     app: &mut App,
-    path: &Path,
-    images: &[DecodedImage],
     cache: &mut TextureCache,
     m: &gltf::Material,
 ) -> Result<Material> {
@@ -136,43 +139,26 @@ pub(crate) fn material(
     if let Some(info) = pbr.base_color_texture() {
         let t = info.texture_transform();
         out.base_color_texture =
-            Some(cache.slot(app, path, images, info.texture(), info.tex_coord(), t, srgb)?);
+            Some(cache.slot(app, info.texture(), info.tex_coord(), t, srgb)?);
     }
     if let Some(info) = pbr.metallic_roughness_texture() {
         let t = info.texture_transform();
-        out.metallic_roughness_texture = Some(cache.slot(
-            app,
-            path,
-            images,
-            info.texture(),
-            info.tex_coord(),
-            t,
-            linear,
-        )?);
+        out.metallic_roughness_texture =
+            Some(cache.slot(app, info.texture(), info.tex_coord(), t, linear)?);
     }
     if let Some(info) = m.emissive_texture() {
         let t = info.texture_transform();
-        out.emissive_texture =
-            Some(cache.slot(app, path, images, info.texture(), info.tex_coord(), t, srgb)?);
+        out.emissive_texture = Some(cache.slot(app, info.texture(), info.tex_coord(), t, srgb)?);
     }
     if let Some(normal) = m.normal_texture() {
         out.normal_scale = normal.scale();
-        out.normal_texture = Some(cache.slot(
-            app,
-            path,
-            images,
-            normal.texture(),
-            normal.tex_coord(),
-            None,
-            linear,
-        )?);
+        out.normal_texture =
+            Some(cache.slot(app, normal.texture(), normal.tex_coord(), None, linear)?);
     }
     if let Some(occlusion) = m.occlusion_texture() {
         out.occlusion_strength = occlusion.strength();
         out.occlusion_texture = Some(cache.slot(
             app,
-            path,
-            images,
             occlusion.texture(),
             occlusion.tex_coord(),
             None,

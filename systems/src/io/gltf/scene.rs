@@ -66,7 +66,7 @@ pub struct SpawnedScene {
 
 struct Builder<'a> {
     file: &'a GltfFile,
-    textures: TextureCache,
+    textures: TextureCache<'a>,
     materials: HashMap<Option<usize>, Handle<Material>>,
     meshes: HashMap<(usize, usize), Handle<Mesh>>,
     nodes: HashMap<usize, Entity>,
@@ -85,13 +85,7 @@ impl Builder<'_> {
             return Ok(h);
         }
         let made = match m.index() {
-            Some(_) => material(
-                app,
-                &self.file.path,
-                &self.file.images,
-                &mut self.textures,
-                m,
-            )?,
+            Some(_) => material(app, &mut self.textures, m)?,
             None => default_material(),
         };
         let h = app.add_material(made);
@@ -272,7 +266,7 @@ pub(super) fn spawn(
     let root = app.spawn(Transform::default());
     let mut b = Builder {
         file,
-        textures: TextureCache::default(),
+        textures: TextureCache::new(&file.path, &file.images),
         materials: HashMap::new(),
         meshes: HashMap::new(),
         nodes: HashMap::new(),
