@@ -85,6 +85,11 @@ fn glb_and_embedded_variants_render_like_the_separate_files() {
     let separate = render("Box/glTF/Box.gltf");
     assert_eq!(render("Box/glTF-Binary/Box.glb"), separate);
     assert_eq!(render("Box/glTF-Embedded/Box.gltf"), separate);
+    // An image stored in a GLB buffer view decodes like the PNG file next to the .gltf.
+    assert_eq!(
+        render("BoxTextured/glTF-Binary/BoxTextured.glb"),
+        render("BoxTextured/glTF/BoxTextured.gltf")
+    );
 }
 
 fn generator_files(kind: &str) -> Vec<PathBuf> {
@@ -371,7 +376,7 @@ fn cameras_file_perspective_camera_keeps_its_declared_aspect() {
 }
 
 #[test]
-fn vertex_colors_appear_and_untinted_labels_stay_white() {
+fn box_vertex_colors_show_three_hues() {
     // BoxVertexColors has COLOR_0 and no material: the picture shows several distinct hues.
     let path = model_file("BoxVertexColors");
     let (mut app, _) = load(&path, 128, 96, CameraChoice::FileOrAuto);
@@ -628,5 +633,263 @@ fn sample_models_agree_between_cpu_and_gpu() {
             "{name}: only {:.2} % within 3/255",
             share * 100.0
         );
+    }
+}
+
+/// Replaces the loaded scene's camera by an orthographic one on +Z looking at the origin,
+/// showing `height` world units.
+fn front_ortho(app: &mut App, camera: Entity, height: f32) {
+    let mut e = app.world_mut().entity_mut(camera);
+    e.insert((
+        Camera::orthographic(height, 0.1, 100.0).unwrap(),
+        Transform::from_xyz(0.0, 0.0, 10.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+}
+
+fn load_with_camera(path: &Path, w: u32, h: u32) -> (App, importer::SpawnedScene, Entity) {
+    let mut app = limner::cpu_app(w, h).unwrap();
+    let (scene, camera) =
+        importer::load(&mut app, path, &SpawnOptions::default(), CameraChoice::Auto).unwrap();
+    (app, scene, camera)
+}
+
+#[test]
+fn texture_coordinate_test_squares_show_the_image_parts_their_uvs_name() {
+    // Orthographic view of the z = 0 plane, 100 px per unit. Each square's uvs are affine
+    // in (x, y); the expected texel for a pixel is read from the PNG at those uvs (image
+    // top-left = uv (0, 0)). The render must agree on dark/bright for ≥ 95 % of pixels,
+    // clearly better than with v flipped inside the square.
+    let path = model_file("TextureCoordinateTest");
+    let (mut app, _, camera) = load_with_camera(&path, 300, 300);
+    front_ortho(&mut app, camera, 3.0);
+    let frame = app.render().unwrap().color().to_vec();
+    let png = image::open(path.with_file_name("TextureCoordinateTemplate.png"))
+        .unwrap()
+        .to_rgba8();
+    let (doc, buffers, _) = gltf::import(&path).unwrap();
+    let mut checked = 0;
+    for node in doc.nodes().filter(|n| n.name() != Some("BackPlane")) {
+        let prim = node.mesh().unwrap().primitives().next().unwrap();
+        let r = prim.reader(|b| Some(&buffers[b.index()]));
+        let pos: Vec<[f32; 3]> = r.read_positions().unwrap().collect();
+        let uv: Vec<[f32; 2]> = r.read_tex_coords(0).unwrap().into_f32().collect();
+        // Solve uv = A·(x, y, 1) from three corners.
+        let m = glam::Mat3::from_cols(
+            Vec3::new(pos[0][0], pos[1][0], pos[2][0]),
+            Vec3::new(pos[0][1], pos[1][1], pos[2][1]),
+            Vec3::ONE,
+        );
+        let inv = m.inverse();
+        let cu = inv * Vec3::new(uv[0][0], uv[1][0], uv[2][0]);
+        let cv = inv * Vec3::new(uv[0][1], uv[1][1], uv[2][1]);
+        let (lo, hi) = pos.iter().fold((Vec2::MAX, Vec2::MIN), |(l, h), p| {
+            (l.min(Vec2::new(p[0], p[1])), h.max(Vec2::new(p[0], p[1])))
+        });
+        let (vmin, vmax) = uv
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), t| (a.min(t[1]), b.max(t[1])));
+        let texel_dark = |u: f32, v: f32| -> Option<bool> {
+            let (w, h) = png.dimensions();
+            let p = png.get_pixel(
+                ((u * w as f32) as u32).min(w - 1),
+                ((v * h as f32) as u32).min(h - 1),
+            );
+            let l = p[0].max(p[1]).max(p[2]);
+            (l < 64 || l > 192).then_some(l < 64)
+        };
+        let (mut agree, mut agree_flipped, mut total) = (0, 0, 0);
+        for py in 0..300 {
+            for px in 0..300 {
+                let (x, y) = (
+                    -1.5 + (px as f32 + 0.5) / 100.0,
+                    1.5 - (py as f32 + 0.5) / 100.0,
+                );
+                let margin = 0.05 * (hi - lo);
+                if x < lo.x + margin.x
+                    || x > hi.x - margin.x
+                    || y < lo.y + margin.y
+                    || y > hi.y - margin.y
+                {
+                    continue;
+                }
+                let (u, v) = (cu.dot(Vec3::new(x, y, 1.0)), cv.dot(Vec3::new(x, y, 1.0)));
+                let (Some(want), Some(flipped)) =
+                    (texel_dark(u, v), texel_dark(u, vmin + vmax - v))
+                else {
+                    continue;
+                };
+                let i = (py * 300 + px) * 4;
+                let shown_dark = frame[i].max(frame[i + 1]).max(frame[i + 2]) < 50;
+                total += 1;
+                agree += usize::from(shown_dark == want);
+                agree_flipped += usize::from(shown_dark == flipped);
+            }
+        }
+        let name = node.name().unwrap_or("?");
+        assert!(total > 500, "{name}: {total} pixels checked");
+        let (a, f) = (
+            agree as f64 / total as f64,
+            agree_flipped as f64 / total as f64,
+        );
+        assert!(
+            a >= 0.95 && a > f + 0.02,
+            "{name}: {a:.3} agree, {f:.3} with v flipped"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+}
+
+#[test]
+fn orientation_test_arrows_point_at_their_targets() {
+    // Each arrow's long axis (world space, after the node's quaternion or matrix) must point
+    // at the center of its same-named target, whose geometry is baked in world space.
+    let path = model_file("OrientationTest");
+    let (mut app, scene, _) = load_with_camera(&path, 32, 32);
+    app.render().unwrap();
+    let (doc, _, _) = gltf::import(&path).unwrap();
+    let world_vertices = |app: &App, node: usize| -> Vec<Vec3> {
+        let entity = scene.nodes[&node];
+        let child = app.world().get::<Children>(entity).unwrap()[0];
+        let global = app.world().get::<GlobalTransform>(child).unwrap();
+        let mesh = app.world().get::<Mesh3d>(child).unwrap().0;
+        let meshes = app.world().resource::<Assets<Mesh>>();
+        meshes
+            .get(mesh)
+            .unwrap()
+            .positions()
+            .iter()
+            .map(|p| global.transform_point3(*p))
+            .collect()
+    };
+    let centroid = |v: &[Vec3]| v.iter().copied().sum::<Vec3>() / v.len() as f32;
+    let mut checked = 0;
+    for arrow in doc
+        .nodes()
+        .filter(|n| n.name().is_some_and(|s| s.starts_with("Arrow")))
+    {
+        let suffix = &arrow.name().unwrap()["Arrow".len()..];
+        let target = doc
+            .nodes()
+            .find(|n| n.name() == Some(&format!("Target{suffix}")))
+            .unwrap();
+        let a = world_vertices(&app, arrow.index());
+        let t = centroid(&world_vertices(&app, target.index()));
+        let c = centroid(&a);
+        // Long axis: from the centroid to the farthest vertex.
+        let far = a
+            .iter()
+            .copied()
+            .max_by(|p, q| p.distance(c).total_cmp(&q.distance(c)))
+            .unwrap();
+        let axis = (far - c).normalize();
+        let to_target = (t - c).normalize();
+        let cos = axis.dot(to_target).abs();
+        assert!(
+            cos > 0.97,
+            "Arrow{suffix}: axis {axis} vs direction to target {to_target} (cos {cos})"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 6);
+}
+
+#[test]
+fn vertex_color_test_colors_appear_and_labels_stay_untinted() {
+    // Rendered as loaded and again with the test mesh's COLOR_0 set to white: the vertex-
+    // colored check marks lose their color (about half the saturated red/green pixels go),
+    // while the label mesh (no COLOR_0) is pixel-identical.
+    let path = model_file("VertexColorTest");
+    let render = |strip: bool| {
+        let (mut app, scene, camera) = load_with_camera(&path, 256, 256);
+        front_ortho(&mut app, camera, 2.2);
+        if strip {
+            let entity = scene.nodes[&1];
+            let child = app.world().get::<Children>(entity).unwrap()[0];
+            let handle = app.world().get::<Mesh3d>(child).unwrap().0;
+            let mut meshes = app.world_mut().resource_mut::<Assets<Mesh>>();
+            let mesh = meshes.get(handle).unwrap().clone();
+            let n = mesh.positions().len();
+            meshes.replace(handle, mesh.with_colors(vec![Vec4::ONE; n]).unwrap());
+        }
+        app.render().unwrap().color().to_vec()
+    };
+    let (colored, plain) = (render(false), render(true));
+    if std::env::var("LIMNER_DUMP").is_ok() {
+        for (n, img) in [("vc_colored", &colored), ("vc_plain", &plain)] {
+            image::save_buffer(
+                format!("/tmp/{n}.png"),
+                img,
+                256,
+                256,
+                image::ExtendedColorType::Rgba8,
+            )
+            .unwrap();
+        }
+    }
+    // The "Red / Green / Blue" labels (no COLOR_0; rows 121..137 at this camera) stay
+    // black and white: every pixel there that is not the blue backdrop is neutral.
+    let tinted = (121..137)
+        .flat_map(|y| (0..256).map(move |x| (y * 256 + x) * 4))
+        .map(|i| &colored[i..i + 3])
+        .filter(|p| u32::from(p[2]) <= u32::from(p[0].max(p[1])) + 30)
+        .filter(|p| p.iter().max().unwrap() - p.iter().min().unwrap() > 16)
+        .count();
+    assert!(tinted < 20, "{tinted} tinted label pixels");
+    // With vertex colors the top marks look like the "Sample pass" marks below them (each
+    // box's mean color within 12/255); without, the hidden crosses show.
+    let mean = |img: &[u8], x0: usize, y0: usize| -> [f64; 3] {
+        let mut sum = [0.0; 3];
+        for y in y0..y0 + 36 {
+            for x in x0..x0 + 36 {
+                for c in 0..3 {
+                    sum[c] += f64::from(img[(y * 256 + x) * 4 + c]);
+                }
+            }
+        }
+        sum.map(|v| v / (36.0 * 36.0))
+    };
+    let worst = |img: &[u8]| {
+        [46usize, 111, 177]
+            .iter()
+            .flat_map(|&x| {
+                let (top, bottom) = (mean(img, x, 70), mean(img, x, 172));
+                (0..3).map(move |c| (top[c] - bottom[c]).abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    let (good, bad) = (worst(&colored), worst(&plain));
+    assert!(good < 12.0 && bad > 20.0, "{good} / {bad}");
+    assert_ne!(colored, plain);
+}
+
+#[test]
+fn a_scene_is_picked_by_index_or_name() {
+    // Box.gltf with a second scene "empty" holding no nodes: index 0 / default draws the box,
+    // the named empty scene draws nothing, and an unknown name is an error naming `scenes`.
+    let path = broken_box("scenes", |j, _| {
+        j["scenes"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"name": "empty", "nodes": []}));
+    });
+    let drawn = |choice: importer::SceneChoice| {
+        let mut app = limner::cpu_app(48, 48).unwrap();
+        let options = SpawnOptions {
+            scene: choice,
+            animation: None,
+        };
+        importer::load(&mut app, &path, &options, CameraChoice::Auto)
+            .map(|_| drawn_pixels(app.render().unwrap()))
+    };
+    assert!(drawn(importer::SceneChoice::Default).unwrap() > 100);
+    assert!(drawn(importer::SceneChoice::Index(0)).unwrap() > 100);
+    assert_eq!(
+        drawn(importer::SceneChoice::Name("empty".into())).unwrap(),
+        0
+    );
+    match drawn(importer::SceneChoice::Name("nope".into())) {
+        Err(LimnerError::Scene { location, .. }) => assert_eq!(location, "scenes"),
+        other => panic!("{other:?}"),
     }
 }
