@@ -603,7 +603,7 @@ fn metallic_roughness_texture_slots_agree() {
             .iter()
             .map(|uv| Vec2::new(1.0 - uv.y, uv.x) * 1.5)
             .collect();
-        let mesh = app.add_mesh(plane.with_uvs1(uv1).unwrap().with_generated_tangents());
+        let mesh = app.add_mesh(plane.with_uvs1(uv1).unwrap().with_generated_tangents(0));
         let m = app.add_material(Material {
             base_color_texture: Some(base.into()),
             metallic_roughness_texture: Some(TextureSlot {

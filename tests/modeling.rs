@@ -226,3 +226,43 @@ fn user_systems_run_in_their_stage() {
     app.render().unwrap();
     assert_eq!(app.world().resource::<Seen>().0, ["modeling", "output"]);
 }
+
+#[test]
+fn generated_tangents_follow_increasing_u_with_the_handedness_of_v() {
+    // A quad in the XY plane facing +Z with u = x and v = −y (image rows down): MikkTSpace's
+    // tangent is +X, and cross(n, t)·w is the direction of increasing v (−Y), so w = −1.
+    let positions = vec![
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let uvs = positions.iter().map(|p| Vec2::new(p.x, -p.y)).collect();
+    let mesh = Mesh::new(positions, vec![0, 1, 2, 0, 2, 3])
+        .unwrap()
+        .with_uvs(uvs)
+        .unwrap()
+        .with_generated_tangents(0);
+    for t in mesh.tangents().unwrap() {
+        assert!((t.truncate() - Vec3::X).length() < 1e-5, "{t}");
+        assert_eq!(t.w, -1.0);
+        let bitangent = Vec3::Z.cross(t.truncate()) * t.w;
+        assert!((bitangent - Vec3::NEG_Y).length() < 1e-5);
+    }
+    // Mirrored uvs (u = −x) flip the tangent, not the normal.
+    let mirrored = Mesh::new(
+        vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0)],
+        vec![0, 1, 2],
+    )
+    .unwrap()
+    .with_uvs(vec![
+        Vec2::ZERO,
+        Vec2::new(-1.0, 0.0),
+        Vec2::new(-1.0, -1.0),
+    ])
+    .unwrap()
+    .with_generated_tangents(0);
+    for t in mirrored.tangents().unwrap() {
+        assert!((t.truncate() - Vec3::NEG_X).length() < 1e-5, "{t}");
+    }
+}

@@ -235,42 +235,56 @@ impl Mesh {
         Ok(self)
     }
 
-    /// Computes tangents from the positions, normals and first uv set: per triangle the
-    /// direction of increasing u, summed per vertex, made orthogonal to the normal
-    /// (Gram–Schmidt), with the handedness of increasing v.
-    pub fn with_generated_tangents(mut self) -> Self {
-        let n = self.positions.len();
-        let (mut tan, mut bit) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-        for t in self.indices.chunks_exact(3) {
-            let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
-            let (e1, e2) = (
-                self.positions[b] - self.positions[a],
-                self.positions[c] - self.positions[a],
-            );
-            let (d1, d2) = (self.uvs[b] - self.uvs[a], self.uvs[c] - self.uvs[a]);
-            let det = d1.x * d2.y - d2.x * d1.y;
-            if det.abs() < 1e-12 {
-                continue;
-            }
-            let r = 1.0 / det;
-            let sdir = (e1 * d2.y - e2 * d1.y) * r;
-            let tdir = (e2 * d1.x - e1 * d2.x) * r;
-            for i in [a, b, c] {
-                tan[i] += sdir;
-                bit[i] += tdir;
+    /// Computes tangents with the MikkTSpace algorithm (what glTF asks for, and what
+    /// normal maps are baked against) from the positions, normals and uv set `uv_set`.
+    /// Triangles whose uvs are degenerate get a tangent orthogonal to their normal.
+    pub fn with_generated_tangents(mut self, uv_set: u32) -> Self {
+        struct Faces<'a> {
+            mesh: &'a Mesh,
+            uvs: &'a [Vec2],
+            out: Vec<Vec4>,
+        }
+        impl Faces<'_> {
+            fn vertex(&self, face: usize, vert: usize) -> usize {
+                self.mesh.indices[face * 3 + vert] as usize
             }
         }
-        let tangents = (0..n)
-            .map(|i| {
-                let nrm = self.normals[i];
-                let t = (tan[i] - nrm * nrm.dot(tan[i])).normalize_or(nrm.any_orthonormal_vector());
-                let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
-                    -1.0
-                } else {
-                    1.0
-                };
-                t.extend(w)
-            })
+        impl mikktspace::Geometry for Faces<'_> {
+            fn num_faces(&self) -> usize {
+                self.mesh.indices.len() / 3
+            }
+            fn num_vertices_of_face(&self, _face: usize) -> usize {
+                3
+            }
+            fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+                self.mesh.positions[self.vertex(face, vert)].to_array()
+            }
+            fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+                self.mesh.normals[self.vertex(face, vert)].to_array()
+            }
+            fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+                self.uvs[self.vertex(face, vert)].to_array()
+            }
+            fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+                let i = self.vertex(face, vert);
+                self.out[i] = Vec4::from(tangent);
+            }
+        }
+        let fallback = self
+            .normals
+            .iter()
+            .map(|n| n.any_orthonormal_vector().extend(1.0))
+            .collect();
+        let mut faces = Faces {
+            mesh: &self,
+            uvs: self.uv_set(uv_set),
+            out: fallback,
+        };
+        mikktspace::generate_tangents(&mut faces);
+        let tangents = faces
+            .out
+            .into_iter()
+            .map(|t| if t.is_finite() { t } else { Vec4::X })
             .collect();
         self.tangents = Some(tangents);
         self

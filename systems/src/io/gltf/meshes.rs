@@ -130,13 +130,14 @@ fn line_list(mode: Mode, idx: &[u32]) -> Vec<u32> {
     }
 }
 
-/// One primitive as a limner mesh. `needs_tangents`: its material has a normal map.
+/// One primitive as a limner mesh. `normal_map_uvs`: the uv set of its material's normal
+/// map, if it has one (tangents are generated from it when the file gives none).
 pub(crate) fn primitive_mesh(
     path: &Path,
     mesh_index: usize,
     primitive: &gltf::Primitive,
     buffers: &[gltf::buffer::Data],
-    needs_tangents: bool,
+    normal_map_uvs: Option<u32>,
 ) -> Result<Mesh> {
     let location = format!("meshes[{mesh_index}].primitives[{}]", primitive.index());
     let at = |what: &str| format!("{location}.{what}");
@@ -244,8 +245,8 @@ pub(crate) fn primitive_mesh(
     if triangles && normals.is_none() {
         mesh = mesh.unwelded();
     }
-    if triangles && needs_tangents && tangents.is_none() {
-        mesh = mesh.with_generated_tangents();
+    if let (true, Some(set), None) = (triangles, normal_map_uvs, &tangents) {
+        mesh = mesh.with_generated_tangents(set);
     }
     Ok(mesh)
 }

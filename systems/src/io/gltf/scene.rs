@@ -103,13 +103,13 @@ impl Builder<'_> {
         if let Some(&h) = self.meshes.get(&key) {
             return Ok(h);
         }
-        let needs_tangents = p.material().normal_texture().is_some();
+        let normal_map_uvs = p.material().normal_texture().map(|t| t.tex_coord());
         let made = primitive_mesh(
             &self.file.path,
             mesh.index(),
             p,
             &self.file.buffers,
-            needs_tangents,
+            normal_map_uvs,
         )?;
         let h = app.add_mesh(made);
         self.meshes.insert(key, h);
