@@ -893,3 +893,82 @@ fn a_scene_is_picked_by_index_or_name() {
         other => panic!("{other:?}"),
     }
 }
+
+fn primitive_mode_file(n: u32) -> PathBuf {
+    asset(&format!(
+        "glTF-Asset-Generator/Positive/Mesh_PrimitiveMode/Mesh_PrimitiveMode_{n:02}.gltf"
+    ))
+}
+
+/// Per row of a `size`² frame, how many pixels differ from the clear color.
+fn row_counts(frame: &Frame, size: usize) -> Vec<usize> {
+    let c = frame.color();
+    let clear = &c[..4];
+    (0..size)
+        .map(|y| {
+            (0..size)
+                .filter(|x| &c[(y * size + x) * 4..(y * size + x) * 4 + 4] != clear)
+                .count()
+        })
+        .collect()
+}
+
+#[test]
+fn points_and_lines_draw_thin_outlines_not_surfaces() {
+    // Mesh_PrimitiveMode_00 places 1024 POINTS along a quadrilateral's outline; _03 draws
+    // it as a LINE_LOOP. Each point covers at most one pixel, and both pictures are thin
+    // outlines with an empty middle.
+    let (doc, _, _) = gltf::import(primitive_mode_file(0)).unwrap();
+    let primitive = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let count = primitive.get(&gltf::Semantic::Positions).unwrap().count();
+    for (n, what) in [(0, "points"), (3, "line loop")] {
+        let (mut app, _) = load(&primitive_mode_file(n), 200, 200, CameraChoice::FileOrAuto);
+        let frame = app.render().unwrap();
+        let rows = row_counts(frame, 200);
+        let drawn: usize = rows.iter().sum();
+        assert!(drawn <= count && drawn > 300, "{what}: {drawn} pixels");
+        assert!(
+            rows.iter().filter(|&&r| r > 0).count() > 100,
+            "{what}: too few rows"
+        );
+        // The middle of the quadrilateral stays empty.
+        let c = frame.color();
+        for y in 80..120 {
+            for x in 80..120 {
+                let i = (y * 200 + x) * 4;
+                assert_eq!(&c[i..i + 4], &c[..4], "{what}: ({x}, {y}) drawn");
+            }
+        }
+    }
+}
+
+#[cfg(feature = "gpu")]
+#[test]
+fn primitive_modes_agree_between_cpu_and_gpu() {
+    for n in 0..=6 {
+        let gpu = match limner::app(160, 160, limner::Backend::Gpu) {
+            Ok(app) => app,
+            Err(e) if std::env::var("LIMNER_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
+                panic!("LIMNER_REQUIRE_GPU=1 but the GPU backend is unavailable: {e}")
+            }
+            Err(_) => return,
+        };
+        let render = |mut app: App| {
+            importer::load(
+                &mut app,
+                primitive_mode_file(n),
+                &SpawnOptions::default(),
+                CameraChoice::FileOrAuto,
+            )
+            .unwrap();
+            app.render().unwrap().color().to_vec()
+        };
+        let (cpu_image, gpu_image) = (render(limner::cpu_app(160, 160).unwrap()), render(gpu));
+        let share = share_within(&cpu_image, &gpu_image, 3);
+        assert!(
+            share >= 0.995,
+            "Mesh_PrimitiveMode_{n:02}: {:.2} % within 3/255",
+            share * 100.0
+        );
+    }
+}
