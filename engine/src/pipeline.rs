@@ -76,16 +76,28 @@ pub struct ScreenTriangle {
     pub inv_w: [f32; 3],
 }
 
+/// How a screen triangle's vertices relate to its mesh triangle's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Corners {
+    /// Screen vertex `i` is mesh vertex `i`.
+    Same,
+    /// Screen vertices 1 and 2 are mesh vertices 2 and 1 (reordered for positive area).
+    Swapped,
+    /// Clipping made new vertices: their barycentric weights over the mesh triangle are
+    /// [`ProjectedGeometry::clip_weights`]`[i]`.
+    Clipped(u32),
+}
+
 /// Where a screen triangle came from, so that later stages can rebuild its attributes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Kept small (20 bytes): most triangles are not clipped and need no weights of their own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TriangleSource {
     /// Index into [`ProjectedGeometry::draws`].
     pub draw: u32,
     /// Index of the triangle in its mesh's triangle list.
     pub triangle: u32,
-    /// For each screen vertex, its barycentric weights over the mesh triangle's three
-    /// vertices (the identity unless clipping made new vertices).
-    pub weights: [Vec3; 3],
+    /// How the screen vertices map to the mesh triangle's.
+    pub corners: Corners,
     /// Whether the triangle faces away from the camera (only kept for double-sided materials).
     pub back_facing: bool,
 }
@@ -124,6 +136,22 @@ pub struct ProjectedGeometry {
     pub triangles: Vec<ScreenTriangle>,
     /// Parallel to `triangles`: where each came from.
     pub sources: Vec<TriangleSource>,
+    /// For clipped triangles ([`Corners::Clipped`]): each screen vertex's barycentric
+    /// weights over its mesh triangle's three vertices.
+    pub clip_weights: Vec<[Vec3; 3]>,
+}
+
+impl ProjectedGeometry {
+    /// For each screen vertex of a triangle, its barycentric weights over the mesh
+    /// triangle's vertices.
+    #[inline]
+    pub fn corner_weights(&self, source: &TriangleSource) -> [Vec3; 3] {
+        match source.corners {
+            Corners::Same => [Vec3::X, Vec3::Y, Vec3::Z],
+            Corners::Swapped => [Vec3::X, Vec3::Z, Vec3::Y],
+            Corners::Clipped(i) => self.clip_weights[i as usize],
+        }
+    }
 }
 
 /// Marks a visibility-buffer pixel no triangle covers.

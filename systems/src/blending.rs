@@ -28,9 +28,11 @@ use rayon::prelude::*;
 pub fn surface_color(
     ctx: &ShadeContext,
     draws: &[DrawInputs],
+    id: u32,
+    bary: [f32; 2],
     surface: &crate::surface::Surface,
 ) -> (Vec4, u64) {
-    let shaded = ctx.shade(surface);
+    let shaded = ctx.shade_triangle(&ctx.triangle(id), bary);
     let inputs = &draws[surface.draw];
     let specular = shaded.specular.extend(0.0);
     match (&inputs.base, inputs.mesh) {
@@ -129,7 +131,7 @@ pub fn blend_transparent(
                         let Some(surface) = surface_of(geometry, &draws, t, [b[1], b[2]]) else {
                             return;
                         };
-                        let (src, reads) = surface_color(&ctx, &draws, &surface);
+                        let (src, reads) = surface_color(&ctx, &draws, t, [b[1], b[2]], &surface);
                         let a = src.w.clamp(0.0, 1.0);
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);

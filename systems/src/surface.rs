@@ -47,7 +47,7 @@ pub fn surface_of(
     let mesh = draws[source.draw as usize].mesh?;
     let t = source.triangle as usize * 3;
     let indices = mesh.indices();
-    let w = source.weights;
+    let w = geometry.corner_weights(source);
     Some(Surface {
         draw: source.draw as usize,
         vertices: [indices[t], indices[t + 1], indices[t + 2]],

@@ -4,10 +4,10 @@
 //! triangle, so a segment covers the pixel centers within half a pixel of it.
 
 use super::clip::ClipPlane;
-use super::{Fate, TriangleKey, emit, to_screen};
+use super::{Fate, Stream, TriangleKey, emit, to_screen};
 use glam::{Vec3, Vec4};
 use limner_engine::camera::Viewport;
-use limner_engine::pipeline::{SUBPIXEL_ONE, ScreenTriangle, TriangleSource};
+use limner_engine::pipeline::{SUBPIXEL_ONE, TriangleSource};
 
 /// Half the line width (and half the point size) in 1/256 pixel.
 const HALF_WIDTH: f32 = SUBPIXEL_ONE as f32 * 0.5;
@@ -36,8 +36,7 @@ pub(super) fn project_segment(
     key: TriangleKey,
     viewport: &Viewport,
     planes: &[ClipPlane],
-    triangles: &mut Vec<ScreenTriangle>,
-    sources: &mut Vec<TriangleSource>,
+    stream: &mut Stream,
 ) -> Fate {
     if !(a.is_finite() && b.is_finite()) {
         return Fate::Outside;
@@ -75,10 +74,10 @@ pub(super) fn project_segment(
         offset(sb, 1.0),
         offset(sb, -1.0),
     );
-    let start = sources.len();
-    let first = emit([a0, a1, b0], [wa, wa, wb], key, triangles, sources, clipped);
-    let second = emit([a1, b1, b0], [wa, wb, wb], key, triangles, sources, clipped);
-    front_facing(&mut sources[start..]);
+    let start = stream.sources.len();
+    let first = emit([a0, a1, b0], [wa, wa, wb], key, stream, clipped);
+    let second = emit([a1, b1, b0], [wa, wb, wb], key, stream, clipped);
+    front_facing(&mut stream.sources[start..]);
     match (first, second) {
         (Fate::Emitted { .. }, _) | (_, Fate::Emitted { .. }) => Fate::Emitted { clipped },
         _ => Fate::Degenerate,
@@ -91,8 +90,7 @@ pub(super) fn project_point(
     key: TriangleKey,
     viewport: &Viewport,
     planes: &[ClipPlane],
-    triangles: &mut Vec<ScreenTriangle>,
-    sources: &mut Vec<TriangleSource>,
+    stream: &mut Stream,
 ) -> Fate {
     if !p.is_finite() || planes.iter().any(|plane| plane.distance(p) < 0.0) {
         return Fate::Outside;
@@ -106,24 +104,10 @@ pub(super) fn project_point(
         ..key
     };
     let w = [Vec3::X; 3];
-    let start = sources.len();
-    emit(
-        [at(-h, -h), at(h, -h), at(h, h)],
-        w,
-        key,
-        triangles,
-        sources,
-        false,
-    );
-    emit(
-        [at(-h, -h), at(h, h), at(-h, h)],
-        w,
-        key,
-        triangles,
-        sources,
-        false,
-    );
-    front_facing(&mut sources[start..]);
+    let start = stream.sources.len();
+    emit([at(-h, -h), at(h, -h), at(h, h)], w, key, stream, false);
+    emit([at(-h, -h), at(h, h), at(-h, h)], w, key, stream, false);
+    front_facing(&mut stream.sources[start..]);
     Fate::Emitted { clipped: false }
 }
 

@@ -12,7 +12,7 @@ use clip::{ClipPlane, ClipVertex, Polygon};
 use glam::{Mat4, Vec3, Vec4};
 use limner_engine::camera::Viewport;
 use limner_engine::pipeline::{
-    ActiveView, DrawRecord, FrameErrors, ProjectedGeometry, RenderStats, SUBPIXEL_ONE,
+    ActiveView, Corners, DrawRecord, FrameErrors, ProjectedGeometry, RenderStats, SUBPIXEL_ONE,
     ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
 };
 use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Topology, WorkerPool};
@@ -67,12 +67,27 @@ enum Fate {
     Emitted { clipped: bool },
 }
 
+/// Screen triangles with their sources and the weights of the clipped ones.
+#[derive(Default)]
+pub(crate) struct Stream {
+    triangles: Vec<ScreenTriangle>,
+    sources: Vec<TriangleSource>,
+    clip_weights: Vec<[Vec3; 3]>,
+}
+
+impl Stream {
+    fn clear(&mut self) {
+        self.triangles.clear();
+        self.sources.clear();
+        self.clip_weights.clear();
+    }
+}
+
 /// What projecting one draw produced, kept between frames so its vectors are reused.
 #[derive(Default)]
 pub struct DrawOutput {
     clip: Vec<Vec4>,
-    triangles: Vec<ScreenTriangle>,
-    sources: Vec<TriangleSource>,
+    stream: Stream,
     counts: Counts,
 }
 
@@ -119,6 +134,7 @@ pub fn project_triangles(
     out.world_normals.clear();
     out.triangles.clear();
     out.sources.clear();
+    out.clip_weights.clear();
     let Some(view) = view.0 else { return };
     let guard = guard_band(&view.viewport);
 
@@ -204,8 +220,19 @@ pub fn project_triangles(
             });
     });
     for output in &scratch.outputs[..jobs.len()] {
-        out.triangles.extend_from_slice(&output.triangles);
-        out.sources.extend_from_slice(&output.sources);
+        let stream = &output.stream;
+        out.triangles.extend_from_slice(&stream.triangles);
+        // Clipped weights are numbered per draw: renumber them into the frame's array.
+        let base = out.clip_weights.len() as u32;
+        out.sources
+            .extend(stream.sources.iter().map(|s| match s.corners {
+                Corners::Clipped(i) => TriangleSource {
+                    corners: Corners::Clipped(base + i),
+                    ..*s
+                },
+                _ => *s,
+            }));
+        out.clip_weights.extend_from_slice(&stream.clip_weights);
         let c = output.counts;
         stats.triangles_outside += c.outside;
         stats.triangles_degenerate += c.degenerate;
@@ -229,8 +256,7 @@ fn project_draw(
     let mesh = job.mesh;
     let normal_matrix = normal_matrix(&job.world);
     output.clip.clear();
-    output.triangles.clear();
-    output.sources.clear();
+    output.stream.clear();
     output.counts = Counts::default();
     for ((&p, world), (&n, normal)) in mesh
         .positions()
@@ -250,20 +276,13 @@ fn project_draw(
             triangle: t as u32,
             ..job.key
         };
-        let (triangles, sources) = (&mut output.triangles, &mut output.sources);
+        let stream = &mut output.stream;
         let fate = match topology {
-            Topology::Triangles => project_one(corners, key, viewport, guard, triangles, sources),
-            Topology::Lines => lines::project_segment(
-                [corners[0], corners[1]],
-                key,
-                viewport,
-                &planes,
-                triangles,
-                sources,
-            ),
-            Topology::Points => {
-                lines::project_point(corners[0], key, viewport, &planes, triangles, sources)
+            Topology::Triangles => project_one(corners, key, viewport, guard, stream),
+            Topology::Lines => {
+                lines::project_segment([corners[0], corners[1]], key, viewport, &planes, stream)
             }
+            Topology::Points => lines::project_point(corners[0], key, viewport, &planes, stream),
         };
         match fate {
             Fate::Outside => output.counts.outside += 1,
@@ -302,8 +321,7 @@ fn project_one(
     key: TriangleKey,
     viewport: &Viewport,
     (gx, gy): (f32, f32),
-    triangles: &mut Vec<ScreenTriangle>,
-    sources: &mut Vec<TriangleSource>,
+    stream: &mut Stream,
 ) -> Fate {
     if !corners.iter().all(|c| c.is_finite()) {
         return Fate::Outside; // coordinates beyond f32 range: nothing sensible to draw
@@ -317,7 +335,7 @@ fn project_one(
     let needs = |plane: ClipPlane| corners.iter().any(|&c| plane.distance(c) < 0.0);
     if !planes.iter().any(|&p| needs(p)) {
         let screen = corners.map(|c| to_screen(c, viewport));
-        return emit(screen, identity, key, triangles, sources, false);
+        return emit(screen, identity, key, stream, false);
     }
     let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
         position: corners[i],
@@ -341,14 +359,7 @@ fn project_one(
     for i in 1..vs.len() - 1 {
         let pick = [vs[0], vs[i], vs[i + 1]];
         let screen = pick.map(|v| to_screen(v.position, viewport));
-        let piece = emit(
-            screen,
-            pick.map(|v| v.weights),
-            key,
-            triangles,
-            sources,
-            true,
-        );
+        let piece = emit(screen, pick.map(|v| v.weights), key, stream, true);
         if !matches!(fate, Fate::Emitted { .. }) {
             fate = piece;
         }
@@ -362,8 +373,7 @@ fn emit(
     screen: [([i32; 2], f32, f32); 3],
     mut weights: [Vec3; 3],
     key: TriangleKey,
-    triangles: &mut Vec<ScreenTriangle>,
-    sources: &mut Vec<TriangleSource>,
+    stream: &mut Stream,
     clipped: bool,
 ) -> Fate {
     let mut s = screen;
@@ -379,16 +389,24 @@ fn emit(
         s.swap(1, 2);
         weights.swap(1, 2);
     }
-    triangles.push(ScreenTriangle {
+    stream.triangles.push(ScreenTriangle {
         x: s.map(|v| v.0[0]),
         y: s.map(|v| v.0[1]),
         z: s.map(|v| v.1),
         inv_w: s.map(|v| v.2),
     });
-    sources.push(TriangleSource {
+    let corners = match weights {
+        [Vec3::X, Vec3::Y, Vec3::Z] => Corners::Same,
+        [Vec3::X, Vec3::Z, Vec3::Y] => Corners::Swapped,
+        _ => {
+            stream.clip_weights.push(weights);
+            Corners::Clipped(stream.clip_weights.len() as u32 - 1)
+        }
+    };
+    stream.sources.push(TriangleSource {
         draw: key.draw,
         triangle: key.triangle,
-        weights,
+        corners,
         back_facing,
     });
     Fate::Emitted { clipped }

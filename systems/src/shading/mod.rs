@@ -8,11 +8,12 @@
 pub mod pbr;
 
 use crate::ROWS_PER_TASK;
-use crate::surface::{DrawInputs, Surface, resolve_draws, surface_at};
+use crate::surface::{DrawInputs, Surface, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
-    ActiveView, FrameErrors, ProjectedGeometry, RenderStats, ShadedBuffer, View, VisibilityBuffer,
+    ActiveView, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer, View,
+    VisibilityBuffer,
 };
 use limner_engine::{
     AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
@@ -190,7 +191,8 @@ pub fn light_point(
 /// which is several times cheaper than `powf`.
 #[inline]
 pub fn specular_power(term: f32, shininess: f32) -> f32 {
-    if shininess.fract() == 0.0 && (0.0..=256.0).contains(&shininess) {
+    // `as` conversions, not `fract()`: without SSE4.1 `trunc` is a libm call per pixel.
+    if (0.0..=256.0).contains(&shininess) && (shininess as u32) as f32 == shininess {
         let (mut base, mut n, mut acc) = (term, shininess as u32, 1.0f32);
         while n > 0 {
             if n & 1 == 1 {
@@ -305,12 +307,21 @@ pub fn shade_pixels(
                 let _timing = profiler.task(Stage::Shading);
                 let first = task * chunk;
                 let (mut count, mut samples) = (0, 0);
+                let ids = &vis.triangle[first..first + diffuse.len()];
+                let barys = &vis.barycentrics[first..first + diffuse.len()];
+                let mut current: Option<TriangleShader> = None;
                 for (k, (d, s)) in diffuse.iter_mut().zip(specular.iter_mut()).enumerate() {
+                    let id = ids[k];
                     // Uncovered pixels are left alone: Texturing never reads them.
-                    let Some(surface) = surface_at(vis, first + k, &geometry, &draws) else {
+                    if id == NO_TRIANGLE {
                         continue;
+                    }
+                    // Neighbouring pixels mostly show the same triangle: prepare it once.
+                    let triangle = match &current {
+                        Some(t) if t.id == id => t,
+                        _ => current.insert(ctx.triangle(id)),
                     };
-                    let shaded = ctx.shade(&surface);
+                    let shaded = ctx.shade_triangle(triangle, barys[k]);
                     (*d, *s) = (shaded.diffuse, shaded.specular);
                     count += 1;
                     samples += shaded.texture_samples;
@@ -357,12 +368,171 @@ pub struct ShadeContext<'a> {
     pub lighting: &'a LightingInputs,
 }
 
+/// A screen triangle prepared for shading: its attributes at the three screen vertices
+/// (clipping weights and world transforms already applied), so that each covered pixel
+/// only interpolates with its barycentrics. Consecutive pixels of one triangle reuse it.
+#[derive(Debug, Clone, Copy)]
+pub struct TriangleShader {
+    /// The screen triangle.
+    pub id: u32,
+    draw: u32,
+    base: [Vec4; 3],
+    kind: ShaderKind,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum ShaderKind {
+    /// Base color only.
+    Unlit,
+    /// One lighting result for the whole triangle.
+    Flat(Lighting),
+    /// Lighting at the screen vertices, interpolated.
+    Gouraud([Lighting; 3]),
+    /// World position and normal (facing the viewer) at the screen vertices.
+    Phong { p: [Vec3; 3], n: [Vec3; 3] },
+    /// Metallic-roughness: textures need the mesh surface, rebuilt per pixel.
+    MetallicRoughness,
+    /// The draw's mesh is missing.
+    Missing,
+}
+
+#[inline]
+fn at_corners<T>(weights: &[Vec3; 3], values: [T; 3]) -> [T; 3]
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    weights.map(|w| values[0] * w.x + values[1] * w.y + values[2] * w.z)
+}
+
+#[inline]
+fn blend3<T>(values: &[T; 3], [b1, b2]: [f32; 2]) -> T
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    values[0] * (1.0 - b1 - b2) + values[1] * b1 + values[2] * b2
+}
+
 impl ShadeContext<'_> {
-    /// Shades one surface point.
+    /// Prepares screen triangle `id` for shading.
+    pub fn triangle(&self, id: u32) -> TriangleShader {
+        let source = &self.geometry.sources[id as usize];
+        let d = source.draw as usize;
+        let inputs = &self.draws[d];
+        let material = inputs.material;
+        let record = &self.geometry.draws[d];
+        let mut shader = TriangleShader {
+            id,
+            draw: source.draw,
+            base: [material.base_color; 3],
+            kind: ShaderKind::Missing,
+        };
+        let Some(mesh) = inputs.mesh else {
+            return shader;
+        };
+        let weights = self.geometry.corner_weights(source);
+        let t = source.triangle as usize * 3;
+        let vertices = [0, 1, 2].map(|k| mesh.indices()[t + k]);
+        let world = vertices.map(|i| (i + record.first_vertex) as usize);
+        if let Some(colors) = mesh.colors() {
+            let c = at_corners(&weights, vertices.map(|i| colors[i as usize]));
+            shader.base = c.map(|c| material.base_color * c);
+        }
+        let facing = if source.back_facing { -1.0 } else { 1.0 };
+        let (lights, ambient) = (&self.lighting.lights, self.lighting.ambient);
+        let positions = world.map(|i| self.geometry.world_positions[i]);
+        shader.kind = match material.shading {
+            ShadingModel::MetallicRoughness => ShaderKind::MetallicRoughness,
+            ShadingModel::Unlit => ShaderKind::Unlit,
+            ShadingModel::Gouraud => ShaderKind::Gouraud(at_corners(
+                &weights,
+                world.map(|i| self.lighting.vertex_lighting[i]),
+            )),
+            // Lines and points have no face: the first vertex's normal and position.
+            ShadingModel::Flat if mesh.topology() != Topology::Triangles => {
+                let (p, n) = (positions[0], self.geometry.world_normals[world[0]]);
+                ShaderKind::Flat(light_point(
+                    material,
+                    ambient,
+                    lights,
+                    p,
+                    n,
+                    view_vector(self.view, p),
+                ))
+            }
+            ShadingModel::Flat => {
+                let [a, b, c] = positions;
+                let outward = if record.mirrored { -1.0 } else { 1.0 };
+                let n = (b - a).cross(c - a).normalize_or_zero() * (facing * outward);
+                let centroid = (a + b + c) / 3.0;
+                let v = view_vector(self.view, centroid);
+                ShaderKind::Flat(light_point(material, ambient, lights, centroid, n, v))
+            }
+            ShadingModel::Phong => ShaderKind::Phong {
+                p: at_corners(&weights, positions),
+                n: at_corners(
+                    &weights,
+                    world.map(|i| self.geometry.world_normals[i] * facing),
+                ),
+            },
+        };
+        shader
+    }
+
+    /// Shades the point of a prepared triangle at perspective-correct barycentrics
+    /// `(b1, b2)` of its screen vertices 1 and 2.
+    #[inline]
+    pub fn shade_triangle(&self, t: &TriangleShader, bary: [f32; 2]) -> ShadedPoint {
+        let lighting = match t.kind {
+            ShaderKind::Missing => {
+                return ShadedPoint {
+                    diffuse: Vec4::ZERO,
+                    specular: Vec3::ZERO,
+                    texture_samples: 0,
+                };
+            }
+            ShaderKind::MetallicRoughness => {
+                return match surface_of(self.geometry, self.draws, t.id, bary) {
+                    Some(surface) => self.shade(&surface),
+                    None => ShadedPoint {
+                        diffuse: Vec4::ZERO,
+                        specular: Vec3::ZERO,
+                        texture_samples: 0,
+                    },
+                };
+            }
+            ShaderKind::Unlit => Lighting {
+                diffuse: Vec3::ONE,
+                specular: Vec3::ZERO,
+            },
+            ShaderKind::Flat(lighting) => lighting,
+            ShaderKind::Gouraud(corners) => blend3(&corners, bary),
+            ShaderKind::Phong { p, n } => {
+                let material = self.draws[t.draw as usize].material;
+                let p = blend3(&p, bary);
+                let n = blend3(&n, bary).normalize_or_zero();
+                let v = view_vector(self.view, p);
+                light_point(
+                    material,
+                    self.lighting.ambient,
+                    &self.lighting.lights,
+                    p,
+                    n,
+                    v,
+                )
+            }
+        };
+        let base = blend3(&t.base, bary);
+        ShadedPoint {
+            diffuse: (base.truncate() * lighting.diffuse).extend(base.w),
+            specular: lighting.specular,
+            texture_samples: 0,
+        }
+    }
+
+    /// Shades one metallic-roughness surface point (its textures need the mesh surface).
     #[inline]
     pub fn shade(&self, s: &Surface) -> ShadedPoint {
         let inputs = &self.draws[s.draw];
-        let material = inputs.material;
         let Some(mesh) = inputs.mesh else {
             return ShadedPoint {
                 diffuse: Vec4::ZERO,
@@ -377,55 +547,7 @@ impl ShadeContext<'_> {
             ..*s
         };
         let facing = if s.back_facing { -1.0 } else { 1.0 };
-        let lights = &self.lighting.lights;
-        let ambient = self.lighting.ambient;
-        if material.shading == ShadingModel::MetallicRoughness {
-            return self.shade_metallic_roughness(inputs, mesh, s, &world, facing);
-        }
-        let mut base = material.base_color;
-        if let Some(colors) = mesh.colors() {
-            base *= s.interpolate(colors);
-        }
-        let lighting = match material.shading {
-            ShadingModel::Unlit => Lighting {
-                diffuse: Vec3::ONE,
-                specular: Vec3::ZERO,
-            },
-            ShadingModel::Gouraud => world.interpolate(&self.lighting.vertex_lighting),
-            // Lines and points have no face: the first vertex's normal and position.
-            ShadingModel::Flat if mesh.topology() != Topology::Triangles => {
-                let i = world.vertices[0] as usize;
-                let (p, n) = (
-                    self.geometry.world_positions[i],
-                    self.geometry.world_normals[i],
-                );
-                light_point(material, ambient, lights, p, n, view_vector(self.view, p))
-            }
-            ShadingModel::Flat => {
-                let [a, b, c] = world
-                    .vertices
-                    .map(|i| self.geometry.world_positions[i as usize]);
-                let outward = if record.mirrored { -1.0 } else { 1.0 };
-                let n = (b - a).cross(c - a).normalize_or_zero() * (facing * outward);
-                let centroid = (a + b + c) / 3.0;
-                let v = view_vector(self.view, centroid);
-                light_point(material, ambient, lights, centroid, n, v)
-            }
-            ShadingModel::Phong | ShadingModel::MetallicRoughness => {
-                let p = world.interpolate(&self.geometry.world_positions);
-                let n = world
-                    .interpolate(&self.geometry.world_normals)
-                    .normalize_or_zero()
-                    * facing;
-                let v = view_vector(self.view, p);
-                light_point(material, ambient, lights, p, n, v)
-            }
-        };
-        ShadedPoint {
-            diffuse: (base.truncate() * lighting.diffuse).extend(base.w),
-            specular: lighting.specular,
-            texture_samples: 0,
-        }
+        self.shade_metallic_roughness(inputs, mesh, s, &world, facing)
     }
 
     /// glTF metallic-roughness: textures sampled, normal mapped, BRDF evaluated.
