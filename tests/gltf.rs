@@ -646,6 +646,12 @@ fn front_ortho(app: &mut App, camera: Entity, height: f32) {
     ));
 }
 
+/// The entity of node `node`'s first primitive and its mesh.
+fn node_mesh(app: &App, scene: &importer::SpawnedScene, node: usize) -> (Entity, Handle<Mesh>) {
+    let child = app.world().get::<Children>(scene.nodes[&node]).unwrap()[0];
+    (child, app.world().get::<Mesh3d>(child).unwrap().0)
+}
+
 fn load_with_camera(path: &Path, w: u32, h: u32) -> (App, importer::SpawnedScene, Entity) {
     let mut app = limner::cpu_app(w, h).unwrap();
     let (scene, camera) =
@@ -695,7 +701,7 @@ fn texture_coordinate_test_squares_show_the_image_parts_their_uvs_name() {
                 ((v * h as f32) as u32).min(h - 1),
             );
             let l = p[0].max(p[1]).max(p[2]);
-            (l < 64 || l > 192).then_some(l < 64)
+            (!(64..=192).contains(&l)).then_some(l < 64)
         };
         let (mut agree, mut agree_flipped, mut total) = (0, 0, 0);
         for py in 0..300 {
@@ -749,10 +755,8 @@ fn orientation_test_arrows_point_at_their_targets() {
     app.render().unwrap();
     let (doc, _, _) = gltf::import(&path).unwrap();
     let world_vertices = |app: &App, node: usize| -> Vec<Vec3> {
-        let entity = scene.nodes[&node];
-        let child = app.world().get::<Children>(entity).unwrap()[0];
+        let (child, mesh) = node_mesh(app, &scene, node);
         let global = app.world().get::<GlobalTransform>(child).unwrap();
-        let mesh = app.world().get::<Mesh3d>(child).unwrap().0;
         let meshes = app.world().resource::<Assets<Mesh>>();
         meshes
             .get(mesh)
@@ -796,17 +800,16 @@ fn orientation_test_arrows_point_at_their_targets() {
 
 #[test]
 fn vertex_color_test_colors_appear_and_labels_stay_untinted() {
-    // Rendered as loaded and again with the test mesh's COLOR_0 set to white: the vertex-
-    // colored check marks lose their color (about half the saturated red/green pixels go),
-    // while the label mesh (no COLOR_0) is pixel-identical.
+    // Rendered as loaded and again with the test mesh's COLOR_0 set to white. The texture
+    // hides crosses that only the vertex colors turn into check marks: with them, each top
+    // mark matches the "Sample pass" mark below it; without, they differ. The label mesh
+    // (no COLOR_0) stays black and white.
     let path = model_file("VertexColorTest");
     let render = |strip: bool| {
         let (mut app, scene, camera) = load_with_camera(&path, 256, 256);
         front_ortho(&mut app, camera, 2.2);
         if strip {
-            let entity = scene.nodes[&1];
-            let child = app.world().get::<Children>(entity).unwrap()[0];
-            let handle = app.world().get::<Mesh3d>(child).unwrap().0;
+            let (_, handle) = node_mesh(&app, &scene, 1);
             let mut meshes = app.world_mut().resource_mut::<Assets<Mesh>>();
             let mesh = meshes.get(handle).unwrap().clone();
             let n = mesh.positions().len();

@@ -42,6 +42,9 @@ fn a_thousand_frames_allocate_nothing_new_after_warm_up() {
     assert_eq!(capacities(&app), caps, "stage buffers grew");
     if let (Some(b), Some(a)) = (before, after) {
         // The profiler's ring is bounded; allow allocator noise of 1 MiB.
-        assert!(a <= b + (1 << 20), "resident memory grew from {b} to {a} bytes");
+        assert!(
+            a <= b + (1 << 20),
+            "resident memory grew from {b} to {a} bytes"
+        );
     }
 }

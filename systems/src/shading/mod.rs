@@ -149,6 +149,21 @@ impl std::ops::Add for Lighting {
     }
 }
 
+/// The lights that reach point `p` from above its surface (unit normal `n`): for each, the
+/// unit direction to it, the radiance arriving and `N·L > 0`.
+#[inline]
+pub fn lights_above(
+    lights: &[LightSample],
+    p: Vec3,
+    n: Vec3,
+) -> impl Iterator<Item = (Vec3, Vec3, f32)> + '_ {
+    lights.iter().filter_map(move |light| {
+        let (l, radiance) = light.incidence(p)?;
+        let n_dot_l = n.dot(l);
+        (n_dot_l > 0.0).then_some((l, radiance, n_dot_l))
+    })
+}
+
 /// The lighting equation at point `p` with unit normal `n`, unit direction to the viewer `v`.
 #[inline]
 pub fn light_point(
@@ -161,14 +176,7 @@ pub fn light_point(
 ) -> Lighting {
     let mut diffuse = ambient * material.ambient;
     let mut specular = Vec3::ZERO;
-    for light in lights {
-        let Some((l, radiance)) = light.incidence(p) else {
-            continue;
-        };
-        let n_dot_l = n.dot(l);
-        if n_dot_l <= 0.0 {
-            continue;
-        }
+    for (l, radiance, n_dot_l) in lights_above(lights, p, n) {
         diffuse += radiance * (material.diffuse * n_dot_l);
         if material.specular > 0.0 {
             let term = match material.specular_model {

@@ -70,14 +70,7 @@ pub fn shade(
     let f0 = Vec3::splat(DIELECTRIC_F0).lerp(inputs.base_color, metallic);
     let n_dot_v = n.dot(v).abs().max(1e-4);
     let mut color = ambient * inputs.base_color * inputs.occlusion + inputs.emissive;
-    for light in lights {
-        let Some((l, radiance)) = light.incidence(p) else {
-            continue;
-        };
-        let n_dot_l = n.dot(l);
-        if n_dot_l <= 0.0 {
-            continue;
-        }
+    for (l, radiance, n_dot_l) in super::lights_above(lights, p, n) {
         let h = (l + v).normalize_or(n);
         let fresnel = fresnel_schlick(f0, v.dot(h).max(0.0));
         let d = distribution_ggx(n.dot(h).max(0.0), alpha);
