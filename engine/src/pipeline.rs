@@ -196,11 +196,13 @@ impl VisibilityBuffer {
 /// Output of Shading: per pixel the light that scales the surface color (`diffuse`, already
 /// multiplied by base and vertex color) and the light added on top (`specular`), linear.
 /// Texturing multiplies `diffuse` by the texture, so the result equals a forward renderer's.
-/// Like a G-buffer, it is only meaningful where the visibility buffer has a triangle: other
+/// Metallic-roughness surfaces are textured while shaded: their `diffuse` is the final color
+/// and `specular` is zero. Like a G-buffer, it is only meaningful where the visibility buffer has a triangle: other
 /// pixels are not written (they keep whatever an earlier frame left).
 #[derive(Resource, Debug, Default, Clone)]
 pub struct ShadedBuffer {
-    /// Base color × (ambient + diffuse light), or the base color for unlit materials.
+    /// Base color × (ambient + diffuse light), the base color for unlit materials, or the
+    /// final color for metallic-roughness ones; alpha is the base color's.
     pub diffuse: Vec<Vec4>,
     /// Specular light.
     pub specular: Vec<Vec3>,

@@ -9,7 +9,7 @@
 
 use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
-use crate::shading::{LightingInputs, ShadeContext};
+use crate::shading::{LightingInputs, ShadeContext, TriangleShader};
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use glam::Vec4;
@@ -28,11 +28,11 @@ use rayon::prelude::*;
 pub fn surface_color(
     ctx: &ShadeContext,
     draws: &[DrawInputs],
-    id: u32,
+    shader: &TriangleShader,
     bary: [f32; 2],
     surface: &crate::surface::Surface,
 ) -> (Vec4, u64) {
-    let shaded = ctx.shade_triangle(&ctx.triangle(id), bary);
+    let shaded = ctx.shade_triangle(shader, bary);
     let inputs = &draws[surface.draw];
     let specular = shaded.specular.extend(0.0);
     match (&inputs.base, inputs.mesh) {
@@ -121,6 +121,7 @@ pub fn blend_transparent(
                 }
                 for &t in order {
                     let tri = &geometry.triangles[t as usize];
+                    let shader = ctx.triangle(t);
                     for_each_covered_pixel(tri, rect, |x, y, l| {
                         let i = y as usize * width + x as usize;
                         let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
@@ -131,7 +132,8 @@ pub fn blend_transparent(
                         let Some(surface) = surface_of(geometry, &draws, t, [b[1], b[2]]) else {
                             return;
                         };
-                        let (src, reads) = surface_color(&ctx, &draws, t, [b[1], b[2]], &surface);
+                        let (src, reads) =
+                            surface_color(&ctx, &draws, &shader, [b[1], b[2]], &surface);
                         let a = src.w.clamp(0.0, 1.0);
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
