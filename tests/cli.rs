@@ -175,3 +175,30 @@ fn profile_accepts_a_gltf_file() {
         "{stdout}"
     );
 }
+
+#[test]
+fn render_picks_the_camera() {
+    let out = std::env::temp_dir().join(format!("limner-cli-cam-{}.png", std::process::id()));
+    let duck = model("Duck/glTF/Duck.gltf");
+    let args = |camera: &'static str| {
+        vec![
+            "render".to_owned(),
+            duck.clone(),
+            "-o".into(),
+            out.to_str().unwrap().into(),
+            "--size".into(),
+            "64x36".into(),
+            "--camera".into(),
+            camera.into(),
+        ]
+    };
+    let run = |a: Vec<String>| limner(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, _, stderr) = run(args("0"));
+    assert!(ok, "{stderr}");
+    let file_camera = image::open(&out).unwrap().to_rgba8();
+    let (ok, _, stderr) = run(args("auto"));
+    assert!(ok, "{stderr}");
+    assert_ne!(image::open(&out).unwrap().to_rgba8(), file_camera);
+    let (ok, _, stderr) = run(args("7"));
+    assert!(!ok && stderr.contains("camera"), "{stderr}");
+}

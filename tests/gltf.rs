@@ -975,3 +975,45 @@ fn primitive_modes_agree_between_cpu_and_gpu() {
         );
     }
 }
+
+#[test]
+fn sparse_substitutions_reach_the_mesh() {
+    // SimpleSparseAccessor's POSITION accessor takes three vertices from its sparse part; the
+    // accessor's min/max (written by the file's author) describe the substituted data, so
+    // the mesh's bounds must equal them (without the substitutions the top would be lower).
+    let path = model_file("SimpleSparseAccessor");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let accessor = json["accessors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a.get("sparse").is_some())
+        .unwrap();
+    let v = |k: &str| -> Vec3 {
+        let a: Vec<f32> = accessor[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap() as f32)
+            .collect();
+        Vec3::new(a[0], a[1], a[2])
+    };
+    let mut app = limner::cpu_app(8, 8).unwrap();
+    GltfFile::open(&path)
+        .unwrap()
+        .spawn(&mut app, &SpawnOptions::default())
+        .unwrap();
+    let meshes = app.world().resource::<Assets<Mesh>>();
+    let (_, mesh) = meshes.iter().next().unwrap();
+    let aabb = mesh.aabb().unwrap();
+    assert!(
+        (aabb.min - v("min")).abs().max_element() < 1e-5,
+        "{:?}",
+        aabb
+    );
+    assert!(
+        (aabb.max - v("max")).abs().max_element() < 1e-5,
+        "{:?}",
+        aabb
+    );
+}
