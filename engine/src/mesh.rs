@@ -191,16 +191,16 @@ impl Mesh {
         }
     }
 
-    /// A copy with new positions and normals (same length), e.g. skinned ones.
-    pub fn with_deformed(&self, positions: Vec<Vec3>, normals: Vec<Vec3>) -> Result<Self> {
+    /// Overwrites the positions and normals in place (same length), e.g. with skinned ones;
+    /// the buffers are reused, so deforming a mesh every frame allocates nothing.
+    pub fn set_deformed(&mut self, positions: &[Vec3], normals: &[Vec3]) -> Result<()> {
         check_len("positions", positions.len(), self.positions.len())?;
         check_len("normals", normals.len(), self.positions.len())?;
         check_finite("positions", positions.iter().map(|p| p.to_array()))?;
-        let mut mesh = self.clone();
-        mesh.bounds = aabb_of(&positions);
-        mesh.positions = positions;
-        mesh.normals = normals;
-        Ok(mesh)
+        self.positions.copy_from_slice(positions);
+        self.normals.copy_from_slice(normals);
+        self.bounds = aabb_of(positions);
+        Ok(())
     }
 
     /// Replaces the normals (normalized here; a zero normal stays zero).

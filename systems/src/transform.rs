@@ -78,14 +78,22 @@ pub fn update_world_bounds(
 }
 
 /// Linear-blend skinning: each vertex moved by the weighted sum of its joints' matrices
-/// (`joint world · inverse bind`), normals by the same blend's inverse transpose.
-/// Fails if a vertex names a joint the skin does not have.
-pub fn skin_vertices(mesh: &Mesh, joint_matrices: &[Mat4]) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+/// (`joint world · inverse bind`), normals by the same blend's inverse transpose, written
+/// into `positions` and `normals` (cleared first, capacity reused). Fails if a vertex names
+/// a joint the skin does not have.
+pub fn skin_vertices(
+    mesh: &Mesh,
+    joint_matrices: &[Mat4],
+    positions: &mut Vec<Vec3>,
+    normals: &mut Vec<Vec3>,
+) -> Result<()> {
+    positions.clear();
+    normals.clear();
     let Some(skin) = mesh.skin_weights() else {
-        return Ok((mesh.positions().to_vec(), mesh.normals().to_vec()));
+        positions.extend_from_slice(mesh.positions());
+        normals.extend_from_slice(mesh.normals());
+        return Ok(());
     };
-    let mut positions = Vec::with_capacity(mesh.positions().len());
-    let mut normals = Vec::with_capacity(mesh.positions().len());
     for (i, (&p, &n)) in mesh.positions().iter().zip(mesh.normals()).enumerate() {
         let (joints, weights) = (skin.joints[i], skin.weights[i]);
         let mut m = Mat4::ZERO;
@@ -110,7 +118,15 @@ pub fn skin_vertices(mesh: &Mesh, joint_matrices: &[Mat4]) -> Result<(Vec<Vec3>,
         let normal_matrix = Mat3::from_mat4(m).inverse().transpose();
         normals.push((normal_matrix * n).normalize_or_zero());
     }
-    Ok((positions, normals))
+    Ok(())
+}
+
+/// Scratch buffers of the skinning system, kept between frames.
+#[derive(Default)]
+pub struct SkinningScratch {
+    joint_matrices: Vec<Mat4>,
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
 }
 
 /// Deforms every skinned mesh for this frame: joint matrices from the joints'
@@ -122,14 +138,15 @@ pub fn skin_meshes(
     mut errors: ResMut<FrameErrors>,
     mut skinned: Query<(Entity, &Skin, &SkinnedMesh), With<Mesh3d>>,
     mut globals: Query<&mut GlobalTransform>,
-    mut joint_matrices: Local<Vec<Mat4>>,
+    mut scratch: Local<SkinningScratch>,
 ) {
+    let scratch = &mut *scratch;
     for (entity, skin, handles) in &mut skinned {
-        joint_matrices.clear();
+        scratch.joint_matrices.clear();
         for (joint, ibm) in skin.joints.iter().zip(&skin.inverse_bind_matrices) {
             match globals.get(*joint) {
-                Ok(global) => joint_matrices.push(global.to_matrix() * *ibm),
-                Err(_) => joint_matrices.push(Mat4::IDENTITY),
+                Ok(global) => scratch.joint_matrices.push(global.to_matrix() * *ibm),
+                Err(_) => scratch.joint_matrices.push(Mat4::IDENTITY),
             }
         }
         let Some(bind) = meshes.get(handles.bind_pose) else {
@@ -140,13 +157,32 @@ pub fn skin_meshes(
             });
             continue;
         };
-        let deformed =
-            skin_vertices(bind, &joint_matrices).and_then(|(p, n)| bind.with_deformed(p, n));
-        match deformed {
-            Ok(mesh) => {
-                meshes.replace(handles.skinned, mesh);
-            }
-            Err(e) => errors.push(e),
+        let skinned = skin_vertices(
+            bind,
+            &scratch.joint_matrices,
+            &mut scratch.positions,
+            &mut scratch.normals,
+        );
+        if let Err(e) = skinned {
+            errors.push(e);
+            continue;
+        }
+        // The deformed mesh starts as a copy of the bind pose (made once), then is
+        // rewritten in place every frame.
+        if !meshes.contains(handles.skinned) {
+            let copy = bind.clone();
+            meshes.replace(handles.skinned, copy);
+        }
+        let written = match meshes.get_mut(handles.skinned) {
+            Some(mesh) => mesh.set_deformed(&scratch.positions, &scratch.normals),
+            None => Err(LimnerError::MissingAsset {
+                kind: "mesh",
+                index: handles.skinned.index(),
+                entity: format!("{entity}"),
+            }),
+        };
+        if let Err(e) = written {
+            errors.push(e);
         }
         if let Ok(mut global) = globals.get_mut(entity) {
             global.0 = Affine3A::IDENTITY;

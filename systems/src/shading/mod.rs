@@ -364,6 +364,15 @@ pub struct ShadedPoint {
     pub texture_samples: u64,
 }
 
+impl ShadedPoint {
+    /// Nothing to shade (the draw's mesh is missing).
+    pub const NONE: ShadedPoint = ShadedPoint {
+        diffuse: Vec4::ZERO,
+        specular: Vec3::ZERO,
+        texture_samples: 0,
+    };
+}
+
 /// What shading one pixel needs, borrowed for the frame.
 pub struct ShadeContext<'a> {
     /// The camera.
@@ -492,20 +501,12 @@ impl ShadeContext<'_> {
     pub fn shade_triangle(&self, t: &TriangleShader, bary: [f32; 2]) -> ShadedPoint {
         let lighting = match t.kind {
             ShaderKind::Missing => {
-                return ShadedPoint {
-                    diffuse: Vec4::ZERO,
-                    specular: Vec3::ZERO,
-                    texture_samples: 0,
-                };
+                return ShadedPoint::NONE;
             }
             ShaderKind::MetallicRoughness => {
                 return match surface_of(self.geometry, self.draws, t.id, bary) {
                     Some(surface) => self.shade(&surface),
-                    None => ShadedPoint {
-                        diffuse: Vec4::ZERO,
-                        specular: Vec3::ZERO,
-                        texture_samples: 0,
-                    },
+                    None => ShadedPoint::NONE,
                 };
             }
             ShaderKind::Unlit => Lighting {
@@ -542,11 +543,7 @@ impl ShadeContext<'_> {
     pub fn shade(&self, s: &Surface) -> ShadedPoint {
         let inputs = &self.draws[s.draw];
         let Some(mesh) = inputs.mesh else {
-            return ShadedPoint {
-                diffuse: Vec4::ZERO,
-                specular: Vec3::ZERO,
-                texture_samples: 0,
-            };
+            return ShadedPoint::NONE;
         };
         let record = &self.geometry.draws[s.draw];
         let first = record.first_vertex;

@@ -340,7 +340,8 @@ pub(super) fn spawn(
             .collect();
         let meshes = app.world().resource::<limner_engine::Assets<Mesh>>();
         let mesh = meshes.get(bind_pose).expect("mesh just added").clone();
-        let (positions, _) = skin_vertices(&mesh, &joint_matrices)
+        let (mut positions, mut normals) = (Vec::new(), Vec::new());
+        skin_vertices(&mesh, &joint_matrices, &mut positions, &mut normals)
             .map_err(|e| scene_error(path, format!("{location}.joints"), e.to_string()))?;
         for p in &positions {
             extend(&mut bounds, *p);
