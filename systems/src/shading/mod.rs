@@ -5,6 +5,7 @@
 //! metallic-roughness BRDF ([`pbr`]), whose material textures are inputs to the lighting and
 //! are therefore sampled here rather than in Texturing.
 
+pub mod lanes;
 pub mod pbr;
 
 use crate::ROWS_PER_TASK;
@@ -318,21 +319,32 @@ pub fn shade_pixels(
                 let ids = &vis.triangle[first..first + diffuse.len()];
                 let barys = &vis.barycentrics[first..first + diffuse.len()];
                 let mut current: Option<TriangleShader> = None;
-                for (k, (d, s)) in diffuse.iter_mut().zip(specular.iter_mut()).enumerate() {
+                let mut k = 0;
+                while k < ids.len() {
                     let id = ids[k];
                     // Uncovered pixels are left alone: Texturing never reads them.
                     if id == NO_TRIANGLE {
+                        k += 1;
                         continue;
                     }
-                    // Neighbouring pixels mostly show the same triangle: prepare it once.
+                    // Neighbouring pixels mostly show the same triangle: prepare it once
+                    // and shade the whole run together.
+                    let end = k + ids[k..]
+                        .iter()
+                        .position(|&i| i != id)
+                        .unwrap_or(ids.len() - k);
                     let triangle = match &current {
                         Some(t) if t.id == id => t,
                         _ => current.insert(ctx.triangle(id)),
                     };
-                    let shaded = ctx.shade_triangle(triangle, barys[k]);
-                    (*d, *s) = (shaded.diffuse, shaded.specular);
-                    count += 1;
-                    samples += shaded.texture_samples;
+                    samples += ctx.shade_run(
+                        triangle,
+                        &barys[k..end],
+                        &mut diffuse[k..end],
+                        &mut specular[k..end],
+                    );
+                    count += (end - k) as u64;
+                    k = end;
                 }
                 (count, samples)
             })
@@ -493,6 +505,40 @@ impl ShadeContext<'_> {
             },
         };
         shader
+    }
+
+    /// Shades a run of pixels of one prepared triangle, writing their [`ShadedBuffer`]
+    /// values; returns the texel reads made. Phong triangles go through the [`lanes`]
+    /// kernel, the others pixel by pixel.
+    pub fn shade_run(
+        &self,
+        t: &TriangleShader,
+        bary: &[[f32; 2]],
+        diffuse: &mut [Vec4],
+        specular: &mut [Vec3],
+    ) -> u64 {
+        if let ShaderKind::Phong { p, n } = &t.kind {
+            let scene = lanes::PhongScene {
+                view: self.view,
+                ambient: self.lighting.ambient,
+                lights: &self.lighting.lights,
+            };
+            let corners = lanes::PhongCorners {
+                p,
+                n,
+                base: &t.base,
+            };
+            let material = self.draws[t.draw as usize].material;
+            lanes::shade_phong_run(&scene, material, &corners, bary, diffuse, specular);
+            return 0;
+        }
+        let mut samples = 0;
+        for ((b, d), s) in bary.iter().zip(diffuse).zip(specular) {
+            let shaded = self.shade_triangle(t, *b);
+            (*d, *s) = (shaded.diffuse, shaded.specular);
+            samples += shaded.texture_samples;
+        }
+        samples
     }
 
     /// Shades the point of a prepared triangle at perspective-correct barycentrics
