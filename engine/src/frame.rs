@@ -93,6 +93,11 @@ impl Frame {
         &mut self.color
     }
 
+    /// RGBA8 bytes and depth, both mutable (for writers that fill them together).
+    pub fn color_and_depth_mut(&mut self) -> (&mut [u8], &mut [f32]) {
+        (&mut self.color, &mut self.depth)
+    }
+
     /// Depth per pixel, row-major.
     pub fn depth(&self) -> &[f32] {
         &self.depth

@@ -157,8 +157,76 @@ impl ProjectedGeometry {
 /// Marks a visibility-buffer pixel no triangle covers.
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
+/// The columns `[start, end)` of one row that may hold anything but the cleared value. The
+/// per-pixel stages skip the rest of the row, and each frame only clears what the previous
+/// frame touched: most of a typical frame is background that stays background.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RowSpan {
+    /// First column.
+    pub start: u32,
+    /// One past the last column (`start` when empty).
+    pub end: u32,
+}
+
+impl RowSpan {
+    /// No column.
+    pub const EMPTY: RowSpan = RowSpan { start: 0, end: 0 };
+
+    /// The whole row.
+    pub fn full(width: u32) -> Self {
+        Self {
+            start: 0,
+            end: width,
+        }
+    }
+
+    /// The columns from `start` to `end` (empty if `start >= end`).
+    pub fn between(start: u32, end: u32) -> Self {
+        if start < end {
+            Self { start, end }
+        } else {
+            Self::EMPTY
+        }
+    }
+
+    /// Whether it has no column.
+    pub fn is_empty(self) -> bool {
+        self.start >= self.end
+    }
+
+    /// The smallest span holding both.
+    pub fn union(self, other: RowSpan) -> Self {
+        match (self.is_empty(), other.is_empty()) {
+            (true, _) => other,
+            (_, true) => self,
+            _ => Self {
+                start: self.start.min(other.start),
+                end: self.end.max(other.end),
+            },
+        }
+    }
+
+    /// Its columns as indices into a row.
+    pub fn range(self) -> std::ops::Range<usize> {
+        self.start as usize..self.end.max(self.start) as usize
+    }
+
+    /// The columns of `self` that are not in `inner`: at most two ranges, left and right.
+    pub fn outside(self, inner: RowSpan) -> [std::ops::Range<usize>; 2] {
+        if inner.is_empty() || self.is_empty() {
+            return [self.range(), 0..0];
+        }
+        let (start, end) = (self.start as usize, self.end as usize);
+        let left_end = (inner.start as usize).clamp(start, end);
+        let right_start = (inner.end as usize).clamp(start, end);
+        [start..left_end, right_start..end]
+    }
+}
+
 /// Output of Rasterization: per pixel the nearest depth, which triangle covers it and the
 /// perspective-correct barycentrics `(b1, b2)` of the pixel center (`b0 = 1 − b1 − b2`).
+/// Outside each row's [`spans`](Self::spans) entry every pixel is cleared (depth 1,
+/// [`NO_TRIANGLE`], barycentrics 0), so readers may skip it.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct VisibilityBuffer {
     /// Width in pixels.
@@ -171,18 +239,28 @@ pub struct VisibilityBuffer {
     pub triangle: Vec<u32>,
     /// Perspective-correct barycentrics of screen vertices 1 and 2.
     pub barycentrics: Vec<[f32; 2]>,
+    /// Per row, the columns that hold triangles (a writer outside them must widen them).
+    pub spans: Vec<RowSpan>,
 }
 
 impl VisibilityBuffer {
     /// Resizes for a new frame, keeping allocations and (where the size is unchanged) the
-    /// old contents: the rasterizer clears each band of rows in parallel before drawing it.
+    /// old contents: the rasterizer clears the spans of each band of rows in parallel
+    /// before drawing it. A new size marks every row as needing its clear.
     pub fn resize(&mut self, width: u32, height: u32) {
         let n = width as usize * height as usize;
+        let resized = (width, height) != (self.width, self.height)
+            || self.depth.len() != n
+            || self.spans.len() != height as usize;
         self.width = width;
         self.height = height;
         self.depth.resize(n, 1.0);
         self.triangle.resize(n, NO_TRIANGLE);
         self.barycentrics.resize(n, [0.0; 2]);
+        if resized {
+            self.spans.clear();
+            self.spans.resize(height as usize, RowSpan::full(width));
+        }
     }
 
     /// Clears everything (depth 1, no triangle).
@@ -190,6 +268,7 @@ impl VisibilityBuffer {
         self.depth.fill(1.0);
         self.triangle.fill(NO_TRIANGLE);
         self.barycentrics.fill([0.0; 2]);
+        self.spans.fill(RowSpan::EMPTY);
     }
 }
 
@@ -209,10 +288,35 @@ pub struct ShadedBuffer {
 }
 
 /// Output of Texturing: final linear RGBA per pixel (clear color where nothing was drawn).
+/// Outside each row's [`spans`](Self::spans) entry every pixel is [`clear`](Self::clear), so
+/// Output encodes that part once per frame instead of per pixel.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct ColorBuffer {
     /// Linear RGBA, row-major.
     pub color: Vec<Vec4>,
+    /// Per row, the columns that may differ from `clear` (a writer outside them must widen
+    /// them).
+    pub spans: Vec<RowSpan>,
+    /// The color of every pixel outside the spans.
+    pub clear: Vec4,
+}
+
+impl ColorBuffer {
+    /// Sizes the buffer for `height` rows of `width` pixels with `clear` outside the spans:
+    /// after a change of size or clear color every pixel is reset to `clear` (spans empty);
+    /// otherwise the contents are kept.
+    pub fn prepare(&mut self, width: u32, height: u32, clear: Vec4) {
+        let n = width as usize * height as usize;
+        let same_clear =
+            self.clear.to_array().map(f32::to_bits) == clear.to_array().map(f32::to_bits);
+        if self.color.len() != n || self.spans.len() != height as usize || !same_clear {
+            self.color.clear();
+            self.color.resize(n, clear);
+            self.spans.clear();
+            self.spans.resize(height as usize, RowSpan::EMPTY);
+            self.clear = clear;
+        }
+    }
 }
 
 /// Per-frame counters the stages record (reset at the start of every frame).

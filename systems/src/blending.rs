@@ -14,7 +14,7 @@ use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{
-    ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, VisibilityBuffer,
+    ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
 use limner_engine::{
     AlphaMode, Assets, Material, Mesh, Profiler, ShadingModel, Stage, Texture, WorkerPool,
@@ -101,11 +101,13 @@ pub fn blend_transparent(
     let width = vis.width as usize;
     let band_len = BAND_ROWS as usize * width;
     let (vis, order, geometry) = (&*vis, &*order, &*geometry);
+    let out = &mut *out;
     let (fragments, samples) = pool.install(|| {
         out.color
             .par_chunks_mut(band_len)
+            .zip(out.spans.par_chunks_mut(BAND_ROWS as usize))
             .enumerate()
-            .map(|(band, pixels)| {
+            .map(|(band, (pixels, spans))| {
                 let _timing = profiler.task(Stage::Texturing);
                 let y0 = band as u32 * BAND_ROWS;
                 let rows = (pixels.len() / width) as u32;
@@ -138,6 +140,12 @@ pub fn blend_transparent(
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
                         *dst = rgb.extend(a + dst.w * (1.0 - a));
+                        // The pixel may lie outside what Texturing drew in this row.
+                        let span = &mut spans[(y - y0) as usize];
+                        *span = span.union(RowSpan {
+                            start: x,
+                            end: x + 1,
+                        });
                         fragments += 1;
                         samples += reads;
                     });

@@ -3,7 +3,7 @@
 use crate::ROWS_PER_TASK;
 use bevy_ecs::prelude::*;
 use glam::Vec4;
-use limner_engine::pipeline::{ColorBuffer, VisibilityBuffer};
+use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
 use limner_engine::{Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
 use std::sync::LazyLock;
@@ -91,38 +91,51 @@ pub fn encode_frame(
     frame.resize(target.width(), target.height());
     let width = target.width() as usize;
     let frame = &mut *frame;
+    let srgb = srgb_encoder();
+    let encode = |c: Vec4| {
+        let rgb = match *encoding {
+            OutputEncoding::Srgb => [srgb.encode(c.x), srgb.encode(c.y), srgb.encode(c.z)],
+            OutputEncoding::Linear => [
+                linear_to_unorm8(c.x),
+                linear_to_unorm8(c.y),
+                linear_to_unorm8(c.z),
+            ],
+        };
+        [rgb[0], rgb[1], rgb[2], linear_to_unorm8(c.w)]
+    };
+    let clear = encode(color.clear);
+    let (color_bytes, depth) = frame.color_and_depth_mut();
     pool.install(|| {
-        frame
-            .color_mut()
+        color_bytes
             .par_chunks_mut(width * 4 * ROWS_PER_TASK)
-            .zip(color.color.par_chunks(width * ROWS_PER_TASK))
-            .for_each(|(out, colors)| {
+            .zip(depth.par_chunks_mut(width * ROWS_PER_TASK))
+            .enumerate()
+            .for_each(|(task, (out, depth))| {
                 let _timing = profiler.task(Stage::Output);
-                let srgb = srgb_encoder();
-                let encode = |c: Vec4| {
-                    let rgb = match *encoding {
-                        OutputEncoding::Srgb => {
-                            [srgb.encode(c.x), srgb.encode(c.y), srgb.encode(c.z)]
+                let first = task * width * ROWS_PER_TASK;
+                depth.copy_from_slice(&vis.depth[first..first + depth.len()]);
+                for (row, out) in out.chunks_exact_mut(width * 4).enumerate() {
+                    let y = task * ROWS_PER_TASK + row;
+                    let span = color.spans[y];
+                    // Outside the span every pixel is the clear color: encoded once.
+                    for part in RowSpan::full(width as u32).outside(span) {
+                        for px in out[part.start * 4..part.end * 4].chunks_exact_mut(4) {
+                            px.copy_from_slice(&clear);
                         }
-                        OutputEncoding::Linear => [
-                            linear_to_unorm8(c.x),
-                            linear_to_unorm8(c.y),
-                            linear_to_unorm8(c.z),
-                        ],
-                    };
-                    [rgb[0], rgb[1], rgb[2], linear_to_unorm8(c.w)]
-                };
-                // Runs of one color (the background, flat surfaces) are encoded once.
-                let mut last = (Vec4::NAN, [0u8; 4]);
-                for (px, &c) in out.chunks_exact_mut(4).zip(colors) {
-                    if c != last.0 {
-                        last = (c, encode(c));
                     }
-                    px.copy_from_slice(&last.1);
+                    let colors = &color.color[y * width..][span.range()];
+                    let out = &mut out[span.range().start * 4..span.range().end * 4];
+                    // Runs of one color (flat surfaces) are encoded once.
+                    let mut last = (Vec4::NAN, [0u8; 4]);
+                    for (px, &c) in out.chunks_exact_mut(4).zip(colors) {
+                        if c != last.0 {
+                            last = (c, encode(c));
+                        }
+                        px.copy_from_slice(&last.1);
+                    }
                 }
             })
     });
-    frame.depth_mut().copy_from_slice(&vis.depth);
 }
 
 #[cfg(test)]

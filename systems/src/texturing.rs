@@ -9,7 +9,7 @@ use crate::surface::{resolve_draws, surface_at};
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{
-    ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
+    ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ShadedBuffer,
     VisibilityBuffer,
 };
 use limner_engine::{Assets, Material, Mesh, ShadingModel, Texture, WorkerPool};
@@ -31,14 +31,17 @@ pub fn apply_textures(
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
 ) {
-    let n = vis.depth.len();
     let clear = view
         .0
         .map_or(Vec4::new(0.0, 0.0, 0.0, 1.0), |v| v.clear_color);
-    // Resized only: the parallel loop below writes every pixel, covered or not.
-    out.color.resize(n, clear);
+    let out = &mut *out;
+    out.prepare(vis.width, vis.height, clear);
     if view.0.is_none() {
-        out.color.fill(clear);
+        for (row, span) in out.spans.iter_mut().enumerate() {
+            let at = row * vis.width as usize;
+            out.color[at + span.range().start..at + span.range().end].fill(clear);
+            *span = RowSpan::EMPTY;
+        }
         return;
     }
     // Missing textures were reported by Shading.
@@ -49,40 +52,53 @@ pub fn apply_textures(
     let samples: u64 = pool.install(|| {
         out.color
             .par_chunks_mut(chunk)
+            .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
             .enumerate()
-            .map(|(task, pixels)| {
+            .map(|(task, (pixels, spans))| {
                 let _timing = profiler.task(Stage::Texturing);
                 let mut samples = 0;
-                for (k, pixel) in pixels.iter_mut().enumerate() {
-                    let i = task * chunk + k;
-                    let id = vis.triangle[i];
-                    if id == NO_TRIANGLE {
-                        *pixel = clear;
-                        continue;
+                for (row, span) in spans.iter_mut().enumerate() {
+                    let first = task * chunk + row * width;
+                    let pixels = &mut pixels[row * width..][..width];
+                    // Only the columns drawn this frame are computed; of the columns the
+                    // last frame drew, the rest goes back to the clear color.
+                    let drawn = vis.spans[task * ROWS_PER_TASK + row];
+                    for stale in span.outside(drawn) {
+                        pixels[stale].fill(clear);
                     }
-                    let diffuse = shaded.diffuse[i];
-                    let specular = shaded.specular[i].extend(0.0);
-                    // Only textured draws need the surface rebuilt (for its uvs);
-                    // metallic-roughness draws were textured in Shading.
-                    let inputs = &draws[geometry.sources[id as usize].draw as usize];
-                    *pixel = match (&inputs.base, inputs.mesh) {
-                        (Some(slot), Some(mesh))
-                            if inputs.material.shading != ShadingModel::MetallicRoughness =>
-                        {
-                            match surface_at(vis, i, &geometry, &draws) {
-                                Some(surface) => {
-                                    let (texel, reads) = slot.sample(mesh, &surface);
-                                    samples += reads;
-                                    diffuse * texel + specular
-                                }
-                                None => diffuse + specular,
-                            }
+                    *span = drawn;
+                    for x in drawn.range() {
+                        let i = first + x;
+                        let id = vis.triangle[i];
+                        let pixel = &mut pixels[x];
+                        if id == NO_TRIANGLE {
+                            *pixel = clear;
+                            continue;
                         }
-                        _ => diffuse + specular,
-                    };
-                    // Opaque and alpha-tested surfaces cover the pixel fully; blended ones
-                    // are composed over this by the blend pass.
-                    pixel.w = 1.0;
+                        let diffuse = shaded.diffuse[i];
+                        let specular = shaded.specular[i].extend(0.0);
+                        // Only textured draws need the surface rebuilt (for its uvs);
+                        // metallic-roughness draws were textured in Shading.
+                        let inputs = &draws[geometry.sources[id as usize].draw as usize];
+                        *pixel = match (&inputs.base, inputs.mesh) {
+                            (Some(slot), Some(mesh))
+                                if inputs.material.shading != ShadingModel::MetallicRoughness =>
+                            {
+                                match surface_at(vis, i, &geometry, &draws) {
+                                    Some(surface) => {
+                                        let (texel, reads) = slot.sample(mesh, &surface);
+                                        samples += reads;
+                                        diffuse * texel + specular
+                                    }
+                                    None => diffuse + specular,
+                                }
+                            }
+                            _ => diffuse + specular,
+                        };
+                        // Opaque and alpha-tested surfaces cover the pixel fully; blended
+                        // ones are composed over this by the blend pass.
+                        pixel.w = 1.0;
+                    }
                 }
                 samples
             })

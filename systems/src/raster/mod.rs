@@ -10,7 +10,8 @@ pub mod triangle;
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use limner_engine::pipeline::{
-    ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, ScreenTriangle, VisibilityBuffer,
+    ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ScreenTriangle,
+    VisibilityBuffer,
 };
 use limner_engine::{
     AlphaMode, Assets, Material, Mesh, Profiler, RenderTarget, Stage, Texture, WorkerPool,
@@ -89,21 +90,29 @@ pub fn rasterize(
             .par_chunks_mut(band_len)
             .zip(vis.triangle.par_chunks_mut(band_len))
             .zip(vis.barycentrics.par_chunks_mut(band_len))
+            .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
             .enumerate()
-            .map(|(band, ((depth, ids), bary))| {
+            .map(|(band, (((depth, ids), bary), spans))| {
                 let _timing = profiler.task(Stage::Rasterization);
-                // Each worker clears the rows it owns: no serial pass over the whole buffer.
-                depth.fill(1.0);
-                ids.fill(NO_TRIANGLE);
-                bary.fill([0.0; 2]);
+                // Each worker clears the rows it owns, and only what the last frame drew
+                // (the rest of each row is clear already): no serial pass over the buffer.
+                let w = width as usize;
+                for (row, span) in spans.iter().enumerate() {
+                    let range = span.range();
+                    let at = row * w;
+                    depth[at + range.start..at + range.end].fill(1.0);
+                    ids[at + range.start..at + range.end].fill(NO_TRIANGLE);
+                    bary[at + range.start..at + range.end].fill([0.0; 2]);
+                }
                 let y0 = band as u32 * BAND_ROWS;
-                let rows = (depth.len() / width as usize) as u32;
+                let rows = (depth.len() / w) as u32;
                 let rect = PixelRect {
                     x0: viewport.x0,
                     x1: viewport.x1,
                     y0: y0.max(viewport.y0),
                     y1: (y0 + rows).min(viewport.y1),
                 };
+                spans.fill(RowSpan::EMPTY);
                 if rect.y0 >= rect.y1 {
                     return (0, 0);
                 }
@@ -113,6 +122,7 @@ pub fn rasterize(
                     depth,
                     ids,
                     bary,
+                    spans,
                     tested: 0,
                     passed: 0,
                     alpha,
@@ -194,6 +204,8 @@ struct Band<'a> {
     depth: &'a mut [f32],
     ids: &'a mut [u32],
     bary: &'a mut [[f32; 2]],
+    /// The columns drawn in each row so far.
+    spans: &'a mut [RowSpan],
     tested: u64,
     passed: u64,
     /// `Some` when some draw is alpha-masked or blended.
@@ -228,6 +240,11 @@ impl Band<'_> {
                     }
                 }
                 self.passed += 1;
+                let span = &mut self.spans[(y - y0) as usize];
+                *span = span.union(RowSpan {
+                    start: x,
+                    end: x + 1,
+                });
                 self.depth[i] = z;
                 self.ids[i] = index;
                 self.bary[i] = [b[1], b[2]];

@@ -110,14 +110,34 @@ pub fn for_each_covered_pixel(
     let inv_area = 1.0 / area as f64;
     for y in r.y0..r.y1 {
         let mut e = row;
-        for x in r.x0..r.x1 {
-            if e[0] >= edges[0].bias && e[1] >= edges[1].bias && e[2] >= edges[2].bias {
+        // Jump to the first column where every edge that rises to the right passes (exact
+        // integer division); an edge that fails there and does not rise never passes.
+        let mut skip = 0i64;
+        for i in 0..3 {
+            let short = edges[i].bias - e[i];
+            if short > 0 {
+                skip = match edges[i].step_x {
+                    step if step > 0 => skip.max((short + step - 1) / step),
+                    _ => i64::MAX,
+                };
+            }
+        }
+        if skip < i64::from(r.x1 - r.x0) {
+            for i in 0..3 {
+                e[i] += edges[i].step_x * skip;
+            }
+            // A triangle is convex: its pixels in a row are one run, ending at the first
+            // pixel outside.
+            for x in r.x0 + skip as u32..r.x1 {
+                if e[0] < edges[0].bias || e[1] < edges[1].bias || e[2] < edges[2].bias {
+                    break;
+                }
                 let l1 = (e[1] as f64 * inv_area) as f32;
                 let l2 = (e[2] as f64 * inv_area) as f32;
                 covered(x, y, [1.0 - l1 - l2, l1, l2]);
-            }
-            for i in 0..3 {
-                e[i] += edges[i].step_x;
+                for i in 0..3 {
+                    e[i] += edges[i].step_x;
+                }
             }
         }
         for i in 0..3 {

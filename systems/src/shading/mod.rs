@@ -319,32 +319,35 @@ pub fn shade_pixels(
                 let ids = &vis.triangle[first..first + diffuse.len()];
                 let barys = &vis.barycentrics[first..first + diffuse.len()];
                 let mut current: Option<TriangleShader> = None;
-                let mut k = 0;
-                while k < ids.len() {
-                    let id = ids[k];
-                    // Uncovered pixels are left alone: Texturing never reads them.
-                    if id == NO_TRIANGLE {
-                        k += 1;
-                        continue;
+                // Only the columns of each row that Rasterization drew.
+                let rows = diffuse.len() / width;
+                for (row, span) in vis.spans[task * ROWS_PER_TASK..][..rows].iter().enumerate() {
+                    let range = span.range();
+                    let (start, end) = (row * width + range.start, row * width + range.end);
+                    let mut k = start;
+                    while k < end {
+                        let id = ids[k];
+                        // Uncovered pixels are left alone: Texturing never reads them.
+                        if id == NO_TRIANGLE {
+                            k += 1;
+                            continue;
+                        }
+                        // Neighbouring pixels mostly show the same triangle: prepare it
+                        // once and shade the whole run together.
+                        let run = k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
+                        let triangle = match &current {
+                            Some(t) if t.id == id => t,
+                            _ => current.insert(ctx.triangle(id)),
+                        };
+                        samples += ctx.shade_run(
+                            triangle,
+                            &barys[k..run],
+                            &mut diffuse[k..run],
+                            &mut specular[k..run],
+                        );
+                        count += (run - k) as u64;
+                        k = run;
                     }
-                    // Neighbouring pixels mostly show the same triangle: prepare it once
-                    // and shade the whole run together.
-                    let end = k + ids[k..]
-                        .iter()
-                        .position(|&i| i != id)
-                        .unwrap_or(ids.len() - k);
-                    let triangle = match &current {
-                        Some(t) if t.id == id => t,
-                        _ => current.insert(ctx.triangle(id)),
-                    };
-                    samples += ctx.shade_run(
-                        triangle,
-                        &barys[k..end],
-                        &mut diffuse[k..end],
-                        &mut specular[k..end],
-                    );
-                    count += (end - k) as u64;
-                    k = end;
                 }
                 (count, samples)
             })
