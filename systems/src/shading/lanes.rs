@@ -37,20 +37,6 @@ impl V3 {
         }
     }
 
-    /// `c0·(1 − b1 − b2) + c1·b1 + c2·b2`, as [`super::blend3`] computes it.
-    #[inline(always)]
-    fn blend(c: &[Vec3; 3], b1: Lane, b2: Lane) -> Self {
-        let b0 = Lane::ONE - b1 - b2;
-        let axis = |c0: f32, c1: f32, c2: f32| {
-            Lane::splat(c0) * b0 + Lane::splat(c1) * b1 + Lane::splat(c2) * b2
-        };
-        Self {
-            x: axis(c[0].x, c[1].x, c[2].x),
-            y: axis(c[0].y, c[1].y, c[2].y),
-            z: axis(c[0].z, c[1].z, c[2].z),
-        }
-    }
-
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         Self {
@@ -120,17 +106,6 @@ impl V3 {
     }
 }
 
-/// A Phong-shaded triangle: world position, normal (facing the viewer) and base color at its
-/// three screen vertices.
-pub struct PhongCorners<'a> {
-    /// World positions.
-    pub p: &'a [Vec3; 3],
-    /// World normals, not yet normalized.
-    pub n: &'a [Vec3; 3],
-    /// Base color (material × vertex color).
-    pub base: &'a [Vec4; 3],
-}
-
 /// What every pixel of the frame shares.
 pub struct PhongScene<'a> {
     /// The camera.
@@ -141,50 +116,125 @@ pub struct PhongScene<'a> {
     pub lights: &'a [LightSample],
 }
 
-/// Shades pixels at perspective-correct barycentrics `bary` of one Phong triangle, writing
-/// `diffuse` and `specular` as [`super::ShadeContext::shade_triangle`] would.
-pub fn shade_phong_run(
-    scene: &PhongScene,
-    material: &Material,
-    corners: &PhongCorners,
-    bary: &[[f32; 2]],
-    diffuse: &mut [Vec4],
-    specular: &mut [Vec3],
-) {
-    for ((bary, diffuse), specular) in bary
-        .chunks(LANES)
-        .zip(diffuse.chunks_mut(LANES))
-        .zip(specular.chunks_mut(LANES))
-    {
-        // A short last block computes on zero barycentrics; those lanes are not written.
-        let (mut b1, mut b2) = ([0.0; LANES], [0.0; LANES]);
-        for (k, b) in bary.iter().enumerate() {
-            (b1[k], b2[k]) = (b[0], b[1]);
-        }
-        let (light_diffuse, light_specular) =
-            light_lanes(scene, material, corners, Lane::from(b1), Lane::from(b2));
-        let [dx, dy, dz] = [light_diffuse.x, light_diffuse.y, light_diffuse.z].map(Lane::to_array);
-        let [sx, sy, sz] =
-            [light_specular.x, light_specular.y, light_specular.z].map(Lane::to_array);
-        for (k, (d, s)) in diffuse.iter_mut().zip(specular.iter_mut()).enumerate() {
-            let base = super::blend3(corners.base, [b1[k], b2[k]]);
-            *d = (base.truncate() * Vec3::new(dx[k], dy[k], dz[k])).extend(base.w);
-            *s = Vec3::new(sx[k], sy[k], sz[k]);
+/// The material constants of the lighting equation (pixels of one batch share them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhongParams {
+    ambient: f32,
+    diffuse: f32,
+    specular: f32,
+    shininess: f32,
+    model: SpecularModel,
+}
+
+impl PhongParams {
+    /// The constants of `material`.
+    pub fn of(material: &Material) -> Self {
+        Self {
+            ambient: material.ambient,
+            diffuse: material.diffuse,
+            specular: material.specular,
+            shininess: material.shininess,
+            model: material.specular_model,
         }
     }
 }
 
-/// [`super::light_point`] for [`LANES`] pixels: diffuse and specular light.
+/// Phong pixels gathered across triangles until [`LANES`] of them can be lit together.
+/// Each holds its interpolated world position, normal (not yet normalized) and base color,
+/// and where its result goes.
+pub struct PhongBatch {
+    params: Option<PhongParams>,
+    len: usize,
+    p: [[f32; LANES]; 3],
+    n: [[f32; LANES]; 3],
+    base: [Vec4; LANES],
+    index: [usize; LANES],
+}
+
+impl Default for PhongBatch {
+    fn default() -> Self {
+        Self {
+            params: None,
+            len: 0,
+            p: [[0.0; LANES]; 3],
+            n: [[0.0; LANES]; 3],
+            base: [Vec4::ZERO; LANES],
+            index: [0; LANES],
+        }
+    }
+}
+
+impl PhongBatch {
+    /// Makes `params` the material constants of the pixels pushed next, lighting what was
+    /// gathered under other constants first.
+    #[inline]
+    pub fn use_params(
+        &mut self,
+        scene: &PhongScene,
+        params: PhongParams,
+        diffuse: &mut [Vec4],
+        specular: &mut [Vec3],
+    ) {
+        if self.params != Some(params) {
+            self.flush(scene, diffuse, specular);
+            self.params = Some(params);
+        }
+    }
+
+    /// Adds the pixel at `index` of the output slices (world position, unnormalized normal,
+    /// base color); lights the batch when it is full.
+    #[inline]
+    pub fn push(
+        &mut self,
+        scene: &PhongScene,
+        (p, n, base): (Vec3, Vec3, Vec4),
+        index: usize,
+        diffuse: &mut [Vec4],
+        specular: &mut [Vec3],
+    ) {
+        let k = self.len;
+        (self.p[0][k], self.p[1][k], self.p[2][k]) = (p.x, p.y, p.z);
+        (self.n[0][k], self.n[1][k], self.n[2][k]) = (n.x, n.y, n.z);
+        self.base[k] = base;
+        self.index[k] = index;
+        self.len += 1;
+        if self.len == LANES {
+            self.flush(scene, diffuse, specular);
+        }
+    }
+
+    /// Lights the pixels gathered so far and writes `diffuse` and `specular` as
+    /// [`super::ShadeContext::shade_triangle`] would (unused lanes compute on zeros).
+    pub fn flush(&mut self, scene: &PhongScene, diffuse: &mut [Vec4], specular: &mut [Vec3]) {
+        let Some(params) = self.params else { return };
+        if self.len == 0 {
+            return;
+        }
+        let v3 = |a: &[[f32; LANES]; 3]| V3 {
+            x: Lane::from(a[0]),
+            y: Lane::from(a[1]),
+            z: Lane::from(a[2]),
+        };
+        let (light_diffuse, light_specular) = light_lanes(scene, &params, v3(&self.p), v3(&self.n));
+        let [dx, dy, dz] = [light_diffuse.x, light_diffuse.y, light_diffuse.z].map(Lane::to_array);
+        let [sx, sy, sz] =
+            [light_specular.x, light_specular.y, light_specular.z].map(Lane::to_array);
+        for k in 0..self.len {
+            let base = self.base[k];
+            let i = self.index[k];
+            diffuse[i] = (base.truncate() * Vec3::new(dx[k], dy[k], dz[k])).extend(base.w);
+            specular[i] = Vec3::new(sx[k], sy[k], sz[k]);
+        }
+        self.len = 0;
+        // Stale lanes keep finite values: no NaN work on the next partial batch.
+    }
+}
+
+/// [`super::light_point`] for [`LANES`] pixels at world positions `p` with interpolated
+/// normals `n`: diffuse and specular light.
 #[inline(always)]
-fn light_lanes(
-    scene: &PhongScene,
-    material: &Material,
-    corners: &PhongCorners,
-    b1: Lane,
-    b2: Lane,
-) -> (V3, V3) {
-    let p = V3::blend(corners.p, b1, b2);
-    let n = V3::blend(corners.n, b1, b2).normalize_or(V3::splat(Vec3::ZERO));
+fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3, V3) {
+    let n = n.normalize_or(V3::splat(Vec3::ZERO));
     let back = V3::splat(-scene.view.forward);
     let v = if scene.view.orthographic {
         back
@@ -202,7 +252,7 @@ fn light_lanes(
             radiance.scale(Lane::splat(material.diffuse) * n_dot_l),
         );
         if material.specular > 0.0 {
-            let term = match material.specular_model {
+            let term = match material.model {
                 SpecularModel::Phong => {
                     let r = n.scale(Lane::splat(2.0) * n_dot_l).sub(l);
                     r.dot(v).max(Lane::ZERO)
@@ -380,6 +430,13 @@ mod tests {
         ]
     }
 
+    /// A Phong triangle: position, normal and base color at its corners.
+    struct PhongCorners<'a> {
+        p: &'a [Vec3; 3],
+        n: &'a [Vec3; 3],
+        base: &'a [Vec4; 3],
+    }
+
     /// What `ShadeContext::shade_triangle` computes for a Phong pixel, one pixel at a time.
     fn scalar(
         scene: &PhongScene,
@@ -449,18 +506,24 @@ mod tests {
                     }
                 })
                 .collect();
+            // Every third pixel has other material constants: the batch is lit early.
+            let other = Material {
+                shininess: 5.0,
+                ..material.clone()
+            };
+            let material_of = |k: usize| if k % 3 == 2 { &other } else { &material };
             let mut diffuse = vec![Vec4::NAN; count];
             let mut specular = vec![Vec3::NAN; count];
-            shade_phong_run(
-                &scene,
-                &material,
-                &corners,
-                &bary,
-                &mut diffuse,
-                &mut specular,
-            );
+            let mut batch = PhongBatch::default();
+            for (k, &b) in bary.iter().enumerate() {
+                let point = (blend3(&p, b), blend3(&n, b), blend3(&base, b));
+                let params = PhongParams::of(material_of(k));
+                batch.use_params(&scene, params, &mut diffuse, &mut specular);
+                batch.push(&scene, point, k, &mut diffuse, &mut specular);
+            }
+            batch.flush(&scene, &mut diffuse, &mut specular);
             for k in 0..count {
-                let (d, s) = scalar(&scene, &material, &corners, bary[k]);
+                let (d, s) = scalar(&scene, material_of(k), &corners, bary[k]);
                 let bits = |v: Vec4| v.to_array().map(f32::to_bits);
                 assert_eq!(bits(diffuse[k]), bits(d), "case {case} pixel {k}");
                 assert_eq!(

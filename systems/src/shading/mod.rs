@@ -319,6 +319,8 @@ pub fn shade_pixels(
                 let ids = &vis.triangle[first..first + diffuse.len()];
                 let barys = &vis.barycentrics[first..first + diffuse.len()];
                 let mut current: Option<TriangleShader> = None;
+                let scene = ctx.phong_scene();
+                let mut batch = lanes::PhongBatch::default();
                 // Only the columns of each row that Rasterization drew.
                 let rows = diffuse.len() / width;
                 for (row, span) in vis.spans[task * ROWS_PER_TASK..][..rows].iter().enumerate() {
@@ -340,15 +342,19 @@ pub fn shade_pixels(
                             _ => current.insert(ctx.triangle(id)),
                         };
                         samples += ctx.shade_run(
+                            &scene,
                             triangle,
                             &barys[k..run],
-                            &mut diffuse[k..run],
-                            &mut specular[k..run],
+                            k,
+                            &mut batch,
+                            diffuse,
+                            specular,
                         );
                         count += (run - k) as u64;
                         k = run;
                     }
                 }
+                batch.flush(&scene, diffuse, specular);
                 (count, samples)
             })
             .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
@@ -510,35 +516,43 @@ impl ShadeContext<'_> {
         shader
     }
 
-    /// Shades a run of pixels of one prepared triangle, writing their [`ShadedBuffer`]
-    /// values; returns the texel reads made. Phong triangles go through the [`lanes`]
-    /// kernel, the others pixel by pixel.
+    /// The frame's lights and camera, as the [`lanes`] kernel takes them.
+    pub fn phong_scene(&self) -> lanes::PhongScene<'_> {
+        lanes::PhongScene {
+            view: self.view,
+            ambient: self.lighting.ambient,
+            lights: &self.lighting.lights,
+        }
+    }
+
+    /// Shades a run of pixels of one prepared triangle: pixels `first..` of `diffuse` and
+    /// `specular`, at barycentrics `bary`; returns the texel reads made. Phong pixels are
+    /// gathered in `batch` and lit [`lanes::LANES`] at a time (whatever triangle they
+    /// belong to; the caller flushes the batch at the end), the others pixel by pixel.
+    #[allow(clippy::too_many_arguments)]
     pub fn shade_run(
         &self,
+        scene: &lanes::PhongScene,
         t: &TriangleShader,
         bary: &[[f32; 2]],
+        first: usize,
+        batch: &mut lanes::PhongBatch,
         diffuse: &mut [Vec4],
         specular: &mut [Vec3],
     ) -> u64 {
         if let ShaderKind::Phong { p, n } = &t.kind {
-            let scene = lanes::PhongScene {
-                view: self.view,
-                ambient: self.lighting.ambient,
-                lights: &self.lighting.lights,
-            };
-            let corners = lanes::PhongCorners {
-                p,
-                n,
-                base: &t.base,
-            };
-            let material = self.draws[t.draw as usize].material;
-            lanes::shade_phong_run(&scene, material, &corners, bary, diffuse, specular);
+            let params = lanes::PhongParams::of(self.draws[t.draw as usize].material);
+            batch.use_params(scene, params, diffuse, specular);
+            for (k, &b) in bary.iter().enumerate() {
+                let point = (blend3(p, b), blend3(n, b), blend3(&t.base, b));
+                batch.push(scene, point, first + k, diffuse, specular);
+            }
             return 0;
         }
         let mut samples = 0;
-        for ((b, d), s) in bary.iter().zip(diffuse).zip(specular) {
+        for (k, b) in bary.iter().enumerate() {
             let shaded = self.shade_triangle(t, *b);
-            (*d, *s) = (shaded.diffuse, shaded.specular);
+            (diffuse[first + k], specular[first + k]) = (shaded.diffuse, shaded.specular);
             samples += shaded.texture_samples;
         }
         samples
