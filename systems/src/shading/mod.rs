@@ -228,6 +228,10 @@ pub struct LightingInputs {
     pub vertex_lighting: Vec<Lighting>,
 }
 
+/// Prepared triangles each worker keeps, direct-mapped by id (a few rows' worth of small
+/// triangles).
+const PREPARED_SLOTS: usize = 512;
+
 /// Shades every pixel of the visibility buffer into the [`ShadedBuffer`].
 #[allow(clippy::too_many_arguments)]
 pub fn shade_pixels(
@@ -312,51 +316,57 @@ pub fn shade_pixels(
             .par_chunks_mut(chunk)
             .zip(shaded.specular.par_chunks_mut(chunk))
             .enumerate()
-            .map(|(task, (diffuse, specular))| {
-                let _timing = profiler.task(Stage::Shading);
-                let first = task * chunk;
-                let (mut count, mut samples) = (0, 0);
-                let ids = &vis.triangle[first..first + diffuse.len()];
-                let barys = &vis.barycentrics[first..first + diffuse.len()];
-                let mut current: Option<TriangleShader> = None;
-                let scene = ctx.phong_scene();
-                let mut batch = lanes::PhongBatch::default();
-                // Only the columns of each row that Rasterization drew.
-                let rows = diffuse.len() / width;
-                for (row, span) in vis.spans[task * ROWS_PER_TASK..][..rows].iter().enumerate() {
-                    let range = span.range();
-                    let (start, end) = (row * width + range.start, row * width + range.end);
-                    let mut k = start;
-                    while k < end {
-                        let id = ids[k];
-                        // Uncovered pixels are left alone: Texturing never reads them.
-                        if id == NO_TRIANGLE {
-                            k += 1;
-                            continue;
+            // Prepared triangles are kept per worker job: a triangle spans several rows.
+            .map_init(
+                || vec![None; PREPARED_SLOTS],
+                |prepared: &mut Vec<Option<TriangleShader>>, (task, (diffuse, specular))| {
+                    let _timing = profiler.task(Stage::Shading);
+                    let first = task * chunk;
+                    let (mut count, mut samples) = (0, 0);
+                    let ids = &vis.triangle[first..first + diffuse.len()];
+                    let barys = &vis.barycentrics[first..first + diffuse.len()];
+                    let scene = ctx.phong_scene();
+                    let mut batch = lanes::PhongBatch::default();
+                    // Only the columns of each row that Rasterization drew.
+                    let rows = diffuse.len() / width;
+                    for (row, span) in vis.spans[task * ROWS_PER_TASK..][..rows].iter().enumerate()
+                    {
+                        let range = span.range();
+                        let (start, end) = (row * width + range.start, row * width + range.end);
+                        let mut k = start;
+                        while k < end {
+                            let id = ids[k];
+                            // Uncovered pixels are left alone: Texturing never reads them.
+                            if id == NO_TRIANGLE {
+                                k += 1;
+                                continue;
+                            }
+                            // Neighbouring pixels mostly show the same triangle: prepare it
+                            // once and shade the whole run together.
+                            let run =
+                                k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
+                            let slot = &mut prepared[id as usize % PREPARED_SLOTS];
+                            let triangle = match slot {
+                                Some(t) if t.id == id => t,
+                                _ => slot.insert(ctx.triangle(id)),
+                            };
+                            samples += ctx.shade_run(
+                                &scene,
+                                triangle,
+                                &barys[k..run],
+                                k,
+                                &mut batch,
+                                diffuse,
+                                specular,
+                            );
+                            count += (run - k) as u64;
+                            k = run;
                         }
-                        // Neighbouring pixels mostly show the same triangle: prepare it
-                        // once and shade the whole run together.
-                        let run = k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
-                        let triangle = match &current {
-                            Some(t) if t.id == id => t,
-                            _ => current.insert(ctx.triangle(id)),
-                        };
-                        samples += ctx.shade_run(
-                            &scene,
-                            triangle,
-                            &barys[k..run],
-                            k,
-                            &mut batch,
-                            diffuse,
-                            specular,
-                        );
-                        count += (run - k) as u64;
-                        k = run;
                     }
-                }
-                batch.flush(&scene, diffuse, specular);
-                (count, samples)
-            })
+                    batch.flush(&scene, diffuse, specular);
+                    (count, samples)
+                },
+            )
             .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     });
     stats.pixels_shaded += count;
