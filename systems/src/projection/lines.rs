@@ -56,8 +56,8 @@ pub(super) fn project_segment(
     let offset = |s: ([i32; 2], f32, f32), k: f32| {
         (
             [
-                s.0[0] + (n.x * k).round() as i32,
-                s.0[1] + (n.y * k).round() as i32,
+                s.0[0] + super::round_to_i32(n.x * k),
+                s.0[1] + super::round_to_i32(n.y * k),
             ],
             s.1,
             s.2,

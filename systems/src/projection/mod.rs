@@ -30,14 +30,29 @@ fn guard_band(viewport: &Viewport) -> (f32, f32) {
     (gx, gy)
 }
 
+/// A vertex on screen: 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
+type ScreenVertex = ([i32; 2], f32, f32);
+
 /// Clip-space position to 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
-fn to_screen(p: Vec4, viewport: &Viewport) -> ([i32; 2], f32, f32) {
+fn to_screen(p: Vec4, viewport: &Viewport) -> ScreenVertex {
     let inv_w = 1.0 / p.w;
     let ndc = p.truncate() * inv_w;
     let sx = viewport.x as f32 + (ndc.x + 1.0) * 0.5 * viewport.width as f32;
     let sy = viewport.y as f32 + (1.0 - ndc.y) * 0.5 * viewport.height as f32;
-    let fixed = |v: f32| (v * SUBPIXEL_ONE as f32).round() as i32;
+    let fixed = |v: f32| round_to_i32(v * SUBPIXEL_ONE as f32);
     ([fixed(sx), fixed(sy)], ndc.z.clamp(0.0, 1.0), inv_w)
+}
+
+/// `v.round() as i32` (half away from zero) without libm's `roundf`, which is a function
+/// call per coordinate on the baseline x86-64 target. Exact: below 2²³ the fraction
+/// `v − trunc(v)` is computed without rounding, and above it every `f32` is whole.
+#[inline]
+pub fn round_to_i32(v: f32) -> i32 {
+    let whole = v as i32; // toward zero, saturating; NaN gives 0 like `round`
+    let fraction = v - whole as f32;
+    whole
+        .saturating_add(i32::from(fraction >= 0.5))
+        .saturating_sub(i32::from(fraction <= -0.5))
 }
 
 /// Twice the signed area of a fixed-point triangle, in y-down screen coordinates. Negative
@@ -87,6 +102,9 @@ impl Stream {
 #[derive(Default)]
 pub struct DrawOutput {
     clip: Vec<Vec4>,
+    /// Per vertex inside every clip plane: its outcode and screen position, converted
+    /// once for all the triangles that share it.
+    screen: Vec<Option<(u8, ScreenVertex)>>,
     stream: Stream,
     counts: Counts,
 }
@@ -256,8 +274,10 @@ fn project_draw(
     let mesh = job.mesh;
     let normal_matrix = normal_matrix(&job.world);
     output.clip.clear();
+    output.screen.clear();
     output.stream.clear();
     output.counts = Counts::default();
+    let planes = clip_planes(guard);
     for ((&p, world), (&n, normal)) in mesh
         .positions()
         .iter()
@@ -266,23 +286,35 @@ fn project_draw(
     {
         *world = job.world.transform_point3(p);
         *normal = (normal_matrix * n).normalize_or_zero();
-        output.clip.push(*view_projection * world.extend(1.0));
+        let clip = *view_projection * world.extend(1.0);
+        output.clip.push(clip);
+        let inside = clip.is_finite() && planes.iter().all(|p| p.distance(clip) >= 0.0);
+        output
+            .screen
+            .push(inside.then(|| (outcode(clip), to_screen(clip, viewport))));
     }
     let topology = mesh.topology();
-    let planes = clip_planes(guard);
+    let identity = [Vec3::X, Vec3::Y, Vec3::Z];
     for (t, tri) in mesh.indices().chunks_exact(3).enumerate() {
-        let corners = [tri[0], tri[1], tri[2]].map(|i| output.clip[i as usize]);
         let key = TriangleKey {
             triangle: t as u32,
             ..job.key
         };
         let stream = &mut output.stream;
-        let fate = match topology {
-            Topology::Triangles => project_one(corners, key, viewport, guard, stream),
-            Topology::Lines => {
-                lines::project_segment([corners[0], corners[1]], key, viewport, &planes, stream)
+        let screen = [tri[0], tri[1], tri[2]].map(|i| output.screen[i as usize]);
+        let fate = match (topology, screen) {
+            // Needs no clipping: what `project_one` does, from the converted vertices.
+            (Topology::Triangles, [Some(a), Some(b), Some(c)]) => {
+                if a.0 & b.0 & c.0 != 0 {
+                    Fate::Outside
+                } else {
+                    emit([a.1, b.1, c.1], identity, key, stream, false)
+                }
             }
-            Topology::Points => lines::project_point(corners[0], key, viewport, &planes, stream),
+            _ => {
+                let corners = [tri[0], tri[1], tri[2]].map(|i| output.clip[i as usize]);
+                project_corners(topology, corners, key, viewport, guard, &planes, stream)
+            }
         };
         match fate {
             Fate::Outside => output.counts.outside += 1,
@@ -290,6 +322,25 @@ fn project_draw(
             Fate::BackFace => output.counts.backface += 1,
             Fate::Emitted { clipped } => output.counts.clipped += u64::from(clipped),
         }
+    }
+}
+
+/// Projects one primitive of a mesh from its clip-space corners.
+fn project_corners(
+    topology: Topology,
+    corners: [Vec4; 3],
+    key: TriangleKey,
+    viewport: &Viewport,
+    guard: (f32, f32),
+    planes: &[ClipPlane; 6],
+    stream: &mut Stream,
+) -> Fate {
+    match topology {
+        Topology::Triangles => project_one(corners, key, viewport, guard, stream),
+        Topology::Lines => {
+            lines::project_segment([corners[0], corners[1]], key, viewport, planes, stream)
+        }
+        Topology::Points => lines::project_point(corners[0], key, viewport, planes, stream),
     }
 }
 
@@ -410,4 +461,44 @@ fn emit(
         back_facing,
     });
     Fate::Emitted { clipped }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_to_i32;
+
+    #[test]
+    fn rounding_matches_the_standard_library() {
+        let special = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.499_999_97,
+            -0.499_999_97,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            16_777_217.0,
+            3.0e9,
+            -3.0e9,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        for v in special {
+            assert_eq!(round_to_i32(v), v.round() as i32, "{v}");
+        }
+        // Every quarter step over the guard band's fixed-point range, and their neighbours.
+        let mut v = -5.0e6f32;
+        while v < 5.0e6 {
+            for w in [v, v.next_up(), v.next_down()] {
+                assert_eq!(round_to_i32(w), w.round() as i32, "{w}");
+            }
+            v += 0.25 + 37.0;
+        }
+    }
 }
