@@ -7,6 +7,7 @@ use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
 use limner_engine::{Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
 use std::sync::LazyLock;
+use wide::f32x8;
 
 /// The sRGB transfer function (IEC 61966-2-1), linear `[0, 1]` to encoded `[0, 1]`, in f64.
 fn srgb_encode_exact(c: f64) -> f64 {
@@ -77,6 +78,34 @@ pub fn linear_to_unorm8(v: f32) -> u8 {
     (c * 255.0 + 0.5) as u8
 }
 
+/// [`linear_to_unorm8`] on every channel of `colors` into `out` (4 bytes per pixel), two
+/// pixels per SIMD vector.
+pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
+    let mut pairs = colors.chunks_exact(2);
+    let mut bytes = out.chunks_exact_mut(8);
+    for (pair, bytes) in (&mut pairs).zip(&mut bytes) {
+        let [a, b] = [pair[0].to_array(), pair[1].to_array()];
+        let v = f32x8::from([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]);
+        let c = v
+            .is_nan()
+            .blend(f32x8::ZERO, v)
+            .max(f32x8::ZERO)
+            .min(f32x8::ONE);
+        // In [0.5, 255.5]: truncation is `as u8`'s.
+        let scaled = (c * f32x8::splat(255.0) + f32x8::splat(0.5)).fast_trunc_int();
+        for (byte, value) in bytes.iter_mut().zip(scaled.to_array()) {
+            *byte = value as u8;
+        }
+    }
+    for (c, px) in pairs
+        .remainder()
+        .iter()
+        .zip(bytes.into_remainder().chunks_exact_mut(4))
+    {
+        px.copy_from_slice(&c.to_array().map(linear_to_unorm8));
+    }
+}
+
 /// Encodes the [`ColorBuffer`] into the [`Frame`] as the [`OutputEncoding`] says (alpha
 /// stays linear) and copies depth.
 pub fn encode_frame(
@@ -119,12 +148,17 @@ pub fn encode_frame(
                     let span = color.spans[y];
                     // Outside the span every pixel is the clear color: encoded once.
                     for part in RowSpan::full(width as u32).outside(span) {
-                        for px in out[part.start * 4..part.end * 4].chunks_exact_mut(4) {
-                            px.copy_from_slice(&clear);
-                        }
+                        out[part.start * 4..part.end * 4]
+                            .as_chunks_mut::<4>()
+                            .0
+                            .fill(clear);
                     }
                     let colors = &color.color[y * width..][span.range()];
                     let out = &mut out[span.range().start * 4..span.range().end * 4];
+                    if *encoding == OutputEncoding::Linear {
+                        encode_unorm8(colors, out);
+                        continue;
+                    }
                     // Runs of one color (flat surfaces) are encoded once.
                     let mut last = (Vec4::NAN, [0u8; 4]);
                     for (px, &c) in out.chunks_exact_mut(4).zip(colors) {
@@ -158,5 +192,40 @@ mod tests {
         assert_eq!(linear_to_srgb8(7.0), 255);
         assert_eq!(linear_to_srgb8(f32::NAN), 0);
         assert_eq!(linear_to_srgb8(0.5), 188);
+    }
+
+    #[test]
+    fn vector_unorm_encoding_matches_the_scalar_one() {
+        let mut values: Vec<f32> = (-100..=1200).map(|i| i as f32 / 1000.0).collect();
+        values.extend((0..=255).flat_map(|b| {
+            let edge = (b as f32 + 0.5) / 255.0;
+            [edge, edge.next_up(), edge.next_down()]
+        }));
+        values.extend([
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            1e30,
+            -1e30,
+        ]);
+        // An odd number of pixels: the last one goes through the scalar remainder.
+        let colors: Vec<Vec4> = values
+            .chunks(4)
+            .map(|c| Vec4::from_array(std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.3))))
+            .chain([Vec4::new(0.2, f32::NAN, 2.0, 0.5)])
+            .collect();
+        let colors = if colors.len() % 2 == 0 {
+            &colors[1..]
+        } else {
+            &colors[..]
+        };
+        let mut out = vec![0u8; colors.len() * 4];
+        encode_unorm8(colors, &mut out);
+        let expected: Vec<u8> = colors
+            .iter()
+            .flat_map(|c| c.to_array().map(linear_to_unorm8))
+            .collect();
+        assert_eq!(out, expected);
     }
 }

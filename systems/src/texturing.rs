@@ -46,6 +46,11 @@ pub fn apply_textures(
     }
     // Missing textures were reported by Shading.
     let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
+    let any_textured = draws.iter().any(|d| {
+        d.base.is_some()
+            && d.mesh.is_some()
+            && d.material.shading != ShadingModel::MetallicRoughness
+    });
     let width = vis.width as usize;
     let (vis, shaded) = (&*vis, &*shaded);
     let chunk = width * ROWS_PER_TASK;
@@ -67,6 +72,19 @@ pub fn apply_textures(
                         pixels[stale].fill(clear);
                     }
                     *span = drawn;
+                    if !any_textured {
+                        // No base-color texture this frame: light plus specular only.
+                        for x in drawn.range() {
+                            let i = first + x;
+                            pixels[x] = if vis.triangle[i] == NO_TRIANGLE {
+                                clear
+                            } else {
+                                let lit = shaded.diffuse[i] + shaded.specular[i].extend(0.0);
+                                lit.truncate().extend(1.0)
+                            };
+                        }
+                        continue;
+                    }
                     for x in drawn.range() {
                         let i = first + x;
                         let id = vis.triangle[i];
