@@ -131,11 +131,10 @@ pub fn blend_transparent(
                             return;
                         }
                         let b = perspective_correct(l, tri.inv_w);
-                        let Some(surface) = surface_of(geometry, &draws, t, [b[1], b[2]]) else {
+                        let Some(surface) = surface_of(geometry, &draws, t, b) else {
                             return;
                         };
-                        let (src, reads) =
-                            surface_color(&ctx, &draws, &shader, [b[1], b[2]], &surface);
+                        let (src, reads) = surface_color(&ctx, &draws, &shader, b, &surface);
                         let a = src.w.clamp(0.0, 1.0);
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);

@@ -18,13 +18,15 @@ use limner_engine::{
 };
 use rayon::prelude::*;
 pub use triangle::{PixelRect, bounding_rect, for_each_covered_pixel};
+use wide::f32x4;
 
 /// Rows per parallel band.
 pub const BAND_ROWS: u32 = 16;
 
-/// Perspective-correct barycentrics from screen-space ones: `b_i ∝ λ_i / w_i`.
+/// Perspective-correct barycentrics `(b1, b2)` of vertices 1 and 2 from screen-space ones:
+/// `b_i ∝ λ_i / w_i` (`b0 = 1 − b1 − b2`).
 #[inline]
-pub fn perspective_correct(lambda: [f32; 3], inv_w: [f32; 3]) -> [f32; 3] {
+pub fn perspective_correct(lambda: [f32; 3], inv_w: [f32; 3]) -> [f32; 2] {
     let q = [
         lambda[0] * inv_w[0],
         lambda[1] * inv_w[1],
@@ -32,9 +34,9 @@ pub fn perspective_correct(lambda: [f32; 3], inv_w: [f32; 3]) -> [f32; 3] {
     ];
     let sum = q[0] + q[1] + q[2];
     if sum > 0.0 {
-        [q[0] / sum, q[1] / sum, q[2] / sum]
+        [q[1] / sum, q[2] / sum]
     } else {
-        lambda
+        [lambda[1], lambda[2]]
     }
 }
 
@@ -233,7 +235,7 @@ impl Band<'_> {
             if z < self.depth[i] {
                 let b = perspective_correct(l, tri.inv_w);
                 if let Some(ctx) = masked {
-                    let surface = surface_of(ctx.geometry, ctx.draws, index, [b[1], b[2]]);
+                    let surface = surface_of(ctx.geometry, ctx.draws, index, b);
                     let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
                     if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
                         return;
@@ -247,7 +249,7 @@ impl Band<'_> {
                 });
                 self.depth[i] = z;
                 self.ids[i] = index;
-                self.bary[i] = [b[1], b[2]];
+                self.bary[i] = b;
             }
         });
     }
