@@ -18,7 +18,6 @@ use limner_engine::{
 };
 use rayon::prelude::*;
 pub use triangle::{PixelRect, bounding_rect, for_each_covered_pixel};
-use wide::f32x4;
 
 /// Rows per parallel band.
 pub const BAND_ROWS: u32 = 16;
