@@ -215,7 +215,7 @@ mod tests {
             .map(|c| Vec4::from_array(std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.3))))
             .chain([Vec4::new(0.2, f32::NAN, 2.0, 0.5)])
             .collect();
-        let colors = if colors.len() % 2 == 0 {
+        let colors = if colors.len().is_multiple_of(2) {
             &colors[1..]
         } else {
             &colors[..]
