@@ -113,8 +113,13 @@ pub fn rasterize(
                     y0: y0.max(viewport.y0),
                     y1: (y0 + rows).min(viewport.y1),
                 };
-                spans.fill(RowSpan::EMPTY);
+                // Widened per fragment by min/max from "nothing yet", made canonical below.
+                spans.fill(RowSpan {
+                    start: u32::MAX,
+                    end: 0,
+                });
                 if rect.y0 >= rect.y1 {
+                    spans.fill(RowSpan::EMPTY);
                     return (0, 0);
                 }
                 let mut rows_out = Band {
@@ -130,6 +135,9 @@ pub fn rasterize(
                 };
                 for &index in bins.band(band) {
                     rows_out.draw(index, &triangles[index as usize], rect);
+                }
+                for span in rows_out.spans.iter_mut() {
+                    *span = RowSpan::between(span.start, span.end);
                 }
                 (rows_out.tested, rows_out.passed)
             })
@@ -242,10 +250,7 @@ impl Band<'_> {
                 }
                 self.passed += 1;
                 let span = &mut self.spans[(y - y0) as usize];
-                *span = span.union(RowSpan {
-                    start: x,
-                    end: x + 1,
-                });
+                (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
                 self.depth[i] = z;
                 self.ids[i] = index;
                 self.bary[i] = b;
