@@ -30,6 +30,20 @@ fn guard_band(viewport: &Viewport) -> (f32, f32) {
     (gx, gy)
 }
 
+/// Placeholder entries while the frame's arrays are resized (all are overwritten).
+const UNUSED_TRIANGLE: ScreenTriangle = ScreenTriangle {
+    x: [0; 3],
+    y: [0; 3],
+    z: [0.0; 3],
+    inv_w: [0.0; 3],
+};
+const UNUSED_SOURCE: TriangleSource = TriangleSource {
+    draw: 0,
+    triangle: 0,
+    corners: Corners::Same,
+    back_facing: false,
+};
+
 /// A vertex on screen: 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
 type ScreenVertex = ([i32; 2], f32, f32);
 
@@ -150,10 +164,14 @@ pub fn project_triangles(
     out.draws.clear();
     out.world_positions.clear();
     out.world_normals.clear();
-    out.triangles.clear();
-    out.sources.clear();
     out.clip_weights.clear();
-    let Some(view) = view.0 else { return };
+    // Triangles and sources keep last frame's length: the merge below overwrites them and
+    // only grows or shrinks by the difference.
+    let Some(view) = view.0 else {
+        out.triangles.clear();
+        out.sources.clear();
+        return;
+    };
     let guard = guard_band(&view.viewport);
 
     // Validate the draws and lay out their vertices (sequential, cheap).
@@ -237,26 +255,45 @@ pub fn project_triangles(
                 );
             });
     });
-    for output in &scratch.outputs[..jobs.len()] {
-        let stream = &output.stream;
-        out.triangles.extend_from_slice(&stream.triangles);
-        // Clipped weights are numbered per draw: renumber them into the frame's array.
-        let base = out.clip_weights.len() as u32;
-        out.sources
-            .extend(stream.sources.iter().map(|s| match s.corners {
-                Corners::Clipped(i) => TriangleSource {
-                    corners: Corners::Clipped(base + i),
-                    ..*s
-                },
-                _ => *s,
-            }));
-        out.clip_weights.extend_from_slice(&stream.clip_weights);
+    // Concatenate the per-draw streams in draw order, in parallel: each draw copies into its
+    // own slice of the frame's arrays. Clipped weights are numbered per draw and renumbered.
+    let outputs = &scratch.outputs[..jobs.len()];
+    let total: usize = outputs.iter().map(|o| o.stream.triangles.len()).sum();
+    out.triangles.resize(total, UNUSED_TRIANGLE);
+    out.sources.resize(total, UNUSED_SOURCE);
+    let mut pieces = Vec::with_capacity(outputs.len());
+    let (mut triangles, mut sources) = (out.triangles.as_mut_slice(), out.sources.as_mut_slice());
+    for output in outputs {
+        let n = output.stream.triangles.len();
+        let (t, rest_t) = triangles.split_at_mut(n);
+        let (s, rest_s) = sources.split_at_mut(n);
+        (triangles, sources) = (rest_t, rest_s);
+        pieces.push((output, t, s, out.clip_weights.len() as u32));
+        out.clip_weights
+            .extend_from_slice(&output.stream.clip_weights);
         let c = output.counts;
         stats.triangles_outside += c.outside;
         stats.triangles_degenerate += c.degenerate;
         stats.triangles_backface_culled += c.backface;
         stats.triangles_clipped += c.clipped;
     }
+    pool.install(|| {
+        pieces
+            .into_par_iter()
+            .for_each(|(output, triangles, sources, base)| {
+                let stream = &output.stream;
+                triangles.copy_from_slice(&stream.triangles);
+                for (to, from) in sources.iter_mut().zip(&stream.sources) {
+                    *to = match from.corners {
+                        Corners::Clipped(i) => TriangleSource {
+                            corners: Corners::Clipped(base + i),
+                            ..*from
+                        },
+                        _ => *from,
+                    };
+                }
+            });
+    });
     stats.triangles_rasterized += out.triangles.len() as u64;
 }
 

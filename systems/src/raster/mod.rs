@@ -70,7 +70,7 @@ pub fn rasterize(
     let band_len = (BAND_ROWS * width) as usize;
     let vis = &mut *vis;
     let triangles = &geometry.triangles;
-    bins.sort(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
+    pool.install(|| bins.sort(triangles, viewport, height.div_ceil(BAND_ROWS) as usize));
     let bins = &*bins;
     // Per-draw inputs are only needed when some draw is not opaque.
     let any_alpha = geometry
@@ -162,12 +162,16 @@ pub struct Bins {
 
 impl Bins {
     fn sort(&mut self, triangles: &[ScreenTriangle], viewport: PixelRect, bands: usize) {
+        // The bounding boxes in parallel (on the caller's pool), the counting sort serially.
         self.spans.clear();
-        self.spans
-            .extend(triangles.iter().map(|t| match bounding_rect(t, viewport) {
-                Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
-                None => (u32::MAX, 0),
-            }));
+        self.spans.par_extend(
+            triangles
+                .par_iter()
+                .map(|t| match bounding_rect(t, viewport) {
+                    Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
+                    None => (u32::MAX, 0),
+                }),
+        );
         self.start.clear();
         self.start.resize(bands + 1, 0);
         for &(first, last) in &self.spans {
