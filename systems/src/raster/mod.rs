@@ -5,6 +5,7 @@
 //! thread count. Triangles of alpha-masked materials are alpha-tested per fragment (the
 //! base color's alpha against the cutoff); blended materials are left to the blend pass.
 
+mod lanes;
 pub mod triangle;
 
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
@@ -17,7 +18,7 @@ use limner_engine::{
     AlphaMode, Assets, Material, Mesh, Profiler, RenderTarget, Stage, Texture, WorkerPool,
 };
 use rayon::prelude::*;
-pub use triangle::{PixelRect, bounding_rect, for_each_covered_pixel};
+pub use triangle::{Coverage, PixelRect, bounding_rect, for_each_covered_pixel};
 
 /// Rows per parallel band.
 pub const BAND_ROWS: u32 = 16;
@@ -227,7 +228,6 @@ struct Band<'a> {
 
 impl Band<'_> {
     fn draw(&mut self, index: u32, tri: &ScreenTriangle, rect: PixelRect) {
-        let (width, y0) = (self.width as usize, self.y0);
         let masked = match self.alpha {
             None => None,
             Some(ctx) => {
@@ -239,26 +239,47 @@ impl Band<'_> {
                 }
             }
         };
-        for_each_covered_pixel(tri, rect, |x, y, l| {
-            self.tested += 1;
-            let i = (y - y0) as usize * width + x as usize;
-            let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
-            if z < self.depth[i] {
-                let b = perspective_correct(l, tri.inv_w);
-                if let Some(ctx) = masked {
-                    let surface = surface_of(ctx.geometry, ctx.draws, index, b);
-                    let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
-                    if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
-                        return;
-                    }
-                }
-                self.passed += 1;
-                let span = &mut self.spans[(y - y0) as usize];
-                (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
-                self.depth[i] = z;
-                self.ids[i] = index;
-                self.bary[i] = b;
+        if masked.is_none() && lanes::fits_lanes(tri) {
+            if let Some(coverage) = Coverage::new(tri, rect) {
+                self.draw_opaque_lanes(index, tri, &coverage, rect.x1);
             }
+            return;
+        }
+        for_each_covered_pixel(tri, rect, |x, y, l| {
+            self.fragment(index, tri, x, y, l, masked)
         });
+    }
+
+    /// Depth-tests and writes one fragment at screen-space barycentrics `l` (after the
+    /// alpha test, for masked draws).
+    #[inline]
+    fn fragment(
+        &mut self,
+        index: u32,
+        tri: &ScreenTriangle,
+        x: u32,
+        y: u32,
+        l: [f32; 3],
+        masked: Option<AlphaContext>,
+    ) {
+        self.tested += 1;
+        let i = (y - self.y0) as usize * self.width as usize + x as usize;
+        let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
+        if z < self.depth[i] {
+            let b = perspective_correct(l, tri.inv_w);
+            if let Some(ctx) = masked {
+                let surface = surface_of(ctx.geometry, ctx.draws, index, b);
+                let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
+                if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
+                    return;
+                }
+            }
+            self.passed += 1;
+            let span = &mut self.spans[(y - self.y0) as usize];
+            (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
+            self.depth[i] = z;
+            self.ids[i] = index;
+            self.bary[i] = b;
+        }
     }
 }

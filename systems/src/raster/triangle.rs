@@ -73,6 +73,112 @@ pub fn bounding_rect(tri: &ScreenTriangle, rect: PixelRect) -> Option<PixelRect>
     })
 }
 
+/// A triangle's edge functions set up to walk the rows of its bounding box within a
+/// rectangle: per edge the step per pixel and the top-left bias, and the exact integer
+/// values at the first pixel center.
+#[derive(Debug, Clone, Copy)]
+pub struct Coverage {
+    edges: [Edge; 3],
+    /// Edge values at the center of pixel `(rect.x0, rect.y0)`.
+    origin: [i64; 3],
+    /// The bounding box within the rectangle.
+    pub rect: PixelRect,
+    /// `1 / (2 · area)` in fixed point, turning edge values into barycentrics.
+    pub inv_area: f64,
+}
+
+impl Coverage {
+    /// Sets up a triangle with positive signed area (as Projection emits them) over its
+    /// bounding box within `rect`; `None` if it covers nothing there.
+    pub fn new(tri: &ScreenTriangle, rect: PixelRect) -> Option<Self> {
+        let [x0, x1, x2] = tri.x.map(i64::from);
+        let [y0, y1, y2] = tri.y.map(i64::from);
+        let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+        if area <= 0 {
+            return None;
+        }
+        let r = bounding_rect(tri, rect)?;
+        let half = i64::from(SUBPIXEL_ONE / 2);
+        let (px, py) = (
+            (i64::from(r.x0) << SUBPIXEL_BITS) + half,
+            (i64::from(r.y0) << SUBPIXEL_BITS) + half,
+        );
+        // Edge i is opposite vertex i, so E_i / area is vertex i's barycentric.
+        Some(Self {
+            edges: [
+                Edge::new(x1, y1, x2, y2),
+                Edge::new(x2, y2, x0, y0),
+                Edge::new(x0, y0, x1, y1),
+            ],
+            origin: [
+                edge_at(x1, y1, x2, y2, px, py),
+                edge_at(x2, y2, x0, y0, px, py),
+                edge_at(x0, y0, x1, y1, px, py),
+            ],
+            rect: r,
+            inv_area: 1.0 / area as f64,
+        })
+    }
+
+    /// Change of each edge function per pixel step in x.
+    pub fn steps(&self) -> [i64; 3] {
+        self.edges.map(|e| e.step_x)
+    }
+
+    /// The least value of each edge function that counts as inside (0 on top and left
+    /// edges, 1 on the others: the top-left rule).
+    pub fn biases(&self) -> [i64; 3] {
+        self.edges.map(|e| e.bias)
+    }
+
+    /// Whether `e` (edge values at one pixel center) is inside the triangle.
+    #[inline]
+    pub fn inside(&self, e: &[i64; 3]) -> bool {
+        e[0] >= self.edges[0].bias && e[1] >= self.edges[1].bias && e[2] >= self.edges[2].bias
+    }
+
+    /// Screen-space barycentrics `λ` from edge values.
+    #[inline]
+    pub fn lambda(&self, e: &[i64; 3]) -> [f32; 3] {
+        let l1 = (e[1] as f64 * self.inv_area) as f32;
+        let l2 = (e[2] as f64 * self.inv_area) as f32;
+        [1.0 - l1 - l2, l1, l2]
+    }
+
+    /// Calls `row(y, x, e)` for every row the triangle covers: `x` is the first covered
+    /// column, `e` the edge values at its center. The row's pixels are one run from there
+    /// (a triangle is convex), ending at the first pixel outside or at `rect.x1`.
+    #[inline]
+    pub fn rows(&self, mut row: impl FnMut(u32, u32, [i64; 3])) {
+        let (edges, r) = (&self.edges, self.rect);
+        let mut start = self.origin;
+        for y in r.y0..r.y1 {
+            // Jump to the first column where every edge that rises to the right passes
+            // (exact integer division); an edge that fails there and does not rise never
+            // passes.
+            let mut skip = 0i64;
+            for i in 0..3 {
+                let short = edges[i].bias - start[i];
+                if short > 0 {
+                    skip = match edges[i].step_x {
+                        step if step > 0 => skip.max((short + step - 1) / step),
+                        _ => i64::MAX,
+                    };
+                }
+            }
+            if skip < i64::from(r.x1 - r.x0) {
+                let e = std::array::from_fn(|i| start[i] + edges[i].step_x * skip);
+                if self.inside(&e) {
+                    row(y, r.x0 + skip as u32, e);
+                }
+            }
+            for i in 0..3 {
+                start[i] += edges[i].step_y;
+            }
+        }
+    }
+}
+
 /// Calls `covered(x, y, λ)` for every pixel of `rect` whose center the triangle covers,
 /// row by row, with the screen-space (affine) barycentrics `λ` of the center.
 /// The triangle must have positive signed area (as Projection emits them); others cover nothing.
@@ -82,66 +188,19 @@ pub fn for_each_covered_pixel(
     rect: PixelRect,
     mut covered: impl FnMut(u32, u32, [f32; 3]),
 ) {
-    let [x0, x1, x2] = tri.x.map(i64::from);
-    let [y0, y1, y2] = tri.y.map(i64::from);
-    let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
-    if area <= 0 {
-        return;
-    }
-    let Some(r) = bounding_rect(tri, rect) else {
+    let Some(coverage) = Coverage::new(tri, rect) else {
         return;
     };
-    // Edge i is opposite vertex i, so E_i / area is vertex i's barycentric.
-    let edges = [
-        Edge::new(x1, y1, x2, y2),
-        Edge::new(x2, y2, x0, y0),
-        Edge::new(x0, y0, x1, y1),
-    ];
-    let half = i64::from(SUBPIXEL_ONE / 2);
-    let (px, py) = (
-        (i64::from(r.x0) << SUBPIXEL_BITS) + half,
-        (i64::from(r.y0) << SUBPIXEL_BITS) + half,
-    );
-    let mut row = [
-        edge_at(x1, y1, x2, y2, px, py),
-        edge_at(x2, y2, x0, y0, px, py),
-        edge_at(x0, y0, x1, y1, px, py),
-    ];
-    let inv_area = 1.0 / area as f64;
-    for y in r.y0..r.y1 {
-        let mut e = row;
-        // Jump to the first column where every edge that rises to the right passes (exact
-        // integer division); an edge that fails there and does not rise never passes.
-        let mut skip = 0i64;
-        for i in 0..3 {
-            let short = edges[i].bias - e[i];
-            if short > 0 {
-                skip = match edges[i].step_x {
-                    step if step > 0 => skip.max((short + step - 1) / step),
-                    _ => i64::MAX,
-                };
+    let steps = coverage.steps();
+    coverage.rows(|y, first, mut e| {
+        for x in first..coverage.rect.x1 {
+            if !coverage.inside(&e) {
+                break;
             }
-        }
-        if skip < i64::from(r.x1 - r.x0) {
+            covered(x, y, coverage.lambda(&e));
             for i in 0..3 {
-                e[i] += edges[i].step_x * skip;
-            }
-            // A triangle is convex: its pixels in a row are one run, ending at the first
-            // pixel outside.
-            for x in r.x0 + skip as u32..r.x1 {
-                if e[0] < edges[0].bias || e[1] < edges[1].bias || e[2] < edges[2].bias {
-                    break;
-                }
-                let l1 = (e[1] as f64 * inv_area) as f32;
-                let l2 = (e[2] as f64 * inv_area) as f32;
-                covered(x, y, [1.0 - l1 - l2, l1, l2]);
-                for i in 0..3 {
-                    e[i] += edges[i].step_x;
-                }
+                e[i] += steps[i];
             }
         }
-        for i in 0..3 {
-            row[i] += edges[i].step_y;
-        }
-    }
+    });
 }

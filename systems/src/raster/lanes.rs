@@ -1,0 +1,227 @@
+//! Opaque triangles rasterized four pixels at a time: along each covered row the edge
+//! functions, barycentrics, depth test and perspective correction run on SIMD vectors
+//! (`wide`). The edge values are whole numbers below 2⁵³, so `f64` lanes hold them exactly;
+//! every lane performs the scalar path's operations in the same order, so the visibility
+//! buffer comes out bit-identical to [`super::for_each_covered_pixel`]'s.
+
+use super::Band;
+use super::triangle::Coverage;
+use limner_engine::pipeline::ScreenTriangle;
+use wide::{CmpGe, CmpGt, CmpLt, f32x4, f64x4};
+
+/// Pixels tested together.
+const LANES: u32 = 4;
+
+/// Fixed-point coordinates below this keep every edge value under 2⁵³ (exact in `f64`).
+const EXACT_COORDINATE: u32 = 1 << 24;
+
+/// Whether [`Band::draw_opaque_lanes`] can take the triangle (the guard band keeps every
+/// triangle Projection emits well inside).
+pub(super) fn fits_lanes(tri: &ScreenTriangle) -> bool {
+    tri.x
+        .iter()
+        .chain(&tri.y)
+        .all(|c| c.unsigned_abs() < EXACT_COORDINATE)
+}
+
+impl Band<'_> {
+    /// Rasterizes an opaque triangle into the band's rows. Blocks of pixels may reach past
+    /// the triangle's bounding box (its edge functions mask them) up to column `limit`.
+    pub(super) fn draw_opaque_lanes(
+        &mut self,
+        index: u32,
+        tri: &ScreenTriangle,
+        cov: &Coverage,
+        limit: u32,
+    ) {
+        let steps = cov.steps();
+        let lane = f64x4::from([0.0, 1.0, 2.0, 3.0]);
+        let offsets = steps.map(|s| f64x4::splat(s as f64) * lane);
+        let biases = cov.biases().map(|b| f64x4::splat(b as f64));
+        let inv_area = f64x4::splat(cov.inv_area);
+        let z = tri.z.map(f32x4::splat);
+        let inv_w = tri.inv_w.map(f32x4::splat);
+        let width = self.width as usize;
+        cov.rows(|y, first, mut e| {
+            let row = (y - self.y0) as usize * width;
+            let (mut lo, mut hi) = (u32::MAX, 0);
+            let mut x = first;
+            loop {
+                if x + LANES > limit {
+                    // The last pixels before the rectangle's edge, one at a time.
+                    while x < cov.rect.x1 && cov.inside(&e) {
+                        self.fragment(index, tri, x, y, cov.lambda(&e), None);
+                        for i in 0..3 {
+                            e[i] += steps[i];
+                        }
+                        x += 1;
+                    }
+                    break;
+                }
+                let ev: [f64x4; 3] =
+                    std::array::from_fn(|i| f64x4::splat(e[i] as f64) + offsets[i]);
+                let covered =
+                    (ev[0].cmp_ge(biases[0]) & ev[1].cmp_ge(biases[1]) & ev[2].cmp_ge(biases[2]))
+                        .move_mask();
+                if covered == 0 {
+                    break;
+                }
+                let to_f32 = |v: f64x4| f32x4::from(v.to_array().map(|v| v as f32));
+                let l1 = to_f32(ev[1] * inv_area);
+                let l2 = to_f32(ev[2] * inv_area);
+                let l0 = f32x4::ONE - l1 - l2;
+                let depth = l0 * z[0] + l1 * z[1] + l2 * z[2];
+                let at = row + x as usize;
+                let old: [f32; 4] = self.depth[at..at + 4].try_into().expect("four pixels");
+                let nearer = depth.cmp_lt(f32x4::from(old)).move_mask() & covered;
+                self.tested += u64::from(covered.count_ones());
+                if nearer != 0 {
+                    let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
+                    let sum = q[0] + q[1] + q[2];
+                    let positive = sum.cmp_gt(f32x4::ZERO);
+                    let b1 = positive.blend(q[1] / sum, l1).to_array();
+                    let b2 = positive.blend(q[2] / sum, l2).to_array();
+                    let depth = depth.to_array();
+                    for k in 0..LANES as usize {
+                        if nearer & (1 << k) != 0 {
+                            self.depth[at + k] = depth[k];
+                            self.ids[at + k] = index;
+                            self.bary[at + k] = [b1[k], b2[k]];
+                        }
+                    }
+                    self.passed += u64::from(nearer.count_ones());
+                    lo = lo.min(x + nearer.trailing_zeros());
+                    hi = hi.max(x + 32 - nearer.leading_zeros());
+                }
+                if covered != 0b1111 {
+                    break; // the row's run ended inside this block
+                }
+                for i in 0..3 {
+                    e[i] += steps[i] * i64::from(LANES);
+                }
+                x += LANES;
+            }
+            let span = &mut self.spans[(y - self.y0) as usize];
+            (span.start, span.end) = (span.start.min(lo), span.end.max(hi));
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{PixelRect, for_each_covered_pixel};
+    use super::*;
+    use limner_engine::pipeline::{NO_TRIANGLE, RowSpan};
+
+    /// Buffers of one band.
+    struct Buffers {
+        depth: Vec<f32>,
+        ids: Vec<u32>,
+        bary: Vec<[f32; 2]>,
+        spans: Vec<RowSpan>,
+    }
+
+    fn buffers(width: u32, rows: u32) -> Buffers {
+        let n = (width * rows) as usize;
+        Buffers {
+            depth: vec![1.0; n],
+            ids: vec![NO_TRIANGLE; n],
+            bary: vec![[0.0; 2]; n],
+            // What Rasterization starts each band with.
+            spans: vec![
+                RowSpan {
+                    start: u32::MAX,
+                    end: 0
+                };
+                rows as usize
+            ],
+        }
+    }
+
+    fn band(b: &mut Buffers, width: u32, y0: u32) -> Band<'_> {
+        Band {
+            width,
+            y0,
+            depth: &mut b.depth,
+            ids: &mut b.ids,
+            bary: &mut b.bary,
+            spans: &mut b.spans,
+            tested: 0,
+            passed: 0,
+            alpha: None,
+        }
+    }
+
+    #[test]
+    fn lanes_write_what_the_scalar_path_writes() {
+        let (width, rows, y0) = (61, 24, 8);
+        let rect = PixelRect {
+            x0: 0,
+            y0,
+            x1: width,
+            y1: y0 + rows,
+        };
+        let mut state = 0x1234_5678_9abc_def0u64;
+        let mut next = move |m: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % m
+        };
+        for case in 0..300 {
+            let (mut a, mut b) = (buffers(width, rows), buffers(width, rows));
+            let mut lanes = band(&mut a, width, y0);
+            let mut scalar = band(&mut b, width, y0);
+            // Small, large and sliver triangles, partly outside the band, overlapping.
+            let reach = [8, 40, 90][case % 3] * 256;
+            for index in 0..12 {
+                let mut tri = ScreenTriangle {
+                    x: [0; 3],
+                    y: [0; 3],
+                    z: [0.0; 3],
+                    inv_w: [0.0; 3],
+                };
+                let (cx, cy) = (
+                    next(width as u64 * 256) as i32,
+                    (y0 * 256) as i32 + next(rows as u64 * 256) as i32,
+                );
+                for k in 0..3 {
+                    tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
+                    tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
+                    tri.z[k] = next(1000) as f32 / 1000.0;
+                    tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
+                }
+                // Projection emits positive areas only.
+                let area = (i64::from(tri.x[1]) - i64::from(tri.x[0]))
+                    * (i64::from(tri.y[2]) - i64::from(tri.y[0]))
+                    - (i64::from(tri.x[2]) - i64::from(tri.x[0]))
+                        * (i64::from(tri.y[1]) - i64::from(tri.y[0]));
+                if area < 0 {
+                    tri.x.swap(1, 2);
+                    tri.y.swap(1, 2);
+                }
+                if let Some(coverage) = Coverage::new(&tri, rect) {
+                    lanes.draw_opaque_lanes(index, &tri, &coverage, rect.x1);
+                }
+                for_each_covered_pixel(&tri, rect, |x, y, l| {
+                    scalar.fragment(index, &tri, x, y, l, None)
+                });
+            }
+            assert_eq!(
+                (lanes.tested, lanes.passed),
+                (scalar.tested, scalar.passed),
+                "case {case}"
+            );
+            assert!(
+                lanes.passed > 0 || case % 3 == 0,
+                "case {case} drew nothing"
+            );
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(lanes.depth), bits(scalar.depth), "case {case}");
+            assert_eq!(lanes.ids, scalar.ids, "case {case}");
+            let flat = |v: &[[f32; 2]]| v.iter().flatten().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(flat(lanes.bary), flat(scalar.bary), "case {case}");
+            assert_eq!(lanes.spans, scalar.spans, "case {case}");
+        }
+    }
+}
