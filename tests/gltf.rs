@@ -3,6 +3,9 @@
 //! meaning (keyframes, skinning, alpha mask, camera aspect, vertex colors, texture
 //! coordinates) with expectations read independently through the `gltf` crate's own importer.
 
+mod common;
+
+use common::ImageDiff;
 use limner::engine::pipeline::ActiveView;
 use limner::prelude::*;
 use limner::systems::io::gltf::{self as importer, CameraChoice, GltfFile, SpawnOptions};
@@ -551,20 +554,6 @@ fn render_with(app: Option<App>, name: &str) -> Option<Vec<u8>> {
     Some(app.render().unwrap().color().to_vec())
 }
 
-/// Share of pixels whose channels all lie within `tolerance` of the other image's.
-fn share_within(a: &[u8], b: &[u8], tolerance: u8) -> f64 {
-    let close = a
-        .chunks_exact(4)
-        .zip(b.chunks_exact(4))
-        .filter(|(p, q)| {
-            p.iter()
-                .zip(q.iter())
-                .all(|(x, y)| x.abs_diff(*y) <= tolerance)
-        })
-        .count();
-    close as f64 / (a.len() / 4) as f64
-}
-
 /// Models whose pictures are compared against golden images and across backends.
 const GOLDEN: &[&str] = &[
     "Box",
@@ -592,7 +581,7 @@ fn golden_images_match_within_tolerance() {
         let want = image::open(&file)
             .unwrap_or_else(|e| panic!("{}: {e} (LIMNER_BLESS=1 makes it)", file.display()))
             .to_rgba8();
-        let share = share_within(&got, want.as_raw(), 2);
+        let share = ImageDiff::of(&got, want.as_raw(), 2).share();
         assert!(
             share >= 0.995,
             "{name}: only {:.2} % within 2/255",
@@ -619,7 +608,7 @@ fn sample_models_agree_between_cpu_and_gpu() {
         let cpu_image = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
         // Edges may differ by a pixel where rasterizers round differently: ≥ 98 % of all
         // pixels within 3/255.
-        let share = share_within(&cpu_image, &gpu_image, 3);
+        let share = ImageDiff::of(&cpu_image, &gpu_image, 3).share();
         if share < 0.98 {
             let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tmp/crosscheck");
             std::fs::create_dir_all(&dir).unwrap();
@@ -967,7 +956,7 @@ fn primitive_modes_agree_between_cpu_and_gpu() {
             app.render().unwrap().color().to_vec()
         };
         let (cpu_image, gpu_image) = (render(limner::cpu_app(160, 160).unwrap()), render(gpu));
-        let share = share_within(&cpu_image, &gpu_image, 3);
+        let share = ImageDiff::of(&cpu_image, &gpu_image, 3).share();
         assert!(
             share >= 0.995,
             "Mesh_PrimitiveMode_{n:02}: {:.2} % within 3/255",

@@ -11,6 +11,9 @@
 //! adapter fails them instead of skipping.
 #![cfg(feature = "gpu")]
 
+mod common;
+
+use common::ImageDiff;
 use limner::engine::{TextureSlot, UvTransform};
 use limner::prelude::*;
 use limner::{Backend, LimnerError};
@@ -38,27 +41,6 @@ fn both(width: u32, height: u32, build: impl Fn(&mut App)) -> Option<(Frame, Fra
     let c = cpu.render().unwrap().clone();
     let g = gpu.render().unwrap().clone();
     Some((c, g))
-}
-
-struct Diff {
-    total: usize,
-    within: usize,
-    max: u8,
-}
-
-fn diff(cpu: &Frame, gpu: &Frame, tolerance: u8) -> Diff {
-    let mut d = Diff {
-        total: 0,
-        within: 0,
-        max: 0,
-    };
-    for (a, b) in cpu.color().chunks(4).zip(gpu.color().chunks(4)) {
-        let m = (0..4).map(|i| a[i].abs_diff(b[i])).max().unwrap();
-        d.total += 1;
-        d.within += usize::from(m <= tolerance);
-        d.max = d.max.max(m);
-    }
-    d
 }
 
 /// Writes the two frames and an amplified difference image for a failed comparison.
@@ -89,8 +71,8 @@ fn dump(name: &str, cpu: &Frame, gpu: &Frame) -> String {
 }
 
 fn assert_close(name: &str, cpu: &Frame, gpu: &Frame) {
-    let d = diff(cpu, gpu, 2);
-    let share = d.within as f64 / d.total as f64;
+    let d = ImageDiff::of(cpu.color(), gpu.color(), 2);
+    let share = d.share();
     if share < 0.999 {
         let where_ = dump(name, cpu, gpu);
         panic!(

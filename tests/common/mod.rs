@@ -46,3 +46,43 @@ pub fn assert_close_u8(actual: u8, expected: u8, tol: u8, what: &str) {
         "{what}: got {actual}, expected {expected} ± {tol}"
     );
 }
+
+/// How two RGBA8 images of the same size differ, pixel by pixel.
+#[derive(Debug, Clone, Copy)]
+pub struct ImageDiff {
+    /// Pixels compared.
+    pub total: usize,
+    /// Pixels whose every channel differs by at most the tolerance.
+    pub within: usize,
+    /// The largest difference of any channel.
+    pub max: u8,
+}
+
+impl ImageDiff {
+    /// Compares two tightly packed RGBA8 images.
+    pub fn of(a: &[u8], b: &[u8], tolerance: u8) -> Self {
+        assert_eq!(a.len(), b.len(), "images of different sizes");
+        let mut d = Self {
+            total: 0,
+            within: 0,
+            max: 0,
+        };
+        for (p, q) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+            let m = p
+                .iter()
+                .zip(q)
+                .map(|(x, y)| x.abs_diff(*y))
+                .max()
+                .unwrap_or(0);
+            d.total += 1;
+            d.within += usize::from(m <= tolerance);
+            d.max = d.max.max(m);
+        }
+        d
+    }
+
+    /// The share of pixels within the tolerance.
+    pub fn share(&self) -> f64 {
+        self.within as f64 / self.total.max(1) as f64
+    }
+}
