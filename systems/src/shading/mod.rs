@@ -13,8 +13,8 @@ use crate::surface::{DrawInputs, Surface, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
-    ActiveView, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer, View,
-    VisibilityBuffer,
+    ActiveView, Corners, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
+    View, VisibilityBuffer,
 };
 use limner_engine::{
     AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
@@ -444,12 +444,20 @@ enum ShaderKind {
     Missing,
 }
 
+/// A vertex attribute at a screen triangle's corners, from its values at the source
+/// triangle's vertices: the same or swapped order for unclipped triangles (no arithmetic),
+/// the clip weights for clipped ones.
 #[inline]
-fn at_corners<T>(weights: &[Vec3; 3], values: [T; 3]) -> [T; 3]
+fn at_corners<T>(geometry: &ProjectedGeometry, corners: Corners, values: [T; 3]) -> [T; 3]
 where
     T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
 {
-    weights.map(|w| values[0] * w.x + values[1] * w.y + values[2] * w.z)
+    match corners {
+        Corners::Same => values,
+        Corners::Swapped => [values[0], values[2], values[1]],
+        Corners::Clipped(i) => geometry.clip_weights[i as usize]
+            .map(|w| values[0] * w.x + values[1] * w.y + values[2] * w.z),
+    }
 }
 
 #[inline]
@@ -477,12 +485,12 @@ impl ShadeContext<'_> {
         let Some(mesh) = inputs.mesh else {
             return shader;
         };
-        let weights = self.geometry.corner_weights(source);
+        let corners = |values| at_corners(self.geometry, source.corners, values);
         let t = source.triangle as usize * 3;
         let vertices = [0, 1, 2].map(|k| mesh.indices()[t + k]);
         let world = vertices.map(|i| (i + record.first_vertex) as usize);
         if let Some(colors) = mesh.colors() {
-            let c = at_corners(&weights, vertices.map(|i| colors[i as usize]));
+            let c = corners(vertices.map(|i| colors[i as usize]));
             shader.base = c.map(|c| material.base_color * c);
         }
         let facing = if source.back_facing { -1.0 } else { 1.0 };
@@ -492,7 +500,8 @@ impl ShadeContext<'_> {
             ShadingModel::MetallicRoughness => ShaderKind::MetallicRoughness,
             ShadingModel::Unlit => ShaderKind::Unlit,
             ShadingModel::Gouraud => ShaderKind::Gouraud(at_corners(
-                &weights,
+                self.geometry,
+                source.corners,
                 world.map(|i| self.lighting.vertex_lighting[i]),
             )),
             // Lines and points have no face: the first vertex's normal and position.
@@ -516,9 +525,10 @@ impl ShadeContext<'_> {
                 ShaderKind::Flat(light_point(material, ambient, lights, centroid, n, v))
             }
             ShadingModel::Phong => ShaderKind::Phong {
-                p: at_corners(&weights, positions),
+                p: at_corners(self.geometry, source.corners, positions),
                 n: at_corners(
-                    &weights,
+                    self.geometry,
+                    source.corners,
                     world.map(|i| self.geometry.world_normals[i] * facing),
                 ),
             },
