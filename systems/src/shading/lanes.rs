@@ -340,18 +340,9 @@ fn clamp01(x: Lane) -> Lane {
 /// exponents square all lanes together.
 #[inline(always)]
 fn power_lanes(term: Lane, shininess: f32) -> Lane {
-    if (0.0..=256.0).contains(&shininess) && (shininess as u32) as f32 == shininess {
-        let (mut base, mut n, mut acc) = (term, shininess as u32, Lane::ONE);
-        while n > 0 {
-            if n & 1 == 1 {
-                acc *= base;
-            }
-            base *= base;
-            n >>= 1;
-        }
-        acc
-    } else {
-        Lane::from(term.to_array().map(|t| t.powf(shininess)))
+    match super::whole_exponent(shininess) {
+        Some(n) => super::whole_power(term, n, Lane::ONE),
+        None => Lane::from(term.to_array().map(|t| t.powf(shininess))),
     }
 }
 

@@ -200,20 +200,33 @@ pub fn light_point(
 /// which is several times cheaper than `powf`.
 #[inline]
 pub fn specular_power(term: f32, shininess: f32) -> f32 {
-    // `as` conversions, not `fract()`: without SSE4.1 `trunc` is a libm call per pixel.
-    if (0.0..=256.0).contains(&shininess) && (shininess as u32) as f32 == shininess {
-        let (mut base, mut n, mut acc) = (term, shininess as u32, 1.0f32);
-        while n > 0 {
-            if n & 1 == 1 {
-                acc *= base;
-            }
-            base *= base;
-            n >>= 1;
-        }
-        acc
-    } else {
-        term.powf(shininess)
+    match whole_exponent(shininess) {
+        Some(n) => whole_power(term, n, 1.0),
+        None => term.powf(shininess),
     }
+}
+
+/// `shininess` as a whole exponent up to 256, the case [`whole_power`] takes.
+#[inline]
+pub fn whole_exponent(shininess: f32) -> Option<u32> {
+    // `as` conversions, not `fract()`: without SSE4.1 `trunc` is a libm call per pixel.
+    ((0.0..=256.0).contains(&shininess) && (shininess as u32) as f32 == shininess)
+        .then_some(shininess as u32)
+}
+
+/// `base^n` by repeated squaring, for scalars and SIMD lanes alike (the same
+/// multiplications in the same order).
+#[inline(always)]
+pub fn whole_power<T: Copy + std::ops::MulAssign>(mut base: T, mut n: u32, one: T) -> T {
+    let mut acc = one;
+    while n > 0 {
+        if n & 1 == 1 {
+            acc *= base;
+        }
+        base *= base;
+        n >>= 1;
+    }
+    acc
 }
 
 /// The frame's prepared lights, written by Shading and read again by the blend pass
