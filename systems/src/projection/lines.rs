@@ -7,7 +7,7 @@ use super::clip::ClipPlane;
 use super::{Fate, Stream, TriangleKey, emit, to_screen};
 use glam::{Vec3, Vec4};
 use limner_engine::camera::Viewport;
-use limner_engine::pipeline::{SUBPIXEL_ONE, TriangleSource};
+use limner_engine::pipeline::SUBPIXEL_ONE;
 
 /// Half the line width (and half the point size) in 1/256 pixel.
 const HALF_WIDTH: f32 = SUBPIXEL_ONE as f32 * 0.5;
@@ -63,21 +63,14 @@ pub(super) fn project_segment(
             s.2,
         )
     };
-    let key = TriangleKey {
-        double_sided: true,
-        mirrored: false,
-        ..key
-    };
     let (a0, a1, b0, b1) = (
         offset(sa, 1.0),
         offset(sa, -1.0),
         offset(sb, 1.0),
         offset(sb, -1.0),
     );
-    let start = stream.sources.len();
     let first = emit([a0, a1, b0], [wa, wa, wb], key, stream, clipped);
     let second = emit([a1, b1, b0], [wa, wb, wb], key, stream, clipped);
-    front_facing(&mut stream.sources[start..]);
     match (first, second) {
         (Fate::Emitted { .. }, _) | (_, Fate::Emitted { .. }) => Fate::Emitted { clipped },
         _ => Fate::Degenerate,
@@ -98,22 +91,8 @@ pub(super) fn project_point(
     let s = to_screen(p, viewport);
     let h = HALF_WIDTH as i32;
     let at = |dx: i32, dy: i32| ([s.0[0] + dx, s.0[1] + dy], s.1, s.2);
-    let key = TriangleKey {
-        double_sided: true,
-        mirrored: false,
-        ..key
-    };
     let w = [Vec3::X; 3];
-    let start = stream.sources.len();
     emit([at(-h, -h), at(h, -h), at(h, h)], w, key, stream, false);
     emit([at(-h, -h), at(h, h), at(-h, h)], w, key, stream, false);
-    front_facing(&mut stream.sources[start..]);
     Fate::Emitted { clipped: false }
-}
-
-/// Lines and points have no back: their normals are never flipped.
-fn front_facing(sources: &mut [TriangleSource]) {
-    for s in sources {
-        s.back_facing = false;
-    }
 }

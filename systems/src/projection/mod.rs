@@ -216,6 +216,7 @@ pub fn project_triangles(
                 triangle: 0,
                 double_sided,
                 mirrored,
+                faceless: mesh.topology() != Topology::Triangles,
             },
         });
     }
@@ -390,6 +391,9 @@ struct TriangleKey {
     double_sided: bool,
     /// The world matrix mirrors (negative determinant), which reverses the winding.
     mirrored: bool,
+    /// Lines and points: their screen rectangles have no front or back (never culled,
+    /// normals never flipped).
+    faceless: bool,
 }
 
 /// The planes triangles are clipped against: near, far and the guard band.
@@ -469,7 +473,7 @@ fn emit(
     if area == 0 {
         return Fate::Degenerate; // edge-on: covers no pixel center
     }
-    let back_facing = (area > 0) != key.mirrored;
+    let back_facing = !key.faceless && (area > 0) != key.mirrored;
     if back_facing && !key.double_sided {
         return Fate::BackFace;
     }
