@@ -34,27 +34,9 @@ pub fn sort_back_to_front<T>(view: &View, draws: &mut [T], center: impl Fn(&T) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bevy_ecs::entity::Entity;
-    use glam::{Mat4, Vec4};
-    use limner_engine::camera::Viewport;
 
     fn view_at_origin() -> View {
-        View {
-            camera: Entity::PLACEHOLDER,
-            view: Mat4::IDENTITY,
-            projection: Mat4::IDENTITY,
-            view_projection: Mat4::IDENTITY,
-            eye: Vec3::ZERO,
-            forward: Vec3::NEG_Z,
-            orthographic: false,
-            viewport: Viewport {
-                x: 0,
-                y: 0,
-                width: 1,
-                height: 1,
-            },
-            clear_color: Vec4::ZERO,
-        }
+        crate::test_support::view(Vec3::ZERO, Vec3::NEG_Z, false)
     }
 
     #[test]

@@ -59,3 +59,32 @@ impl Plugin for CpuPipeline {
             .add_builtin_systems(Stage::Output, output::encode_frame);
     }
 }
+
+/// Helpers for the crate's unit tests.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use bevy_ecs::entity::Entity;
+    use glam::{Mat4, Vec3, Vec4};
+    use limner_engine::camera::Viewport;
+    use limner_engine::pipeline::View;
+
+    /// A view with only the fields shading and sorting read: eye, forward, projection kind.
+    pub fn view(eye: Vec3, forward: Vec3, orthographic: bool) -> View {
+        View {
+            camera: Entity::PLACEHOLDER,
+            view: Mat4::IDENTITY,
+            projection: Mat4::IDENTITY,
+            view_projection: Mat4::IDENTITY,
+            eye,
+            forward,
+            orthographic,
+            viewport: Viewport {
+                x: 0,
+                y: 0,
+                width: 1,
+                height: 1,
+            },
+            clear_color: Vec4::ZERO,
+        }
+    }
+}

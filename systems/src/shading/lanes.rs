@@ -350,9 +350,6 @@ fn power_lanes(term: Lane, shininess: f32) -> Lane {
 mod tests {
     use super::*;
     use crate::shading::{blend3, light_point, view_vector};
-    use bevy_ecs::entity::Entity;
-    use glam::Mat4;
-    use limner_engine::Viewport;
 
     /// A small deterministic generator (xorshift) for test inputs.
     struct Rng(u64);
@@ -373,22 +370,7 @@ mod tests {
     }
 
     fn view(eye: Vec3, orthographic: bool) -> View {
-        View {
-            camera: Entity::PLACEHOLDER,
-            view: Mat4::IDENTITY,
-            projection: Mat4::IDENTITY,
-            view_projection: Mat4::IDENTITY,
-            eye,
-            forward: (-eye).normalize_or(Vec3::NEG_Z),
-            orthographic,
-            viewport: Viewport {
-                x: 0,
-                y: 0,
-                width: 1,
-                height: 1,
-            },
-            clear_color: Vec4::ZERO,
-        }
+        crate::test_support::view(eye, (-eye).normalize_or(Vec3::NEG_Z), orthographic)
     }
 
     fn lights(rng: &mut Rng) -> Vec<LightSample> {
