@@ -1,7 +1,8 @@
-//! The standard "spheres" scene (BENCHMARK.md) on the CPU pipeline, on the wgpu backend (a
-//! GPU, or lavapipe) and on the `euc` software rasterizer as a peer, in one run. Criterion
-//! measures each; then an interleaved run (frames alternating between the renderers) prints
-//! the medians and the ratios. Timed per frame: move the camera, render, have tightly packed
+//! The standard "spheres" scene (BENCHMARK.md) on the CPU pipeline, on limner's wgpu backend
+//! (a GPU, or lavapipe), and on two peers: BENCHMARK.md's plain wgpu program with one Phong
+//! pipeline (`wgpu-phong`, on lavapipe here: the bar of the performance issue) and the `euc`
+//! software rasterizer, in one run. Criterion measures each; then an interleaved run (frames
+//! alternating between the renderers) prints the medians and the ratios. Timed per frame: move the camera, render, have tightly packed
 //! RGBA8 bytes in memory (readback included for the GPU).
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -11,6 +12,9 @@ use limner::engine::App;
 use limner::scenes::{Animated, spheres_camera, spheres_segments};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+
+#[path = "peers/wgpu_phong.rs"]
+mod wgpu_phong;
 
 const SIZES: [(usize, u32, u32); 4] = [
     (10_000, 1920, 1080),
@@ -171,8 +175,9 @@ fn p95(mut v: Vec<Duration>) -> Duration {
 fn interleaved(triangles: usize, w: u32, h: u32) {
     let mut cpu = limner_scene(Backend::Cpu, triangles, w, h);
     let mut gpu = limner_scene(Backend::Gpu, triangles, w, h);
+    let mut phong = wgpu_phong::WgpuPhong::new(triangles, w, h);
     let mut euc = peer::Euc::new(triangles, w, h);
-    let mut times: [Vec<Duration>; 3] = Default::default();
+    let mut times: [Vec<Duration>; 4] = Default::default();
     for f in 0..33u64 {
         let mut time = |k: usize, run: &mut dyn FnMut() -> usize| {
             let t = Instant::now();
@@ -187,7 +192,10 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
         if let Some((app, a)) = gpu.as_mut() {
             time(1, &mut || limner_frame(app, a, f));
         }
-        time(2, &mut || euc.frame(f));
+        if let Some(phong) = phong.as_mut() {
+            time(2, &mut || phong.frame(f));
+        }
+        time(3, &mut || euc.frame(f));
     }
     // LIMNER_BENCH_DUMP=1 writes the last frame of each renderer, to see they draw the same.
     if std::env::var_os("LIMNER_BENCH_DUMP").is_some() {
@@ -200,6 +208,10 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
                     .save_png(dir.join(format!("{tag}_limner-{name}.png")))
                     .unwrap();
             }
+        }
+        if let Some(phong) = &phong {
+            let path = dir.join(format!("{tag}_wgpu-phong.png"));
+            image::save_buffer(path, &phong.pixels, w, h, image::ColorType::Rgba8).unwrap();
         }
         let bytes: Vec<u8> = euc
             .color
@@ -217,19 +229,19 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
         .unwrap();
     }
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    let names = ["limner-cpu", "limner-gpu", "euc"];
+    let names = ["limner-cpu", "limner-gpu", "wgpu-phong", "euc"];
     println!("spheres {triangles} triangles, {w}x{h} (median / p95 ms per frame):");
     for (name, t) in names.iter().zip(&times) {
         if !t.is_empty() {
             println!(
-                "  {name:<11} {:>9.2} {:>9.2}",
+                "  {name:<12} {:>9.2} {:>9.2}",
                 ms(median(t.clone())),
                 ms(p95(t.clone()))
             );
         }
     }
     let cpu_ms = (!times[0].is_empty()).then(|| ms(median(times[0].clone())));
-    for (k, name) in [(1, "limner-gpu"), (2, "euc")] {
+    for (k, name) in [(1, "limner-gpu"), (2, "wgpu-phong"), (3, "euc")] {
         if let (Some(c), false) = (cpu_ms, times[k].is_empty()) {
             println!(
                 "  limner-cpu / {name} = {:.2}",
@@ -254,6 +266,16 @@ fn frame(c: &mut Criterion) {
                 b.iter(|| {
                     f += 1;
                     black_box(limner_frame(&mut app, &animated, f))
+                })
+            });
+        }
+        if let Some(mut phong) = wgpu_phong::WgpuPhong::new(triangles, w, h) {
+            eprintln!("wgpu-phong peer on {}", phong.adapter);
+            let mut f = 0;
+            group.bench_function("wgpu-phong", |b| {
+                b.iter(|| {
+                    f += 1;
+                    black_box(phong.frame(f))
                 })
             });
         }
