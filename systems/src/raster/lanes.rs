@@ -24,6 +24,42 @@ pub(super) fn fits_lanes(tri: &ScreenTriangle) -> bool {
         .all(|c| c.unsigned_abs() < EXACT_COORDINATE)
 }
 
+/// A triangle's per-lane constants, set up once for all its blocks.
+struct Lanes {
+    offsets: [f64x4; 3],
+    biases: [f64x4; 3],
+    inv_area: f64x4,
+    z: [f32x4; 3],
+    inv_w: [f32x4; 3],
+}
+
+impl Lanes {
+    fn new(tri: &ScreenTriangle, cov: &Coverage) -> Self {
+        let steps = cov.steps();
+        let lane = f64x4::from([0.0, 1.0, 2.0, 3.0]);
+        Self {
+            offsets: steps.map(|s| f64x4::splat(s as f64) * lane),
+            biases: cov.biases().map(|b| f64x4::splat(b as f64)),
+            inv_area: f64x4::splat(cov.inv_area),
+            z: tri.z.map(f32x4::splat),
+            inv_w: tri.inv_w.map(f32x4::splat),
+        }
+    }
+
+    /// Edge values of the four pixels from `e` (the first one's) on.
+    #[inline]
+    fn edges(&self, e: [i64; 3]) -> [f64x4; 3] {
+        std::array::from_fn(|i| f64x4::splat(e[i] as f64) + self.offsets[i])
+    }
+
+    /// Bit per lane whose pixel center is inside the triangle.
+    #[inline]
+    fn covered(&self, ev: &[f64x4; 3]) -> u32 {
+        let b = &self.biases;
+        (ev[0].cmp_ge(b[0]) & ev[1].cmp_ge(b[1]) & ev[2].cmp_ge(b[2])).move_mask() as u32
+    }
+}
+
 impl Band<'_> {
     /// Rasterizes an opaque triangle into the band's rows. Blocks of pixels may reach past
     /// the triangle's bounding box (its edge functions mask them) up to column `limit`.
@@ -34,16 +70,13 @@ impl Band<'_> {
         cov: &Coverage,
         limit: u32,
     ) {
+        let lanes = Lanes::new(tri, cov);
         let steps = cov.steps();
-        let lane = f64x4::from([0.0, 1.0, 2.0, 3.0]);
-        let offsets = steps.map(|s| f64x4::splat(s as f64) * lane);
-        let biases = cov.biases().map(|b| f64x4::splat(b as f64));
-        let inv_area = f64x4::splat(cov.inv_area);
-        let z = tri.z.map(f32x4::splat);
-        let inv_w = tri.inv_w.map(f32x4::splat);
-        let width = self.width as usize;
+        if cov.rect.x1 - cov.rect.x0 <= LANES && cov.rect.x0 + LANES <= limit {
+            self.draw_narrow(index, &lanes, cov);
+            return;
+        }
         cov.rows(|y, first, mut e| {
-            let row = (y - self.y0) as usize * width;
             let (mut lo, mut hi) = (u32::MAX, 0);
             let mut x = first;
             loop {
@@ -58,41 +91,12 @@ impl Band<'_> {
                     }
                     break;
                 }
-                let ev: [f64x4; 3] =
-                    std::array::from_fn(|i| f64x4::splat(e[i] as f64) + offsets[i]);
-                let covered =
-                    (ev[0].cmp_ge(biases[0]) & ev[1].cmp_ge(biases[1]) & ev[2].cmp_ge(biases[2]))
-                        .move_mask();
+                let ev = lanes.edges(e);
+                let covered = lanes.covered(&ev);
                 if covered == 0 {
                     break;
                 }
-                let to_f32 = |v: f64x4| f32x4::from(v.to_array().map(|v| v as f32));
-                let l1 = to_f32(ev[1] * inv_area);
-                let l2 = to_f32(ev[2] * inv_area);
-                let l0 = f32x4::ONE - l1 - l2;
-                let depth = l0 * z[0] + l1 * z[1] + l2 * z[2];
-                let at = row + x as usize;
-                let old: [f32; 4] = self.depth[at..at + 4].try_into().expect("four pixels");
-                let nearer = depth.cmp_lt(f32x4::from(old)).move_mask() & covered;
-                self.tested += u64::from(covered.count_ones());
-                if nearer != 0 {
-                    let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
-                    let sum = q[0] + q[1] + q[2];
-                    let positive = sum.cmp_gt(f32x4::ZERO);
-                    let b1 = positive.blend(q[1] / sum, l1).to_array();
-                    let b2 = positive.blend(q[2] / sum, l2).to_array();
-                    let depth = depth.to_array();
-                    for k in 0..LANES as usize {
-                        if nearer & (1 << k) != 0 {
-                            self.depth[at + k] = depth[k];
-                            self.ids[at + k] = index;
-                            self.bary[at + k] = [b1[k], b2[k]];
-                        }
-                    }
-                    self.passed += u64::from(nearer.count_ones());
-                    lo = lo.min(x + nearer.trailing_zeros());
-                    hi = hi.max(x + 32 - nearer.leading_zeros());
-                }
+                self.block(index, &lanes, x, y, &ev, covered, (&mut lo, &mut hi));
                 if covered != 0b1111 {
                     break; // the row's run ended inside this block
                 }
@@ -101,9 +105,81 @@ impl Band<'_> {
                 }
                 x += LANES;
             }
-            let span = &mut self.spans[(y - self.y0) as usize];
-            (span.start, span.end) = (span.start.min(lo), span.end.max(hi));
+            self.widen_span(y, lo, hi);
         });
+    }
+
+    /// The small-triangle path: a bounding box at most one block wide is tested a whole
+    /// row at a time from its first column, with no search for where each row enters.
+    fn draw_narrow(&mut self, index: u32, lanes: &Lanes, cov: &Coverage) {
+        let r = cov.rect;
+        let in_box = (1u32 << (r.x1 - r.x0)) - 1;
+        let (mut e, step_y) = (cov.origin(), cov.steps_y());
+        for y in r.y0..r.y1 {
+            let ev = lanes.edges(e);
+            let covered = lanes.covered(&ev) & in_box;
+            if covered != 0 {
+                let (mut lo, mut hi) = (u32::MAX, 0);
+                self.block(index, lanes, r.x0, y, &ev, covered, (&mut lo, &mut hi));
+                self.widen_span(y, lo, hi);
+            }
+            for i in 0..3 {
+                e[i] += step_y[i];
+            }
+        }
+    }
+
+    /// Depth-tests and writes the `covered` lanes of the four pixels from `(x, y)` (edge
+    /// values `ev`), widening `lo..hi` to the columns written.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn block(
+        &mut self,
+        index: u32,
+        lanes: &Lanes,
+        x: u32,
+        y: u32,
+        ev: &[f64x4; 3],
+        covered: u32,
+        (lo, hi): (&mut u32, &mut u32),
+    ) {
+        let to_f32 = |v: f64x4| f32x4::from(v.to_array().map(|v| v as f32));
+        let l1 = to_f32(ev[1] * lanes.inv_area);
+        let l2 = to_f32(ev[2] * lanes.inv_area);
+        let l0 = f32x4::ONE - l1 - l2;
+        let z = &lanes.z;
+        let depth = l0 * z[0] + l1 * z[1] + l2 * z[2];
+        let at = (y - self.y0) as usize * self.width as usize + x as usize;
+        let old: [f32; 4] = self.depth[at..at + 4].try_into().expect("four pixels");
+        let nearer = depth.cmp_lt(f32x4::from(old)).move_mask() as u32 & covered;
+        self.tested += u64::from(covered.count_ones());
+        if nearer == 0 {
+            return;
+        }
+        let inv_w = &lanes.inv_w;
+        let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
+        let sum = q[0] + q[1] + q[2];
+        let positive = sum.cmp_gt(f32x4::ZERO);
+        let b1 = positive.blend(q[1] / sum, l1).to_array();
+        let b2 = positive.blend(q[2] / sum, l2).to_array();
+        let depth = depth.to_array();
+        for k in 0..LANES as usize {
+            if nearer & (1 << k) != 0 {
+                self.depth[at + k] = depth[k];
+                self.ids[at + k] = index;
+                self.bary[at + k] = [b1[k], b2[k]];
+            }
+        }
+        self.passed += u64::from(nearer.count_ones());
+        *lo = (*lo).min(x + nearer.trailing_zeros());
+        *hi = (*hi).max(x + 32 - nearer.leading_zeros());
+    }
+
+    /// Widens row `y`'s drawn columns to `lo..hi` (nothing when `lo..hi` is empty).
+    #[inline]
+    fn widen_span(&mut self, y: u32, lo: u32, hi: u32) {
+        let span = &mut self.spans[(y - self.y0) as usize];
+        (span.start, span.end) = (span.start.min(lo), span.end.max(hi));
     }
 }
 
@@ -172,8 +248,8 @@ mod tests {
             let (mut a, mut b) = (buffers(width, rows), buffers(width, rows));
             let mut lanes = band(&mut a, width, y0);
             let mut scalar = band(&mut b, width, y0);
-            // Small, large and sliver triangles, partly outside the band, overlapping.
-            let reach = [8, 40, 90][case % 3] * 256;
+            // Tiny (one block wide), small, large and sliver triangles, partly outside the band, overlapping.
+            let reach = [2, 8, 40, 90][case % 4] * 256;
             for index in 0..12 {
                 let mut tri = ScreenTriangle {
                     x: [0; 3],
@@ -212,10 +288,7 @@ mod tests {
                 (scalar.tested, scalar.passed),
                 "case {case}"
             );
-            assert!(
-                lanes.passed > 0 || case % 3 == 0,
-                "case {case} drew nothing"
-            );
+            assert!(lanes.passed > 0 || case % 4 < 2, "case {case} drew nothing");
             let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(lanes.depth), bits(scalar.depth), "case {case}");
             assert_eq!(lanes.ids, scalar.ids, "case {case}");

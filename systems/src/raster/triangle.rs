@@ -120,6 +120,16 @@ impl Coverage {
         })
     }
 
+    /// Edge values at the center of the bounding box's first pixel `(rect.x0, rect.y0)`.
+    pub fn origin(&self) -> [i64; 3] {
+        self.origin
+    }
+
+    /// Change of each edge function per pixel step in y.
+    pub fn steps_y(&self) -> [i64; 3] {
+        self.edges.map(|e| e.step_y)
+    }
+
     /// Change of each edge function per pixel step in x.
     pub fn steps(&self) -> [i64; 3] {
         self.edges.map(|e| e.step_x)
