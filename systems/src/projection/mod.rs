@@ -162,12 +162,12 @@ pub fn project_triangles(
 ) {
     let out = &mut *out;
     out.draws.clear();
-    out.world_positions.clear();
-    out.world_normals.clear();
     out.clip_weights.clear();
-    // Triangles and sources keep last frame's length: the merge below overwrites them and
-    // only grows or shrinks by the difference.
+    // The vertex, triangle and source arrays keep last frame's length: the loops below
+    // overwrite every entry, so they only grow or shrink by the difference (no serial fill).
     let Some(view) = view.0 else {
+        out.world_positions.clear();
+        out.world_normals.clear();
         out.triangles.clear();
         out.sources.clear();
         return;

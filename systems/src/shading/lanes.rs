@@ -181,6 +181,12 @@ impl PhongBatch {
         }
     }
 
+    /// Whether no pixel is waiting to be lit.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
     /// Adds the pixel at `index` of the output slices (world position, unnormalized normal,
     /// base color); lights the batch when it is full.
     #[inline]
@@ -227,6 +233,56 @@ impl PhongBatch {
         }
         self.len = 0;
         // Stale lanes keep finite values: no NaN work on the next partial batch.
+    }
+}
+
+/// A Phong triangle's attributes at its three screen corners.
+#[derive(Debug, Clone, Copy)]
+pub struct PhongCorners<'a> {
+    /// World positions.
+    pub p: &'a [Vec3; 3],
+    /// World normals (facing the viewer, not yet normalized).
+    pub n: &'a [Vec3; 3],
+    /// Base colors.
+    pub base: &'a [Vec4; 3],
+}
+
+/// Lights [`LANES`] consecutive pixels of one Phong triangle at barycentrics `bary` straight
+/// into `diffuse` and `specular` (each [`LANES`] long): interpolated in lanes, with no gather
+/// through a [`PhongBatch`]. Each lane computes what the batch (and the scalar
+/// [`super::light_point`]) would: `blend3`'s operations in its order.
+#[inline]
+pub fn shade_block(
+    scene: &PhongScene,
+    params: &PhongParams,
+    corners: &PhongCorners,
+    bary: &[[f32; 2]],
+    diffuse: &mut [Vec4],
+    specular: &mut [Vec3],
+) {
+    let (bary, diffuse, specular) = (
+        &bary[..LANES],
+        &mut diffuse[..LANES],
+        &mut specular[..LANES],
+    );
+    let b1 = Lane::from(std::array::from_fn::<f32, LANES, _>(|k| bary[k][0]));
+    let b2 = Lane::from(std::array::from_fn::<f32, LANES, _>(|k| bary[k][1]));
+    let b0 = Lane::ONE - b1 - b2;
+    let blend = |v: &[Vec3; 3]| V3 {
+        x: Lane::splat(v[0].x) * b0 + Lane::splat(v[1].x) * b1 + Lane::splat(v[2].x) * b2,
+        y: Lane::splat(v[0].y) * b0 + Lane::splat(v[1].y) * b1 + Lane::splat(v[2].y) * b2,
+        z: Lane::splat(v[0].z) * b0 + Lane::splat(v[1].z) * b1 + Lane::splat(v[2].z) * b2,
+    };
+    let (light_diffuse, light_specular) =
+        light_lanes(scene, params, blend(corners.p), blend(corners.n));
+    let [dx, dy, dz] = [light_diffuse.x, light_diffuse.y, light_diffuse.z].map(Lane::to_array);
+    let [sx, sy, sz] = [light_specular.x, light_specular.y, light_specular.z].map(Lane::to_array);
+    let c = corners.base;
+    for k in 0..LANES {
+        let [b1, b2] = bary[k];
+        let base = c[0] * (1.0 - b1 - b2) + c[1] * b1 + c[2] * b2;
+        diffuse[k] = (base.truncate() * Vec3::new(dx[k], dy[k], dz[k])).extend(base.w);
+        specular[k] = Vec3::new(sx[k], sy[k], sz[k]);
     }
 }
 
@@ -403,13 +459,6 @@ mod tests {
         ]
     }
 
-    /// A Phong triangle: position, normal and base color at its corners.
-    struct PhongCorners<'a> {
-        p: &'a [Vec3; 3],
-        n: &'a [Vec3; 3],
-        base: &'a [Vec4; 3],
-    }
-
     /// What `ShadeContext::shade_triangle` computes for a Phong pixel, one pixel at a time.
     fn scalar(
         scene: &PhongScene,
@@ -495,6 +544,18 @@ mod tests {
                 batch.push(&scene, point, k, &mut diffuse, &mut specular);
             }
             batch.flush(&scene, &mut diffuse, &mut specular);
+            // Whole blocks of one triangle's pixels, lit without the batch.
+            if count >= LANES {
+                let (mut d, mut s) = ([Vec4::NAN; LANES], [Vec3::NAN; LANES]);
+                let params = PhongParams::of(&material);
+                shade_block(&scene, &params, &corners, &bary, &mut d, &mut s);
+                for k in 0..LANES {
+                    let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
+                    let bits = |v: Vec4| v.to_array().map(f32::to_bits);
+                    assert_eq!(bits(d[k]), bits(want_d), "case {case} block pixel {k}");
+                    assert_eq!(bits(s[k].extend(0.0)), bits(want_s.extend(0.0)));
+                }
+            }
             for k in 0..count {
                 let (d, s) = scalar(&scene, material_of(k), &corners, bary[k]);
                 let bits = |v: Vec4| v.to_array().map(f32::to_bits);

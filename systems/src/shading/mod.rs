@@ -576,9 +576,32 @@ impl ShadeContext<'_> {
         if let ShaderKind::Phong { p, n } = &t.kind {
             let params = lanes::PhongParams::of(self.draws[t.draw as usize].material);
             batch.use_params(scene, params, diffuse, specular);
-            for (k, &b) in bary.iter().enumerate() {
-                let point = (blend3(p, b), blend3(n, b), blend3(&t.base, b));
-                batch.push(scene, point, first + k, diffuse, specular);
+            let corners = lanes::PhongCorners {
+                p,
+                n,
+                base: &t.base,
+            };
+            let mut k = 0;
+            while k < bary.len() {
+                // Whole blocks of this run go straight to the lanes; the rest waits in the
+                // batch for pixels of the next runs.
+                if batch.is_empty() && bary.len() - k >= lanes::LANES {
+                    let at = first + k;
+                    lanes::shade_block(
+                        scene,
+                        &params,
+                        &corners,
+                        &bary[k..],
+                        &mut diffuse[at..],
+                        &mut specular[at..],
+                    );
+                    k += lanes::LANES;
+                } else {
+                    let b = bary[k];
+                    let point = (blend3(p, b), blend3(n, b), blend3(&t.base, b));
+                    batch.push(scene, point, first + k, diffuse, specular);
+                    k += 1;
+                }
             }
             return 0;
         }
