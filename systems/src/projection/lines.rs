@@ -69,8 +69,8 @@ pub(super) fn project_segment(
         offset(sb, 1.0),
         offset(sb, -1.0),
     );
-    let first = emit([a0, a1, b0], [wa, wa, wb], key, stream, clipped);
-    let second = emit([a1, b1, b0], [wa, wb, wb], key, stream, clipped);
+    let first = emit([a0, a1, b0], Some([wa, wa, wb]), key, stream, clipped);
+    let second = emit([a1, b1, b0], Some([wa, wb, wb]), key, stream, clipped);
     match (first, second) {
         (Fate::Emitted { .. }, _) | (_, Fate::Emitted { .. }) => Fate::Emitted { clipped },
         _ => Fate::Degenerate,
@@ -92,7 +92,19 @@ pub(super) fn project_point(
     let h = HALF_WIDTH as i32;
     let at = |dx: i32, dy: i32| ([s.0[0] + dx, s.0[1] + dy], s.1, s.2);
     let w = [Vec3::X; 3];
-    emit([at(-h, -h), at(h, -h), at(h, h)], w, key, stream, false);
-    emit([at(-h, -h), at(h, h), at(-h, h)], w, key, stream, false);
+    emit(
+        [at(-h, -h), at(h, -h), at(h, h)],
+        Some(w),
+        key,
+        stream,
+        false,
+    );
+    emit(
+        [at(-h, -h), at(h, h), at(-h, h)],
+        Some(w),
+        key,
+        stream,
+        false,
+    );
     Fate::Emitted { clipped: false }
 }

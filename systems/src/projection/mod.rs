@@ -6,6 +6,7 @@
 
 pub mod clip;
 mod lines;
+mod vertices;
 
 use bevy_ecs::prelude::*;
 use clip::{ClipPlane, ClipVertex, Polygon};
@@ -49,12 +50,38 @@ type ScreenVertex = ([i32; 2], f32, f32);
 
 /// Clip-space position to 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
 fn to_screen(p: Vec4, viewport: &Viewport) -> ScreenVertex {
-    let inv_w = 1.0 / p.w;
-    let ndc = p.truncate() * inv_w;
-    let sx = viewport.x as f32 + (ndc.x + 1.0) * 0.5 * viewport.width as f32;
-    let sy = viewport.y as f32 + (1.0 - ndc.y) * 0.5 * viewport.height as f32;
-    let fixed = |v: f32| round_to_i32(v * SUBPIXEL_ONE as f32);
-    ([fixed(sx), fixed(sy)], ndc.z.clamp(0.0, 1.0), inv_w)
+    ScreenMap::of(viewport).to_screen(p)
+}
+
+/// The viewport as floats, converted once (`u32` to `f32` is several instructions on x86).
+#[derive(Debug, Clone, Copy)]
+struct ScreenMap {
+    x: f32,
+    y: f32,
+    width: f32,
+    height: f32,
+}
+
+impl ScreenMap {
+    fn of(viewport: &Viewport) -> Self {
+        Self {
+            x: viewport.x as f32,
+            y: viewport.y as f32,
+            width: viewport.width as f32,
+            height: viewport.height as f32,
+        }
+    }
+
+    /// Clip-space position to 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
+    #[inline]
+    fn to_screen(self, p: Vec4) -> ScreenVertex {
+        let inv_w = 1.0 / p.w;
+        let ndc = p.truncate() * inv_w;
+        let sx = self.x + (ndc.x + 1.0) * 0.5 * self.width;
+        let sy = self.y + (1.0 - ndc.y) * 0.5 * self.height;
+        let fixed = |v: f32| round_to_i32(v * SUBPIXEL_ONE as f32);
+        ([fixed(sx), fixed(sy)], ndc.z.clamp(0.0, 1.0), inv_w)
+    }
 }
 
 /// `v.round() as i32` (half away from zero) without libm's `roundf`, which is a function
@@ -316,41 +343,40 @@ fn project_draw(
     output.stream.clear();
     output.counts = Counts::default();
     let planes = clip_planes(guard);
-    for ((&p, world), (&n, normal)) in mesh
-        .positions()
-        .iter()
-        .zip(world_positions.iter_mut())
-        .zip(mesh.normals().iter().zip(world_normals.iter_mut()))
-    {
-        *world = job.world.transform_point3(p);
-        *normal = (normal_matrix * n).normalize_or_zero();
-        let clip = *view_projection * world.extend(1.0);
-        output.clip.push(clip);
-        let inside = clip.is_finite() && planes.iter().all(|p| p.distance(clip) >= 0.0);
-        output
-            .screen
-            .push(inside.then(|| (outcode(clip), to_screen(clip, viewport))));
-    }
+    let transform = vertices::VertexTransform {
+        world: &job.world,
+        normal_matrix: &normal_matrix,
+        view_projection,
+        screen: ScreenMap::of(viewport),
+        guard,
+    };
+    transform.transform_all(
+        (mesh.positions(), mesh.normals()),
+        (world_positions, world_normals),
+        &mut output.clip,
+        &mut output.screen,
+    );
     let topology = mesh.topology();
-    let identity = [Vec3::X, Vec3::Y, Vec3::Z];
     for (t, tri) in mesh.indices().chunks_exact(3).enumerate() {
         let key = TriangleKey {
             triangle: t as u32,
             ..job.key
         };
         let stream = &mut output.stream;
-        let screen = [tri[0], tri[1], tri[2]].map(|i| output.screen[i as usize]);
+        let (i0, i1, i2) = (tri[0] as usize, tri[1] as usize, tri[2] as usize);
+        let screen = (output.screen[i0], output.screen[i1], output.screen[i2]);
         let fate = match (topology, screen) {
             // Needs no clipping: what `project_one` does, from the converted vertices.
-            (Topology::Triangles, [Some(a), Some(b), Some(c)]) => {
+            (Topology::Triangles, (Some(a), Some(b), Some(c))) => {
                 if a.0 & b.0 & c.0 != 0 {
                     Fate::Outside
                 } else {
-                    emit([a.1, b.1, c.1], identity, key, stream, false)
+                    emit([a.1, b.1, c.1], None, key, stream, false)
                 }
             }
             _ => {
-                let corners = [tri[0], tri[1], tri[2]].map(|i| output.clip[i as usize]);
+                let clip = &output.clip;
+                let corners = [clip[i0], clip[i1], clip[i2]];
                 project_corners(topology, corners, key, viewport, guard, &planes, stream)
             }
         };
@@ -427,7 +453,7 @@ fn project_one(
     let needs = |plane: ClipPlane| corners.iter().any(|&c| plane.distance(c) < 0.0);
     if !planes.iter().any(|&p| needs(p)) {
         let screen = corners.map(|c| to_screen(c, viewport));
-        return emit(screen, identity, key, stream, false);
+        return emit(screen, None, key, stream, false);
     }
     let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
         position: corners[i],
@@ -451,7 +477,7 @@ fn project_one(
     for i in 1..vs.len() - 1 {
         let pick = [vs[0], vs[i], vs[i + 1]];
         let screen = pick.map(|v| to_screen(v.position, viewport));
-        let piece = emit(screen, pick.map(|v| v.weights), key, stream, true);
+        let piece = emit(screen, Some(pick.map(|v| v.weights)), key, stream, true);
         if !matches!(fate, Fate::Emitted { .. }) {
             fate = piece;
         }
@@ -460,10 +486,13 @@ fn project_one(
 }
 
 /// Culls back faces and degenerate triangles, orders the vertices so the signed area is
-/// positive (what the rasterizer expects) and appends the triangle.
+/// positive (what the rasterizer expects) and appends the triangle. `weights` are the screen
+/// vertices' weights over the source triangle's vertices, `None` when they are those
+/// vertices themselves.
+#[inline]
 fn emit(
     screen: [([i32; 2], f32, f32); 3],
-    mut weights: [Vec3; 3],
+    weights: Option<[Vec3; 3]>,
     key: TriangleKey,
     stream: &mut Stream,
     clipped: bool,
@@ -477,9 +506,9 @@ fn emit(
     if back_facing && !key.double_sided {
         return Fate::BackFace;
     }
-    if area < 0 {
+    let swapped = area < 0;
+    if swapped {
         s.swap(1, 2);
-        weights.swap(1, 2);
     }
     stream.triangles.push(ScreenTriangle {
         x: s.map(|v| v.0[0]),
@@ -488,11 +517,20 @@ fn emit(
         inv_w: s.map(|v| v.2),
     });
     let corners = match weights {
-        [Vec3::X, Vec3::Y, Vec3::Z] => Corners::Same,
-        [Vec3::X, Vec3::Z, Vec3::Y] => Corners::Swapped,
-        _ => {
-            stream.clip_weights.push(weights);
-            Corners::Clipped(stream.clip_weights.len() as u32 - 1)
+        None if swapped => Corners::Swapped,
+        None => Corners::Same,
+        Some(mut weights) => {
+            if swapped {
+                weights.swap(1, 2);
+            }
+            match weights {
+                [Vec3::X, Vec3::Y, Vec3::Z] => Corners::Same,
+                [Vec3::X, Vec3::Z, Vec3::Y] => Corners::Swapped,
+                _ => {
+                    stream.clip_weights.push(weights);
+                    Corners::Clipped(stream.clip_weights.len() as u32 - 1)
+                }
+            }
         }
     };
     stream.sources.push(TriangleSource {

@@ -237,7 +237,8 @@ pub struct LightingInputs {
     pub lights: Vec<LightSample>,
     /// Ambient radiance (`color · intensity`).
     pub ambient: Vec3,
-    /// Gouraud lighting per world vertex (only filled for Gouraud draws).
+    /// Gouraud lighting per world vertex (empty when no draw is Gouraud; only the Gouraud
+    /// draws' vertices are filled).
     pub vertex_lighting: Vec<Lighting>,
 }
 
@@ -293,10 +294,16 @@ pub fn shade_pixels(
     scratch.ambient = ambient;
 
     // Gouraud: light every vertex of Gouraud draws once.
+    // Sized only when some draw is Gouraud: at a million vertices the fill alone costs ~1 ms.
     scratch.vertex_lighting.clear();
-    scratch
-        .vertex_lighting
-        .resize(geometry.world_positions.len(), Lighting::default());
+    if draws
+        .iter()
+        .any(|d| d.material.shading == ShadingModel::Gouraud)
+    {
+        scratch
+            .vertex_lighting
+            .resize(geometry.world_positions.len(), Lighting::default());
+    }
     for (d, record) in geometry.draws.iter().enumerate() {
         if draws[d].material.shading != ShadingModel::Gouraud {
             continue;
