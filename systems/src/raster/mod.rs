@@ -134,7 +134,7 @@ pub fn rasterize(
                     passed: 0,
                     alpha,
                 };
-                for &index in bins.band(band) {
+                for index in bins.band(band) {
                     rows_out.draw(index, &triangles[index as usize], rect);
                 }
                 for span in rows_out.spans.iter_mut() {
@@ -148,10 +148,22 @@ pub fn rasterize(
     stats.fragments_passed += passed;
 }
 
-/// Sort-middle binning: the triangles that touch each band, in submission order, as one
-/// flat array (a counting sort), kept between frames.
+/// Triangles binned together by one worker.
+const BIN_CHUNK: usize = 16 * 1024;
+
+/// Sort-middle binning: the triangles that touch each band, in submission order, kept
+/// between frames. The triangle stream is cut into chunks binned in parallel (a counting
+/// sort each); a band's triangles are its part of every chunk, chunk after chunk.
 #[derive(Default)]
 pub struct Bins {
+    chunks: Vec<ChunkBins>,
+    /// Chunks in use this frame.
+    used: usize,
+}
+
+/// The bins of one chunk of the triangle stream, as one flat array.
+#[derive(Default)]
+struct ChunkBins {
     /// `start[b]..start[b + 1]` indexes band `b`'s triangles in `triangles`.
     start: Vec<u32>,
     triangles: Vec<u32>,
@@ -163,21 +175,45 @@ pub struct Bins {
 
 impl Bins {
     fn sort(&mut self, triangles: &[ScreenTriangle], viewport: PixelRect, bands: usize) {
-        // The bounding boxes in parallel (on the caller's pool), the counting sort serially.
+        self.used = triangles.len().div_ceil(BIN_CHUNK);
+        if self.chunks.len() < self.used {
+            self.chunks.resize_with(self.used, ChunkBins::default);
+        }
+        self.chunks[..self.used]
+            .par_iter_mut()
+            .zip(triangles.par_chunks(BIN_CHUNK))
+            .enumerate()
+            .for_each(|(c, (bins, chunk))| bins.sort(chunk, c * BIN_CHUNK, viewport, bands));
+    }
+
+    /// Band `band`'s triangles in submission order.
+    fn band(&self, band: usize) -> impl Iterator<Item = u32> + '_ {
+        self.chunks[..self.used]
+            .iter()
+            .flat_map(move |c| c.band(band).iter().copied())
+    }
+}
+
+impl ChunkBins {
+    /// Bins `triangles`, the stream's triangles from index `first` on.
+    fn sort(
+        &mut self,
+        triangles: &[ScreenTriangle],
+        first: usize,
+        viewport: PixelRect,
+        bands: usize,
+    ) {
         self.spans.clear();
-        self.spans.par_extend(
-            triangles
-                .par_iter()
-                .map(|t| match bounding_rect(t, viewport) {
-                    Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
-                    None => (u32::MAX, 0),
-                }),
-        );
+        self.spans
+            .extend(triangles.iter().map(|t| match bounding_rect(t, viewport) {
+                Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
+                None => (u32::MAX, 0),
+            }));
         self.start.clear();
         self.start.resize(bands + 1, 0);
-        for &(first, last) in &self.spans {
-            if first != u32::MAX {
-                for b in first..=last {
+        for &(first_band, last) in &self.spans {
+            if first_band != u32::MAX {
+                for b in first_band..=last {
                     self.start[b as usize + 1] += 1;
                 }
             }
@@ -189,10 +225,10 @@ impl Bins {
         self.triangles.resize(self.start[bands] as usize, 0);
         self.next.clear();
         self.next.extend_from_slice(&self.start[..bands]);
-        for (index, &(first, last)) in self.spans.iter().enumerate() {
-            if first != u32::MAX {
-                for b in first..=last {
-                    self.triangles[self.next[b as usize] as usize] = index as u32;
+        for (index, &(first_band, last)) in self.spans.iter().enumerate() {
+            if first_band != u32::MAX {
+                for b in first_band..=last {
+                    self.triangles[self.next[b as usize] as usize] = (first + index) as u32;
                     self.next[b as usize] += 1;
                 }
             }
@@ -280,6 +316,55 @@ impl Band<'_> {
             self.depth[i] = z;
             self.ids[i] = index;
             self.bary[i] = b;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bins_list_each_bands_triangles_in_submission_order() {
+        // More triangles than one chunk holds, some outside the viewport, some tall.
+        let viewport = PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: 64,
+            y1: 200,
+        };
+        let bands = 200usize.div_ceil(BAND_ROWS as usize);
+        let mut state = 0x9e37_79b9u64;
+        let mut next = move |m: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % m
+        };
+        let triangles: Vec<ScreenTriangle> = (0..2 * BIN_CHUNK + 123)
+            .map(|_| {
+                let (x, y) = (next(80 * 256) as i32, next(240 * 256) as i32 - 20 * 256);
+                let h = [2, 30, 120][next(3) as usize] * 256;
+                ScreenTriangle {
+                    x: [x, x + 512, x],
+                    y: [y, y, y + h],
+                    z: [0.5; 3],
+                    inv_w: [1.0; 3],
+                }
+            })
+            .collect();
+        let mut bins = Bins::default();
+        bins.sort(&triangles, viewport, bands);
+        for band in 0..bands {
+            let expected: Vec<u32> = (0..triangles.len() as u32)
+                .filter(|&i| {
+                    bounding_rect(&triangles[i as usize], viewport).is_some_and(|r| {
+                        r.y0 / BAND_ROWS <= band as u32 && band as u32 <= (r.y1 - 1) / BAND_ROWS
+                    })
+                })
+                .collect();
+            assert!(!expected.is_empty(), "band {band}");
+            assert_eq!(bins.band(band).collect::<Vec<_>>(), expected, "band {band}");
         }
     }
 }
