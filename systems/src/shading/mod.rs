@@ -223,8 +223,12 @@ pub fn whole_power<T: Copy + std::ops::MulAssign>(mut base: T, mut n: u32, one: 
         if n & 1 == 1 {
             acc *= base;
         }
-        base *= base;
         n >>= 1;
+        // No square past the highest bit: unused, and for small bases it is a subnormal
+        // number, which this hardware computes many times slower.
+        if n > 0 {
+            base *= base;
+        }
     }
     acc
 }
@@ -242,9 +246,10 @@ pub struct LightingInputs {
     pub vertex_lighting: Vec<Lighting>,
 }
 
-/// Prepared triangles each worker keeps, direct-mapped by id (a few rows' worth of small
-/// triangles).
-const PREPARED_SLOTS: usize = 512;
+/// Prepared triangles each worker keeps, direct-mapped by id: enough that a triangle met
+/// again one row later is still there when a 1080p row shows about a thousand of them
+/// (512 slots cost 6 % of the 102 400-triangle frame in re-preparation).
+const PREPARED_SLOTS: usize = 2048;
 
 /// Shades every pixel of the visibility buffer into the [`ShadedBuffer`].
 #[allow(clippy::too_many_arguments)]
