@@ -87,4 +87,27 @@ pub(crate) mod test_support {
             clear_color: Vec4::ZERO,
         }
     }
+
+    /// A small deterministic generator (xorshift) for test inputs.
+    pub struct Rng(pub u64);
+
+    impl Rng {
+        /// A value in `[0, 1)`.
+        pub fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        /// A value in `[lo, hi)`.
+        pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.unit()
+        }
+
+        /// A vector with components in `[-r, r)`.
+        pub fn vec3(&mut self, r: f32) -> Vec3 {
+            Vec3::new(self.range(-r, r), self.range(-r, r), self.range(-r, r))
+        }
+    }
 }

@@ -229,26 +229,9 @@ fn round_lanes(v: f32x4) -> i32x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::Rng;
     use glam::Quat;
     use limner_engine::camera::Viewport;
-
-    /// A small deterministic generator (xorshift).
-    struct Rng(u64);
-
-    impl Rng {
-        fn unit(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-        fn range(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * self.unit()
-        }
-        fn vec3(&mut self, r: f32) -> Vec3 {
-            Vec3::new(self.range(-r, r), self.range(-r, r), self.range(-r, r))
-        }
-    }
 
     #[test]
     fn lanes_are_bit_identical_to_the_scalar_vertex() {

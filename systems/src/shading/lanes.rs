@@ -406,24 +406,7 @@ fn power_lanes(term: Lane, shininess: f32) -> Lane {
 mod tests {
     use super::*;
     use crate::shading::{blend3, light_point, view_vector};
-
-    /// A small deterministic generator (xorshift) for test inputs.
-    struct Rng(u64);
-
-    impl Rng {
-        fn unit(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-        fn range(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * self.unit()
-        }
-        fn vec3(&mut self, r: f32) -> Vec3 {
-            Vec3::new(self.range(-r, r), self.range(-r, r), self.range(-r, r))
-        }
-    }
+    use crate::test_support::Rng;
 
     fn view(eye: Vec3, orthographic: bool) -> View {
         crate::test_support::view(eye, (-eye).normalize_or(Vec3::NEG_Z), orthographic)
