@@ -62,6 +62,7 @@ impl VertexTransform<'_> {
 
     /// Transforms `positions` and `normals` into the output slices (as long as they) and
     /// appends each vertex's clip position and screen entry to `clip` and `screen`.
+    /// Triangles index `clip` and `screen` by vertex.
     pub(super) fn transform_all(
         &self,
         (positions, normals): (&[Vec3], &[Vec3]),
@@ -69,7 +70,14 @@ impl VertexTransform<'_> {
         clip: &mut Vec<Vec4>,
         screen: &mut Vec<Option<(u8, ScreenVertex)>>,
     ) {
-        let whole = positions.len() / LANES * LANES;
+        // A mesh has as many normals as positions, and the output slices are cut to match;
+        // the shortest length is taken anyway, so that a mismatch cannot index out of bounds.
+        let count = positions
+            .len()
+            .min(normals.len())
+            .min(world_positions.len())
+            .min(world_normals.len());
+        let whole = count / LANES * LANES;
         for at in (0..whole).step_by(LANES) {
             let out = self.transform_lanes(&positions[at..at + LANES], &normals[at..at + LANES]);
             for (k, (world, normal, c, s)) in out.into_iter().enumerate() {
@@ -79,7 +87,7 @@ impl VertexTransform<'_> {
                 screen.push(s);
             }
         }
-        for at in whole..positions.len() {
+        for at in whole..count {
             let (world, normal, c, s) = self.transform_vertex(positions[at], normals[at]);
             world_positions[at] = world;
             world_normals[at] = normal;
