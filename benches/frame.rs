@@ -36,6 +36,18 @@ fn limner_scene(backend: Backend, triangles: usize, w: u32, h: u32) -> Option<(A
     Some((app, animated))
 }
 
+/// The peers' camera in frame `f` (BENCHMARK.md): view-projection matrix and eye.
+fn spheres_view(f: u64, w: u32, h: u32) -> (Mat4, Vec3) {
+    let camera = spheres_camera(f);
+    let proj = glam::camera::rh::proj::directx::perspective(
+        45f32.to_radians(),
+        w as f32 / h as f32,
+        0.1,
+        100.0,
+    );
+    (proj * camera.to_matrix().inverse(), camera.translation)
+}
+
 fn limner_frame(app: &mut App, animated: &Animated, f: u64) -> usize {
     animated.advance(app, f).unwrap();
     app.render().unwrap().color().len()
@@ -130,22 +142,15 @@ mod peer {
         }
 
         pub fn frame(&mut self, f: u64) -> usize {
-            let camera = spheres_camera(f);
             let (w, h) = self.size;
-            let proj = glam::camera::rh::proj::directx::perspective(
-                45f32.to_radians(),
-                w as f32 / h as f32,
-                0.1,
-                100.0,
-            );
-            let view_proj = proj * camera.to_matrix().inverse();
+            let (view_proj, eye) = spheres_view(f, w, h);
             use euc::Target;
             self.color.clear(0x14_0d_0d | 255 << 24); // clear color (0.05, 0.05, 0.08) as UNORM
             self.depth.clear(1.0);
             for (albedo, vertices) in &self.spheres {
                 Sphere {
                     view_proj,
-                    eye: camera.translation,
+                    eye,
                     albedo,
                 }
                 .draw::<rasterizer::Triangles<_, rasterizer::BackfaceCullingEnabled>, _>(

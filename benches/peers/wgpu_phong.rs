@@ -6,7 +6,7 @@
 //! tightly packed RGBA8 `Vec<u8>` in memory.
 
 use glam::Vec3;
-use limner::scenes::{spheres_camera, spheres_segments};
+use limner::scenes::spheres_segments;
 
 const SHADER: &str = r#"
 struct Frame { view_proj: mat4x4<f32>, eye: vec4<f32>, albedo: array<vec4<f32>, 100> };
@@ -253,17 +253,10 @@ impl WgpuPhong {
 
     /// Draws frame `f` and reads it back; returns the byte count.
     pub fn frame(&mut self, f: u64) -> usize {
-        let camera = spheres_camera(f);
         let (w, h) = self.size;
-        let proj = glam::camera::rh::proj::directx::perspective(
-            45f32.to_radians(),
-            w as f32 / h as f32,
-            0.1,
-            100.0,
-        );
-        let view_proj = proj * camera.to_matrix().inverse();
+        let (view_proj, eye) = super::spheres_view(f, w, h);
         let mut uniform: Vec<f32> = view_proj.to_cols_array().to_vec();
-        uniform.extend(camera.translation.extend(1.0).to_array());
+        uniform.extend(eye.extend(1.0).to_array());
         uniform.extend(self.albedo.iter().flatten());
         self.queue
             .write_buffer(&self.uniform, 0, bytemuck::cast_slice(&uniform));

@@ -92,12 +92,22 @@ pub(crate) mod test_support {
     pub struct Rng(pub u64);
 
     impl Rng {
-        /// A value in `[0, 1)`.
-        pub fn unit(&mut self) -> f32 {
+        /// The next state.
+        pub fn next(&mut self) -> u64 {
             self.0 ^= self.0 << 13;
             self.0 ^= self.0 >> 7;
             self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+            self.0
+        }
+
+        /// A whole number in `[0, m)`.
+        pub fn below(&mut self, m: u64) -> u64 {
+            self.next() % m
+        }
+
+        /// A value in `[0, 1)`.
+        pub fn unit(&mut self) -> f32 {
+            (self.next() >> 40) as f32 / (1u64 << 24) as f32
         }
 
         /// A value in `[lo, hi)`.

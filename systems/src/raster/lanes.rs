@@ -237,13 +237,8 @@ mod tests {
             x1: width,
             y1: y0 + rows,
         };
-        let mut state = 0x1234_5678_9abc_def0u64;
-        let mut next = move |m: u64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state % m
-        };
+        let mut rng = crate::test_support::Rng(0x1234_5678_9abc_def0u64);
+        let mut next = |m: u64| rng.below(m);
         for case in 0..300 {
             let (mut a, mut b) = (buffers(width, rows), buffers(width, rows));
             let mut lanes = band(&mut a, width, y0);

@@ -334,13 +334,8 @@ mod tests {
             y1: 200,
         };
         let bands = 200usize.div_ceil(BAND_ROWS as usize);
-        let mut state = 0x9e37_79b9u64;
-        let mut next = move |m: u64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state % m
-        };
+        let mut rng = crate::test_support::Rng(0x9e37_79b9u64);
+        let mut next = |m: u64| rng.below(m);
         let triangles: Vec<ScreenTriangle> = (0..2 * BIN_CHUNK + 123)
             .map(|_| {
                 let (x, y) = (next(80 * 256) as i32, next(240 * 256) as i32 - 20 * 256);
