@@ -453,3 +453,41 @@ fn linear_output_encoding_writes_unorm_values() {
         );
     }
 }
+
+#[test]
+fn gaps_between_objects_on_a_row_show_the_clear_color() {
+    // Two squares side by side with empty columns between them: those columns lie inside
+    // the rows' drawn spans, and must still be exactly the clear color, frame after frame
+    // as the squares move apart.
+    let (w, h) = (64, 32);
+    let mut app = limner::cpu_app(w, h).unwrap();
+    app.spawn((
+        Camera::orthographic(2.0, 0.1, 100.0)
+            .unwrap()
+            .with_clear_color(Vec4::new(0.2, 0.4, 0.6, 1.0)),
+        Transform::from_xyz(0.0, 10.0, 0.0).looking_at(Vec3::ZERO, Vec3::NEG_Z),
+    ));
+    let white = unlit(&mut app, 1.0, 1.0, 1.0);
+    let left = spawn_plane(&mut app, 0.5, 0.5, 0.0, white);
+    let right = spawn_plane(&mut app, 0.5, 0.5, 0.0, white);
+    let clear = [srgb_encode(0.2), srgb_encode(0.4), srgb_encode(0.6), 255];
+    for step in 0..3 {
+        let apart = 0.6 + 0.5 * step as f32;
+        *app.world_mut().get_mut::<Transform>(left).unwrap() =
+            Transform::from_xyz(-apart, 0.0, 0.0);
+        *app.world_mut().get_mut::<Transform>(right).unwrap() =
+            Transform::from_xyz(apart, 0.0, 0.0);
+        let frame = app.render().unwrap();
+        let mid = h / 2;
+        let row: Vec<[u8; 4]> = (0..w).map(|x| frame.pixel(x, mid).unwrap()).collect();
+        let white_columns: Vec<u32> = (0..w).filter(|&x| row[x as usize] == [255; 4]).collect();
+        let (first, last) = (white_columns[0], *white_columns.last().unwrap());
+        let gap: Vec<u32> = (first..last)
+            .filter(|&x| row[x as usize] != [255; 4])
+            .collect();
+        assert!(gap.len() > 4, "step {step}: no gap between the squares");
+        for x in gap {
+            assert_eq!(row[x as usize], clear, "step {step}, column {x}");
+        }
+    }
+}

@@ -7,7 +7,7 @@ use crate::ROWS_PER_TASK;
 pub use crate::sampling::{SRGB_TO_LINEAR, sample, wrap};
 use crate::surface::{resolve_draws, surface_at};
 use bevy_ecs::prelude::*;
-use glam::Vec4;
+use glam::{BVec4A, Vec4};
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ShadedBuffer,
     VisibilityBuffer,
@@ -73,15 +73,17 @@ pub fn apply_textures(
                     }
                     *span = drawn;
                     if !any_textured {
-                        // No base-color texture this frame: light plus specular only.
-                        for x in drawn.range() {
-                            let i = first + x;
-                            pixels[x] = if vis.triangle[i] == NO_TRIANGLE {
-                                clear
-                            } else {
-                                let lit = shaded.diffuse[i] + shaded.specular[i].extend(0.0);
-                                lit.truncate().extend(1.0)
-                            };
+                        // No base-color texture this frame: light plus specular only,
+                        // selected without a branch (covered and empty pixels alternate
+                        // unpredictably along a row).
+                        let range = first + drawn.range().start..first + drawn.range().end;
+                        let lit = shaded.diffuse[range.clone()]
+                            .iter()
+                            .zip(&shaded.specular[range.clone()])
+                            .zip(&vis.triangle[range]);
+                        for (pixel, ((&d, &s), &id)) in pixels[drawn.range()].iter_mut().zip(lit) {
+                            let color = (d + s.extend(0.0)).truncate().extend(1.0);
+                            *pixel = Vec4::select(BVec4A::splat(id != NO_TRIANGLE), color, clear);
                         }
                         continue;
                     }
