@@ -8,7 +8,7 @@
 //! multiply-add), so the results are bit-identical to [`transform_vertex`], which takes the
 //! remainder and is the reference the test holds the lanes to.
 
-use super::{ScreenMap, ScreenVertex, outcode, round_to_i32};
+use super::{ScreenMap, ScreenVertex, clip_planes, outcode, round_to_i32};
 use glam::{Affine3A, Mat3A, Mat4, Vec3, Vec4};
 use limner_engine::pipeline::SUBPIXEL_ONE;
 use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f32x4, i32x4};
@@ -35,17 +35,14 @@ pub(super) struct VertexTransform<'a> {
 }
 
 impl VertexTransform<'_> {
-    /// Whether clip-space `p` is inside the near, far and guard-band planes.
+    /// Whether clip-space `p` is inside the near, far and guard-band planes (the planes
+    /// triangles are clipped against; the lanes compute the same distances).
     #[inline]
     fn inside(&self, p: Vec4) -> bool {
-        let (gx, gy) = self.guard;
         p.is_finite()
-            && p.z >= 0.0
-            && p.w - p.z >= 0.0
-            && p.x + gx * p.w >= 0.0
-            && gx * p.w - p.x >= 0.0
-            && p.y + gy * p.w >= 0.0
-            && gy * p.w - p.y >= 0.0
+            && clip_planes(self.guard)
+                .iter()
+                .all(|plane| plane.distance(p) >= 0.0)
     }
 
     /// One vertex, with glam's scalar operations.

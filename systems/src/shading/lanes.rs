@@ -279,8 +279,7 @@ pub fn shade_block(
     let [sx, sy, sz] = [light_specular.x, light_specular.y, light_specular.z].map(Lane::to_array);
     let c = corners.base;
     for k in 0..LANES {
-        let [b1, b2] = bary[k];
-        let base = c[0] * (1.0 - b1 - b2) + c[1] * b1 + c[2] * b2;
+        let base = super::blend3(c, bary[k]);
         diffuse[k] = (base.truncate() * Vec3::new(dx[k], dy[k], dz[k])).extend(base.w);
         specular[k] = Vec3::new(sx[k], sy[k], sz[k]);
     }
