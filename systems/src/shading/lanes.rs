@@ -11,7 +11,7 @@ use super::{LightSample, PreparedKind};
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::View;
 use limner_engine::{Material, SpecularModel};
-use wide::{CmpGt, CmpLt, f32x8};
+use wide::{CmpGt, CmpLt, f32x4, f32x8};
 
 /// Pixels shaded together.
 pub const LANES: usize = 8;
@@ -141,12 +141,14 @@ impl PhongParams {
 
 /// Phong pixels gathered across triangles until [`LANES`] of them can be lit together.
 /// Each holds its interpolated world position, normal (not yet normalized) and base color,
-/// and where its result goes.
+/// and where its result goes. Pixels are kept as rows (one `Vec4` each, as interpolated)
+/// and turned into lanes by transposes: writing lanes one float at a time and reading
+/// them back as vectors would stall on store forwarding.
 pub struct PhongBatch {
     params: Option<PhongParams>,
     len: usize,
-    p: [[f32; LANES]; 3],
-    n: [[f32; LANES]; 3],
+    p: [Vec4; LANES],
+    n: [Vec4; LANES],
     base: [Vec4; LANES],
     index: [usize; LANES],
 }
@@ -156,11 +158,72 @@ impl Default for PhongBatch {
         Self {
             params: None,
             len: 0,
-            p: [[0.0; LANES]; 3],
-            n: [[0.0; LANES]; 3],
+            p: [Vec4::ZERO; LANES],
+            n: [Vec4::ZERO; LANES],
             base: [Vec4::ZERO; LANES],
             index: [0; LANES],
         }
+    }
+}
+
+/// Lanes `0..4` from `a`, `4..8` from `b`.
+#[inline(always)]
+fn join(a: f32x4, b: f32x4) -> Lane {
+    let (a, b) = (a.to_array(), b.to_array());
+    Lane::from([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
+}
+
+/// Lanes `0..4` and `4..8`.
+#[inline(always)]
+fn split(v: Lane) -> [f32x4; 2] {
+    let v = v.to_array();
+    [
+        f32x4::from([v[0], v[1], v[2], v[3]]),
+        f32x4::from([v[4], v[5], v[6], v[7]]),
+    ]
+}
+
+/// The `x, y, z` of [`LANES`] rows as lanes (their `w` is ignored).
+#[inline(always)]
+fn rows_to_lanes(rows: &[Vec4; LANES]) -> V3 {
+    let half = |r: &[Vec4]| f32x4::transpose([0, 1, 2, 3].map(|k| f32x4::from(r[k].to_array())));
+    let [ax, ay, az, _] = half(&rows[..4]);
+    let [bx, by, bz, _] = half(&rows[4..]);
+    V3 {
+        x: join(ax, bx),
+        y: join(ay, by),
+        z: join(az, bz),
+    }
+}
+
+/// Lanes as rows `(x, y, z, w)`, one per pixel.
+#[inline(always)]
+fn lanes_to_rows(v: V3, w: f32) -> [Vec4; LANES] {
+    let ([x0, x1], [y0, y1], [z0, z1]) = (split(v.x), split(v.y), split(v.z));
+    let w = f32x4::splat(w);
+    let [a, b] = [[x0, y0, z0, w], [x1, y1, z1, w]].map(f32x4::transpose);
+    let row = |r: f32x4| Vec4::from_array(r.to_array());
+    [
+        row(a[0]),
+        row(a[1]),
+        row(a[2]),
+        row(a[3]),
+        row(b[0]),
+        row(b[1]),
+        row(b[2]),
+        row(b[3]),
+    ]
+}
+
+/// Writes the first `base.len()` pixels' results through `put(k, diffuse, specular)`:
+/// `diffuse` is the base color times the diffuse light (alpha the base color's, times 1),
+/// as [`super::ShadeContext::shade_triangle`] computes it.
+#[inline(always)]
+fn put_results(base: &[Vec4], light: (V3, V3), mut put: impl FnMut(usize, Vec4, Vec3)) {
+    let diffuse = lanes_to_rows(light.0, 1.0);
+    let specular = lanes_to_rows(light.1, 0.0);
+    for (k, base) in base.iter().enumerate() {
+        put(k, *base * diffuse[k], specular[k].truncate());
     }
 }
 
@@ -193,15 +256,13 @@ impl PhongBatch {
     pub fn push(
         &mut self,
         scene: &PhongScene,
-        (p, n, base): (Vec3, Vec3, Vec4),
+        (p, n, base): (Vec4, Vec4, Vec4),
         index: usize,
         diffuse: &mut [Vec4],
         specular: &mut [Vec3],
     ) {
         let k = self.len;
-        (self.p[0][k], self.p[1][k], self.p[2][k]) = (p.x, p.y, p.z);
-        (self.n[0][k], self.n[1][k], self.n[2][k]) = (n.x, n.y, n.z);
-        self.base[k] = base;
+        (self.p[k], self.n[k], self.base[k]) = (p, n, base);
         self.index[k] = index;
         self.len += 1;
         if self.len == LANES {
@@ -216,21 +277,16 @@ impl PhongBatch {
         if self.len == 0 {
             return;
         }
-        let v3 = |a: &[[f32; LANES]; 3]| V3 {
-            x: Lane::from(a[0]),
-            y: Lane::from(a[1]),
-            z: Lane::from(a[2]),
-        };
-        let (light_diffuse, light_specular) = light_lanes(scene, &params, v3(&self.p), v3(&self.n));
-        let [dx, dy, dz] = [light_diffuse.x, light_diffuse.y, light_diffuse.z].map(Lane::to_array);
-        let [sx, sy, sz] =
-            [light_specular.x, light_specular.y, light_specular.z].map(Lane::to_array);
-        for k in 0..self.len {
-            let base = self.base[k];
-            let i = self.index[k];
-            diffuse[i] = (base.truncate() * Vec3::new(dx[k], dy[k], dz[k])).extend(base.w);
-            specular[i] = Vec3::new(sx[k], sy[k], sz[k]);
-        }
+        let light = light_lanes(
+            scene,
+            &params,
+            rows_to_lanes(&self.p),
+            rows_to_lanes(&self.n),
+        );
+        let index = &self.index;
+        put_results(&self.base[..self.len], light, |k, d, s| {
+            (diffuse[index[k]], specular[index[k]]) = (d, s);
+        });
         self.len = 0;
         // Stale lanes keep finite values: no NaN work on the next partial batch.
     }
@@ -239,10 +295,10 @@ impl PhongBatch {
 /// A Phong triangle's attributes at its three screen corners.
 #[derive(Debug, Clone, Copy)]
 pub struct PhongCorners<'a> {
-    /// World positions.
-    pub p: &'a [Vec3; 3],
-    /// World normals (facing the viewer, not yet normalized).
-    pub n: &'a [Vec3; 3],
+    /// World positions (`w` = 0).
+    pub p: &'a [Vec4; 3],
+    /// World normals (facing the viewer, not yet normalized; `w` = 0).
+    pub n: &'a [Vec4; 3],
     /// Base colors.
     pub base: &'a [Vec4; 3],
 }
@@ -265,24 +321,25 @@ pub fn shade_block(
         &mut diffuse[..LANES],
         &mut specular[..LANES],
     );
-    let b1 = Lane::from(std::array::from_fn::<f32, LANES, _>(|k| bary[k][0]));
-    let b2 = Lane::from(std::array::from_fn::<f32, LANES, _>(|k| bary[k][1]));
+    // Four pixels' `(b1, b2)` per row, transposed: pixels 0, 2, 4, 6 in the first two rows.
+    let flat = bary.as_flattened();
+    let quad = |j: usize| f32x4::from([flat[j], flat[j + 1], flat[j + 2], flat[j + 3]]);
+    let [even1, even2, odd1, odd2] = f32x4::transpose([quad(0), quad(4), quad(8), quad(12)]);
+    // Lanes in pixel order 0, 2, 4, 6, 1, 3, 5, 7: each computes alone, so the order only
+    // matters when the results are written back.
+    let (b1, b2) = (join(even1, odd1), join(even2, odd2));
     let b0 = Lane::ONE - b1 - b2;
-    let blend = |v: &[Vec3; 3]| V3 {
+    let blend = |v: &[Vec4; 3]| V3 {
         x: Lane::splat(v[0].x) * b0 + Lane::splat(v[1].x) * b1 + Lane::splat(v[2].x) * b2,
         y: Lane::splat(v[0].y) * b0 + Lane::splat(v[1].y) * b1 + Lane::splat(v[2].y) * b2,
         z: Lane::splat(v[0].z) * b0 + Lane::splat(v[1].z) * b1 + Lane::splat(v[2].z) * b2,
     };
-    let (light_diffuse, light_specular) =
-        light_lanes(scene, params, blend(corners.p), blend(corners.n));
-    let [dx, dy, dz] = [light_diffuse.x, light_diffuse.y, light_diffuse.z].map(Lane::to_array);
-    let [sx, sy, sz] = [light_specular.x, light_specular.y, light_specular.z].map(Lane::to_array);
-    let c = corners.base;
-    for k in 0..LANES {
-        let base = super::blend3(c, bary[k]);
-        diffuse[k] = (base.truncate() * Vec3::new(dx[k], dy[k], dz[k])).extend(base.w);
-        specular[k] = Vec3::new(sx[k], sy[k], sz[k]);
-    }
+    let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
+    const PIXEL: [usize; LANES] = [0, 2, 4, 6, 1, 3, 5, 7];
+    let base = PIXEL.map(|k| super::blend3(corners.base, bary[k]));
+    put_results(&base, light, |k, d, s| {
+        (diffuse[PIXEL[k]], specular[PIXEL[k]]) = (d, s);
+    });
 }
 
 /// [`super::light_point`] for [`LANES`] pixels at world positions `p` with interpolated
@@ -448,8 +505,8 @@ mod tests {
         c: &PhongCorners,
         b: [f32; 2],
     ) -> (Vec4, Vec3) {
-        let p = blend3(c.p, b);
-        let n = blend3(c.n, b).normalize_or_zero();
+        let p = blend3(c.p, b).truncate();
+        let n = blend3(c.n, b).truncate().normalize_or_zero();
         let v = view_vector(scene.view, p);
         let lit = light_point(material, scene.ambient, scene.lights, p, n, v);
         let base = blend3(c.base, b);
@@ -460,17 +517,17 @@ mod tests {
     fn lanes_are_bit_identical_to_the_scalar_lighting() {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         for case in 0..400 {
-            let p = [rng.vec3(2.0), rng.vec3(2.0), rng.vec3(2.0)];
+            let p = [0, 1, 2].map(|_| rng.vec3(2.0).extend(0.0));
             let mut scene_lights = lights(&mut rng);
             let mut eye = rng.vec3(5.0);
             if case % 13 == 0 {
                 // A pixel exactly at vertex 0 below: put a light, and sometimes the eye, there.
                 scene_lights[1].kind = PreparedKind::Point {
-                    position: p[0],
+                    position: p[0].truncate(),
                     range: 2.0,
                 };
                 if case % 26 == 0 {
-                    eye = p[0];
+                    eye = p[0].truncate();
                 }
             }
             let view = view(eye, case % 5 == 0);
@@ -490,9 +547,9 @@ mod tests {
                 ..Material::default()
             };
             // Some triangles have a zero normal, or the eye or a light on the surface.
-            let mut n = [rng.vec3(1.0), rng.vec3(1.0), rng.vec3(1.0)];
+            let mut n = [0, 1, 2].map(|_| rng.vec3(1.0).extend(0.0));
             if case % 11 == 0 {
-                n = [Vec3::ZERO; 3];
+                n = [Vec4::ZERO; 3];
             }
             let base = [0, 1, 2].map(|_| Vec4::new(rng.unit(), rng.unit(), rng.unit(), 1.0));
             let corners = PhongCorners {

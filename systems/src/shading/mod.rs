@@ -461,8 +461,9 @@ enum ShaderKind {
     Flat(Lighting),
     /// Lighting at the screen vertices, interpolated.
     Gouraud([Lighting; 3]),
-    /// World position and normal (facing the viewer) at the screen vertices.
-    Phong { p: [Vec3; 3], n: [Vec3; 3] },
+    /// World position and normal (facing the viewer) at the screen vertices, `w` = 0: four
+    /// lanes interpolate them at once, and the lanes kernel transposes them.
+    Phong { p: [Vec4; 3], n: [Vec4; 3] },
     /// Metallic-roughness: textures need the mesh surface, rebuilt per pixel.
     MetallicRoughness,
     /// The draw's mesh is missing.
@@ -550,12 +551,13 @@ impl ShadeContext<'_> {
                 ShaderKind::Flat(light_point(material, ambient, lights, centroid, n, v))
             }
             ShadingModel::Phong => ShaderKind::Phong {
-                p: at_corners(self.geometry, source.corners, positions),
+                p: at_corners(self.geometry, source.corners, positions).map(|p| p.extend(0.0)),
                 n: at_corners(
                     self.geometry,
                     source.corners,
                     world.map(|i| self.geometry.world_normals[i] * facing),
-                ),
+                )
+                .map(|n| n.extend(0.0)),
             },
         };
         shader
@@ -648,8 +650,8 @@ impl ShadeContext<'_> {
             ShaderKind::Gouraud(corners) => blend3(&corners, bary),
             ShaderKind::Phong { p, n } => {
                 let material = self.draws[t.draw as usize].material;
-                let p = blend3(&p, bary);
-                let n = blend3(&n, bary).normalize_or_zero();
+                let p = blend3(&p, bary).truncate();
+                let n = blend3(&n, bary).truncate().normalize_or_zero();
                 let v = view_vector(self.view, p);
                 light_point(
                     material,
