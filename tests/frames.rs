@@ -491,3 +491,75 @@ fn gaps_between_objects_on_a_row_show_the_clear_color() {
         }
     }
 }
+
+#[test]
+fn frames_redrawn_where_they_changed_equal_frames_drawn_whole() {
+    // Output rewrites only the columns drawn this frame or the last one. Frame after frame,
+    // as objects move, leave the view and the clear color changes, and after a user wrote
+    // into the frame, each frame must equal the one a fresh app renders of the same scene.
+    let (w, h) = (48, 32);
+    let clear_of = |step: usize| {
+        if step < 3 {
+            Vec4::new(0.2, 0.4, 0.6, 1.0)
+        } else {
+            Vec4::new(0.7, 0.1, 0.3, 1.0)
+        }
+    };
+    // Left and right square positions per step (the right one leaves the view at step 2).
+    let places = [
+        (-0.9, 0.2),
+        (-0.3, 0.8),
+        (-0.6, 40.0),
+        (0.0, 0.7),
+        (0.0, 0.7),
+        (0.0, 0.7),
+    ];
+    let place = |app: &mut App, squares: [Entity; 2], (left, right): (f32, f32)| {
+        for (square, x) in squares.into_iter().zip([left, right]) {
+            *app.world_mut().get_mut::<Transform>(square).unwrap() =
+                Transform::from_xyz(x, 0.0, 0.0);
+        }
+    };
+    let build = |step: usize| {
+        let mut app = limner::cpu_app(w, h).unwrap();
+        let camera = app.spawn((
+            Camera::perspective(0.9, 0.1, 100.0)
+                .unwrap()
+                .with_clear_color(clear_of(step)),
+            Transform::from_xyz(0.0, 3.0, 0.5).looking_at(Vec3::ZERO, Vec3::NEG_Z),
+        ));
+        let white = unlit(&mut app, 1.0, 0.8, 0.3);
+        let squares = [(); 2].map(|_| spawn_plane(&mut app, 0.7, 0.5, 0.0, white));
+        place(&mut app, squares, places[step]);
+        (app, camera, squares)
+    };
+    let (mut app, camera, squares) = build(0);
+    for (step, &(left, right)) in places.iter().enumerate() {
+        place(&mut app, squares, (left, right));
+        app.world_mut()
+            .get_mut::<Camera>(camera)
+            .unwrap()
+            .clear_color = clear_of(step);
+        // Somebody writes into the frame between two renders.
+        let mut written = app.world_mut().resource_mut::<Frame>();
+        match step {
+            4 => written.color_mut().fill(7),
+            5 => written.depth_mut().fill(0.25),
+            _ => {}
+        }
+        let frame = app.render().unwrap().clone();
+        let (mut fresh, _, _) = build(step);
+        let whole = fresh.render().unwrap();
+        assert!(
+            frame
+                .color()
+                .chunks(4)
+                .any(|p| p == [255, srgb_encode(0.8), srgb_encode(0.3), 255]),
+            "step {step}: nothing drawn"
+        );
+        assert!(
+            frame == *whole,
+            "step {step}: the frame differs from a fresh render"
+        );
+    }
+}

@@ -1,6 +1,7 @@
 //! The render target's size and the finished frame: sRGB RGBA8 color plus depth, in memory.
 
 use crate::error::{LimnerError, Result};
+use crate::pipeline::RowSpan;
 use bevy_ecs::prelude::*;
 use std::path::Path;
 
@@ -55,18 +56,46 @@ pub enum OutputEncoding {
 
 /// A finished frame: sRGB-encoded RGBA8 color, rows top to bottom, and the depth buffer
 /// (clip-space depth in `[0, 1]`, 1.0 where nothing was drawn).
-#[derive(Resource, Debug, Clone, PartialEq, Default)]
+#[derive(Resource, Debug, Clone, Default)]
 pub struct Frame {
     width: u32,
     height: u32,
     color: Vec<u8>,
     depth: Vec<f32>,
+    /// Where the last writer that keeps track of it left a uniform background; `None` once
+    /// anything else may have written the buffers.
+    background: Option<Background>,
+}
+
+/// Two frames are equal when their pixels are: what a writer knows about the background
+/// does not count.
+impl PartialEq for Frame {
+    fn eq(&self, other: &Self) -> bool {
+        (self.width, self.height) == (other.width, other.height)
+            && self.color == other.color
+            && self.depth == other.depth
+    }
+}
+
+/// A frame's uniform background: in row `y`, every pixel outside `spans[y]` has color
+/// `color` and depth 1.0. Output keeps it so that each frame rewrites only the columns
+/// that were drawn this frame or the last one.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Background {
+    /// The encoded background color.
+    pub color: [u8; 4],
+    /// Per row, the columns that may differ from the background.
+    pub spans: Vec<RowSpan>,
 }
 
 impl Frame {
-    /// Resizes the buffers for a `width × height` frame, reusing their allocations.
+    /// Resizes the buffers for a `width × height` frame, reusing their allocations (and
+    /// forgetting the background when the size changes).
     pub fn resize(&mut self, width: u32, height: u32) {
         let n = width as usize * height as usize;
+        if (width, height) != (self.width, self.height) {
+            self.background = None;
+        }
         self.width = width;
         self.height = height;
         self.color.resize(n * 4, 0);
@@ -90,12 +119,21 @@ impl Frame {
 
     /// Mutable color bytes (for the Output stage).
     pub fn color_mut(&mut self) -> &mut [u8] {
+        self.background = None;
         &mut self.color
     }
 
     /// RGBA8 bytes and depth, both mutable (for writers that fill them together).
     pub fn color_and_depth_mut(&mut self) -> (&mut [u8], &mut [f32]) {
+        self.background = None;
         (&mut self.color, &mut self.depth)
+    }
+
+    /// RGBA8 bytes, depth and the [`Background`] left by the last writer that kept it (or
+    /// `None`), for writers that redraw only where pixels may have changed. Such a writer
+    /// must leave `background` true of the buffers, or `None`.
+    pub fn redraw_mut(&mut self) -> (&mut [u8], &mut [f32], &mut Option<Background>) {
+        (&mut self.color, &mut self.depth, &mut self.background)
     }
 
     /// Depth per pixel, row-major.
@@ -105,6 +143,7 @@ impl Frame {
 
     /// Mutable depth (for the Output stage).
     pub fn depth_mut(&mut self) -> &mut [f32] {
+        self.background = None;
         &mut self.depth
     }
 

@@ -27,7 +27,7 @@ pub use app::{App, Plugin};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, Projection, Viewport};
 pub use error::{LimnerError, Result};
-pub use frame::{Frame, GifWriter, OutputEncoding, RenderTarget};
+pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind};
 pub use material::{
     AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,

@@ -4,7 +4,7 @@ use crate::ROWS_PER_TASK;
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
-use limner_engine::{Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
+use limner_engine::{Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
 use std::sync::LazyLock;
 use wide::f32x8;
@@ -107,7 +107,9 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
 }
 
 /// Encodes the [`ColorBuffer`] into the [`Frame`] as the [`OutputEncoding`] says (alpha
-/// stays linear) and copies depth.
+/// stays linear) and copies depth. Only the columns drawn this frame or the last one are
+/// written: the rest of each row still holds the background (the clear color, depth 1.0)
+/// from the last frame, which the [`Frame`]'s [`Background`] records.
 pub fn encode_frame(
     target: Res<RenderTarget>,
     encoding: Res<OutputEncoding>,
@@ -133,28 +135,42 @@ pub fn encode_frame(
         [rgb[0], rgb[1], rgb[2], linear_to_unorm8(c.w)]
     };
     let clear = encode(color.clear);
-    let (color_bytes, depth) = frame.color_and_depth_mut();
+    let height = target.height() as usize;
+    let (color_bytes, depth, background) = frame.redraw_mut();
+    // Without a background of this clear color, every column may differ from it.
+    let mut kept = match background.take() {
+        Some(b) if b.color == clear && b.spans.len() == height => b.spans,
+        _ => vec![RowSpan::full(width as u32); height],
+    };
     pool.install(|| {
         color_bytes
             .par_chunks_mut(width * 4 * ROWS_PER_TASK)
             .zip(depth.par_chunks_mut(width * ROWS_PER_TASK))
+            .zip(kept.par_chunks_mut(ROWS_PER_TASK))
             .enumerate()
-            .for_each(|(task, (out, depth))| {
+            .for_each(|(task, ((out, depth), kept))| {
                 let _timing = profiler.task(Stage::Output);
-                let first = task * width * ROWS_PER_TASK;
-                depth.copy_from_slice(&vis.depth[first..first + depth.len()]);
-                for (row, out) in out.chunks_exact_mut(width * 4).enumerate() {
+                let rows = out
+                    .chunks_exact_mut(width * 4)
+                    .zip(depth.chunks_exact_mut(width));
+                for (row, ((out, depth), kept)) in rows.zip(kept).enumerate() {
                     let y = task * ROWS_PER_TASK + row;
-                    let span = color.spans[y];
-                    // Outside the span every pixel is the clear color: encoded once.
-                    for part in RowSpan::full(width as u32).outside(span) {
+                    let at = y * width;
+                    // Outside `drawn` the color buffer holds the clear color and the depth
+                    // buffer 1.0: what the frame still shows outside `kept`.
+                    let drawn = color.spans[y].union(vis.spans[y]);
+                    for part in kept.outside(drawn) {
                         out[part.start * 4..part.end * 4]
                             .as_chunks_mut::<4>()
                             .0
                             .fill(clear);
+                        depth[part].fill(1.0);
                     }
-                    let colors = &color.color[y * width..][span.range()];
-                    let out = &mut out[span.range().start * 4..span.range().end * 4];
+                    *kept = drawn;
+                    let span = drawn.range();
+                    depth[span.clone()].copy_from_slice(&vis.depth[at..][span.clone()]);
+                    let colors = &color.color[at..][span.clone()];
+                    let out = &mut out[span.start * 4..span.end * 4];
                     if *encoding == OutputEncoding::Linear {
                         encode_unorm8(colors, out);
                         continue;
@@ -169,6 +185,10 @@ pub fn encode_frame(
                     }
                 }
             })
+    });
+    *background = Some(Background {
+        color: clear,
+        spans: kept,
     });
 }
 
