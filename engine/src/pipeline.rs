@@ -272,12 +272,12 @@ impl VisibilityBuffer {
     }
 }
 
-/// Output of Shading: per pixel the light that scales the surface color (`diffuse`, already
+/// Output of Shading for the pixels Texturing textures (classic shading models with a
+/// base-color texture): the light that scales the surface color (`diffuse`, already
 /// multiplied by base and vertex color) and the light added on top (`specular`), linear.
 /// Texturing multiplies `diffuse` by the texture, so the result equals a forward renderer's.
-/// Metallic-roughness surfaces are textured while shaded: their `diffuse` is the final color
-/// and `specular` is zero. Like a G-buffer, it is only meaningful where the visibility buffer has a triangle: other
-/// pixels are not written (they keep whatever an earlier frame left).
+/// Like a G-buffer, it is only meaningful at those pixels: others are not written (they keep
+/// whatever an earlier frame left); their lit color is in the [`ColorBuffer`] already.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct ShadedBuffer {
     /// Base color × (ambient + diffuse light), the base color for unlit materials, or the
@@ -287,9 +287,12 @@ pub struct ShadedBuffer {
     pub specular: Vec<Vec3>,
 }
 
-/// Output of Texturing: final linear RGBA per pixel (clear color where nothing was drawn).
-/// Outside each row's [`spans`](Self::spans) entry every pixel is [`clear`](Self::clear), so
-/// Output encodes that part once per frame instead of per pixel.
+/// Linear RGBA per pixel (clear color where nothing was drawn): Shading writes the lit color
+/// of every pixel (`diffuse + specular`, or the final color of metallic-roughness surfaces),
+/// Texturing applies base-color textures where a draw has one and composes blended draws
+/// over it, so that after Texturing it is the final color. Outside each row's
+/// [`spans`](Self::spans) entry every pixel is [`clear`](Self::clear), so Output encodes that
+/// part once per frame instead of per pixel.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct ColorBuffer {
     /// Linear RGBA, row-major.

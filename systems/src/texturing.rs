@@ -1,22 +1,23 @@
-//! Stage **Texturing**: base-color textures applied to the lit color. Per pixel the texture
-//! coordinates are interpolated (perspective-correct), wrapped (repeat, clamp, mirror) and
-//! filtered (nearest, bilinear); `final = diffuse · texture + specular`. Pixels no triangle
-//! covers get the camera's clear color.
+//! Stage **Texturing**: base-color textures applied to the lit color. Shading wrote every
+//! pixel's lit color into the [`ColorBuffer`], and for pixels of textured classic materials
+//! also its diffuse and specular parts into the [`ShadedBuffer`]. For those pixels the
+//! texture coordinates are interpolated (perspective-correct), wrapped (repeat, clamp,
+//! mirror) and filtered (nearest, bilinear), and `final = diffuse · texture + specular`
+//! replaces the lit color. Frames without base-color textures are left as Shading wrote them.
 
 use crate::ROWS_PER_TASK;
 pub use crate::sampling::{SRGB_TO_LINEAR, sample, wrap};
 use crate::surface::{resolve_draws, surface_at};
 use bevy_ecs::prelude::*;
-use glam::{BVec4A, Vec4};
 use limner_engine::pipeline::{
-    ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ShadedBuffer,
+    ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
     VisibilityBuffer,
 };
 use limner_engine::{Assets, Material, Mesh, ShadingModel, Texture, WorkerPool};
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
 
-/// Combines shading and textures into the final linear [`ColorBuffer`].
+/// Applies base-color textures to the lit colors of the [`ColorBuffer`].
 #[allow(clippy::too_many_arguments)]
 pub fn apply_textures(
     pool: Res<WorkerPool>,
@@ -31,93 +32,53 @@ pub fn apply_textures(
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
 ) {
-    let clear = view
-        .0
-        .map_or(Vec4::new(0.0, 0.0, 0.0, 1.0), |v| v.clear_color);
-    let out = &mut *out;
-    out.prepare(vis.width, vis.height, clear);
     if view.0.is_none() {
-        for (row, span) in out.spans.iter_mut().enumerate() {
-            let at = row * vis.width as usize;
-            out.color[at + span.range().start..at + span.range().end].fill(clear);
-            *span = RowSpan::EMPTY;
-        }
         return;
     }
     // Missing textures were reported by Shading.
     let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
-    let any_textured = draws.iter().any(|d| {
+    let textured = |d: &crate::surface::DrawInputs| {
         d.base.is_some()
             && d.mesh.is_some()
             && d.material.shading != ShadingModel::MetallicRoughness
-    });
+    };
+    if !draws.iter().any(textured) {
+        return;
+    }
     let width = vis.width as usize;
     let (vis, shaded) = (&*vis, &*shaded);
     let chunk = width * ROWS_PER_TASK;
     let samples: u64 = pool.install(|| {
         out.color
             .par_chunks_mut(chunk)
-            .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
             .enumerate()
-            .map(|(task, (pixels, spans))| {
+            .map(|(task, pixels)| {
                 let _timing = profiler.task(Stage::Texturing);
                 let mut samples = 0;
-                for (row, span) in spans.iter_mut().enumerate() {
+                for (row, pixels) in pixels.chunks_exact_mut(width).enumerate() {
                     let first = task * chunk + row * width;
-                    let pixels = &mut pixels[row * width..][..width];
-                    // Only the columns drawn this frame are computed; of the columns the
-                    // last frame drew, the rest goes back to the clear color.
-                    let drawn = vis.spans[task * ROWS_PER_TASK + row];
-                    for stale in span.outside(drawn) {
-                        pixels[stale].fill(clear);
-                    }
-                    *span = drawn;
-                    if !any_textured {
-                        // No base-color texture this frame: light plus specular only,
-                        // selected without a branch (covered and empty pixels alternate
-                        // unpredictably along a row).
-                        let range = first + drawn.range().start..first + drawn.range().end;
-                        let lit = shaded.diffuse[range.clone()]
-                            .iter()
-                            .zip(&shaded.specular[range.clone()])
-                            .zip(&vis.triangle[range]);
-                        for (pixel, ((&d, &s), &id)) in pixels[drawn.range()].iter_mut().zip(lit) {
-                            let color = (d + s.extend(0.0)).truncate().extend(1.0);
-                            *pixel = Vec4::select(BVec4A::splat(id != NO_TRIANGLE), color, clear);
-                        }
-                        continue;
-                    }
-                    for x in drawn.range() {
+                    for x in vis.spans[task * ROWS_PER_TASK + row].range() {
                         let i = first + x;
                         let id = vis.triangle[i];
-                        let pixel = &mut pixels[x];
                         if id == NO_TRIANGLE {
-                            *pixel = clear;
                             continue;
                         }
-                        let diffuse = shaded.diffuse[i];
-                        let specular = shaded.specular[i].extend(0.0);
-                        // Only textured draws need the surface rebuilt (for its uvs);
-                        // metallic-roughness draws were textured in Shading.
+                        // Only textured draws need the surface rebuilt (for its uvs).
                         let inputs = &draws[geometry.sources[id as usize].draw as usize];
-                        *pixel = match (&inputs.base, inputs.mesh) {
-                            (Some(slot), Some(mesh))
-                                if inputs.material.shading != ShadingModel::MetallicRoughness =>
-                            {
-                                match surface_at(vis, i, &geometry, &draws) {
-                                    Some(surface) => {
-                                        let (texel, reads) = slot.sample(mesh, &surface);
-                                        samples += reads;
-                                        diffuse * texel + specular
-                                    }
-                                    None => diffuse + specular,
-                                }
-                            }
-                            _ => diffuse + specular,
+                        let (Some(slot), Some(mesh)) = (&inputs.base, inputs.mesh) else {
+                            continue;
                         };
-                        // Opaque and alpha-tested surfaces cover the pixel fully; blended
-                        // ones are composed over this by the blend pass.
-                        pixel.w = 1.0;
+                        if !textured(inputs) {
+                            continue;
+                        }
+                        if let Some(surface) = surface_at(vis, i, &geometry, &draws) {
+                            let (texel, reads) = slot.sample(mesh, &surface);
+                            samples += reads;
+                            let color = shaded.diffuse[i] * texel + shaded.specular[i].extend(0.0);
+                            // Opaque and alpha-tested surfaces cover the pixel fully; blended
+                            // ones are composed over this by the blend pass.
+                            pixels[x] = color.truncate().extend(1.0);
+                        }
                     }
                 }
                 samples

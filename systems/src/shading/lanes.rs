@@ -7,7 +7,7 @@
 //!
 //! [`light_point`]: super::light_point
 
-use super::{LightSample, PreparedKind};
+use super::{LightSample, PreparedKind, ShadedPixels};
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::View;
 use limner_engine::{Material, SpecularModel};
@@ -151,6 +151,7 @@ pub struct PhongBatch {
     n: [Vec4; LANES],
     base: [Vec4; LANES],
     index: [usize; LANES],
+    textured: [bool; LANES],
 }
 
 impl Default for PhongBatch {
@@ -162,6 +163,7 @@ impl Default for PhongBatch {
             n: [Vec4::ZERO; LANES],
             base: [Vec4::ZERO; LANES],
             index: [0; LANES],
+            textured: [false; LANES],
         }
     }
 }
@@ -231,15 +233,9 @@ impl PhongBatch {
     /// Makes `params` the material constants of the pixels pushed next, lighting what was
     /// gathered under other constants first.
     #[inline]
-    pub fn use_params(
-        &mut self,
-        scene: &PhongScene,
-        params: PhongParams,
-        diffuse: &mut [Vec4],
-        specular: &mut [Vec3],
-    ) {
+    pub fn use_params(&mut self, scene: &PhongScene, params: PhongParams, out: &mut ShadedPixels) {
         if self.params != Some(params) {
-            self.flush(scene, diffuse, specular);
+            self.flush(scene, out);
             self.params = Some(params);
         }
     }
@@ -250,29 +246,28 @@ impl PhongBatch {
         self.len == 0
     }
 
-    /// Adds the pixel at `index` of the output slices (world position, unnormalized normal,
-    /// base color); lights the batch when it is full.
+    /// Adds pixel `index` of `out` (world position, unnormalized normal, base color; whether
+    /// Texturing textures it); lights the batch when it is full.
     #[inline]
     pub fn push(
         &mut self,
         scene: &PhongScene,
         (p, n, base): (Vec4, Vec4, Vec4),
-        index: usize,
-        diffuse: &mut [Vec4],
-        specular: &mut [Vec3],
+        (index, textured): (usize, bool),
+        out: &mut ShadedPixels,
     ) {
         let k = self.len;
         (self.p[k], self.n[k], self.base[k]) = (p, n, base);
-        self.index[k] = index;
+        (self.index[k], self.textured[k]) = (index, textured);
         self.len += 1;
         if self.len == LANES {
-            self.flush(scene, diffuse, specular);
+            self.flush(scene, out);
         }
     }
 
-    /// Lights the pixels gathered so far and writes `diffuse` and `specular` as
+    /// Lights the pixels gathered so far and writes them to `out` as
     /// [`super::ShadeContext::shade_triangle`] would (unused lanes compute on zeros).
-    pub fn flush(&mut self, scene: &PhongScene, diffuse: &mut [Vec4], specular: &mut [Vec3]) {
+    pub fn flush(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
         let Some(params) = self.params else { return };
         if self.len == 0 {
             return;
@@ -283,9 +278,9 @@ impl PhongBatch {
             rows_to_lanes(&self.p),
             rows_to_lanes(&self.n),
         );
-        let index = &self.index;
+        let (index, textured) = (&self.index, &self.textured);
         put_results(&self.base[..self.len], light, |k, d, s| {
-            (diffuse[index[k]], specular[index[k]]) = (d, s);
+            out.put(index[k], d, s, textured[k]);
         });
         self.len = 0;
         // Stale lanes keep finite values: no NaN work on the next partial batch.
@@ -304,8 +299,8 @@ pub struct PhongCorners<'a> {
 }
 
 /// Lights [`LANES`] consecutive pixels of one Phong triangle at barycentrics `bary` straight
-/// into `diffuse` and `specular` (each [`LANES`] long): interpolated in lanes, with no gather
-/// through a [`PhongBatch`]. Each lane computes what the batch (and the scalar
+/// into pixels `at..` of `out`: interpolated in lanes, with no gather through a
+/// [`PhongBatch`]. Each lane computes what the batch (and the scalar
 /// [`super::light_point`]) would: `blend3`'s operations in its order.
 #[inline]
 pub fn shade_block(
@@ -313,14 +308,10 @@ pub fn shade_block(
     params: &PhongParams,
     corners: &PhongCorners,
     bary: &[[f32; 2]],
-    diffuse: &mut [Vec4],
-    specular: &mut [Vec3],
+    (at, textured): (usize, bool),
+    out: &mut ShadedPixels,
 ) {
-    let (bary, diffuse, specular) = (
-        &bary[..LANES],
-        &mut diffuse[..LANES],
-        &mut specular[..LANES],
-    );
+    let bary = &bary[..LANES];
     // Four pixels' `(b1, b2)` per row, transposed: pixels 0, 2, 4, 6 in the first two rows.
     let flat = bary.as_flattened();
     let quad = |j: usize| f32x4::from([flat[j], flat[j + 1], flat[j + 2], flat[j + 3]]);
@@ -338,7 +329,7 @@ pub fn shade_block(
     const PIXEL: [usize; LANES] = [0, 2, 4, 6, 1, 3, 5, 7];
     let base = PIXEL.map(|k| super::blend3(corners.base, bary[k]));
     put_results(&base, light, |k, d, s| {
-        (diffuse[PIXEL[k]], specular[PIXEL[k]]) = (d, s);
+        out.put(at + PIXEL[k], d, s, textured);
     });
 }
 
@@ -461,7 +452,7 @@ fn power_lanes(term: Lane, shininess: f32) -> Lane {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shading::{blend3, light_point, view_vector};
+    use crate::shading::{blend3, light_point, lit_color, view_vector};
     use crate::test_support::Rng;
 
     fn view(eye: Vec3, orthographic: bool) -> View {
@@ -573,37 +564,59 @@ mod tests {
                 ..material.clone()
             };
             let material_of = |k: usize| if k % 3 == 2 { &other } else { &material };
-            let mut diffuse = vec![Vec4::NAN; count];
-            let mut specular = vec![Vec3::NAN; count];
+            // Every other pixel is textured: only those get their parts written apart.
+            let textured = |k: usize| k % 2 == 0;
+            let (mut color, mut diffuse, mut specular) = (
+                vec![Vec4::NAN; count],
+                vec![Vec4::NAN; count],
+                vec![Vec3::NAN; count],
+            );
+            let mut out = ShadedPixels {
+                color: &mut color,
+                diffuse: &mut diffuse,
+                specular: &mut specular,
+            };
             let mut batch = PhongBatch::default();
             for (k, &b) in bary.iter().enumerate() {
                 let point = (blend3(&p, b), blend3(&n, b), blend3(&base, b));
                 let params = PhongParams::of(material_of(k));
-                batch.use_params(&scene, params, &mut diffuse, &mut specular);
-                batch.push(&scene, point, k, &mut diffuse, &mut specular);
+                batch.use_params(&scene, params, &mut out);
+                batch.push(&scene, point, (k, textured(k)), &mut out);
             }
-            batch.flush(&scene, &mut diffuse, &mut specular);
+            batch.flush(&scene, &mut out);
+            let bits = |v: Vec4| v.to_array().map(f32::to_bits);
+            let bits3 = |v: Vec3| bits(v.extend(0.0));
             // Whole blocks of one triangle's pixels, lit without the batch.
             if count >= LANES {
-                let (mut d, mut s) = ([Vec4::NAN; LANES], [Vec3::NAN; LANES]);
+                let (mut c, mut d, mut s) =
+                    ([Vec4::NAN; LANES], [Vec4::NAN; LANES], [Vec3::NAN; LANES]);
+                let mut block = ShadedPixels {
+                    color: &mut c,
+                    diffuse: &mut d,
+                    specular: &mut s,
+                };
                 let params = PhongParams::of(&material);
-                shade_block(&scene, &params, &corners, &bary, &mut d, &mut s);
+                shade_block(&scene, &params, &corners, &bary, (0, true), &mut block);
                 for k in 0..LANES {
                     let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
-                    let bits = |v: Vec4| v.to_array().map(f32::to_bits);
                     assert_eq!(bits(d[k]), bits(want_d), "case {case} block pixel {k}");
-                    assert_eq!(bits(s[k].extend(0.0)), bits(want_s.extend(0.0)));
+                    assert_eq!(bits3(s[k]), bits3(want_s));
+                    assert_eq!(bits(c[k]), bits(lit_color(want_d, want_s)));
                 }
             }
             for k in 0..count {
                 let (d, s) = scalar(&scene, material_of(k), &corners, bary[k]);
-                let bits = |v: Vec4| v.to_array().map(f32::to_bits);
-                assert_eq!(bits(diffuse[k]), bits(d), "case {case} pixel {k}");
                 assert_eq!(
-                    bits(specular[k].extend(0.0)),
-                    bits(s.extend(0.0)),
-                    "case {case}"
+                    bits(color[k]),
+                    bits(lit_color(d, s)),
+                    "case {case} pixel {k}"
                 );
+                if textured(k) {
+                    assert_eq!(bits(diffuse[k]), bits(d), "case {case} pixel {k}");
+                    assert_eq!(bits3(specular[k]), bits3(s), "case {case}");
+                } else {
+                    assert!(diffuse[k].is_nan() && specular[k].is_nan(), "case {case}");
+                }
             }
         }
     }

@@ -13,8 +13,8 @@ use crate::surface::{DrawInputs, Surface, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
-    ActiveView, Corners, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
-    View, VisibilityBuffer,
+    ActiveView, ColorBuffer, Corners, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats,
+    ShadedBuffer, View, VisibilityBuffer,
 };
 use limner_engine::{
     AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
@@ -251,7 +251,38 @@ pub struct LightingInputs {
 /// (512 slots cost 6 % of the 102 400-triangle frame in re-preparation).
 const PREPARED_SLOTS: usize = 2048;
 
-/// Shades every pixel of the visibility buffer into the [`ShadedBuffer`].
+/// The color of a pixel no texture changes: base color × diffuse light plus specular light,
+/// covering the pixel fully (blended surfaces are composed over it later, by the blend pass).
+#[inline]
+pub fn lit_color(diffuse: Vec4, specular: Vec3) -> Vec4 {
+    (diffuse + specular.extend(0.0)).truncate().extend(1.0)
+}
+
+/// Where one worker's shaded pixels go (the same rows of each buffer): the lit color of
+/// every pixel, and for the pixels Texturing will texture their diffuse and specular parts.
+pub struct ShadedPixels<'a> {
+    /// [`ColorBuffer::color`] rows.
+    pub color: &'a mut [Vec4],
+    /// [`ShadedBuffer::diffuse`] rows.
+    pub diffuse: &'a mut [Vec4],
+    /// [`ShadedBuffer::specular`] rows.
+    pub specular: &'a mut [Vec3],
+}
+
+impl ShadedPixels<'_> {
+    /// Writes pixel `i`: its lit color, and its parts as well if it is `textured`.
+    #[inline(always)]
+    pub fn put(&mut self, i: usize, diffuse: Vec4, specular: Vec3, textured: bool) {
+        self.color[i] = lit_color(diffuse, specular);
+        if textured {
+            (self.diffuse[i], self.specular[i]) = (diffuse, specular);
+        }
+    }
+}
+
+/// Shades every pixel of the visibility buffer: the lit color into the [`ColorBuffer`] (the
+/// clear color where nothing was drawn), and the diffuse and specular parts of pixels with a
+/// base-color texture into the [`ShadedBuffer`] for Texturing.
 #[allow(clippy::too_many_arguments)]
 pub fn shade_pixels(
     pool: Res<WorkerPool>,
@@ -265,18 +296,27 @@ pub fn shade_pixels(
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     mut shaded: ResMut<ShadedBuffer>,
+    mut color: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
     mut scratch: ResMut<LightingInputs>,
 ) {
     let n = vis.depth.len();
     let shaded = &mut *shaded;
-    // Resized only: the parallel loop below writes every covered pixel.
+    // Resized only: the parallel loop below writes every textured pixel.
     shaded.diffuse.resize(n, Vec4::ZERO);
     shaded.specular.resize(n, Vec3::ZERO);
+    let out = &mut *color;
+    let clear = view
+        .0
+        .map_or(Vec4::new(0.0, 0.0, 0.0, 1.0), |v| v.clear_color);
+    out.prepare(vis.width, vis.height, clear);
     let Some(view) = view.0 else {
-        shaded.diffuse.fill(Vec4::ZERO);
-        shaded.specular.fill(Vec3::ZERO);
+        let width = vis.width as usize;
+        for (row, span) in out.spans.iter_mut().enumerate() {
+            out.color[row * width..][span.range()].fill(clear);
+            *span = limner_engine::pipeline::RowSpan::EMPTY;
+        }
         return;
     };
     let scratch = &mut *scratch;
@@ -336,33 +376,44 @@ pub fn shade_pixels(
     let vis = &*vis;
     let chunk = width * ROWS_PER_TASK;
     let (count, samples): (u64, u64) = pool.install(|| {
-        shaded
-            .diffuse
+        out.color
             .par_chunks_mut(chunk)
+            .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
+            .zip(shaded.diffuse.par_chunks_mut(chunk))
             .zip(shaded.specular.par_chunks_mut(chunk))
             .enumerate()
             // Prepared triangles are kept per worker job: a triangle spans several rows.
             .map_init(
                 || vec![None; PREPARED_SLOTS],
-                |prepared: &mut Vec<Option<TriangleShader>>, (task, (diffuse, specular))| {
+                |prepared: &mut Vec<Option<TriangleShader>>,
+                 (task, (((color, spans), diffuse), specular))| {
                     let _timing = profiler.task(Stage::Shading);
                     let first = task * chunk;
                     let (mut count, mut samples) = (0, 0);
-                    let ids = &vis.triangle[first..first + diffuse.len()];
-                    let barys = &vis.barycentrics[first..first + diffuse.len()];
+                    let ids = &vis.triangle[first..first + color.len()];
+                    let barys = &vis.barycentrics[first..first + color.len()];
                     let scene = ctx.phong_scene();
                     let mut batch = lanes::PhongBatch::default();
+                    let mut out = ShadedPixels {
+                        color,
+                        diffuse,
+                        specular,
+                    };
                     // Only the columns of each row that Rasterization drew.
-                    let rows = diffuse.len() / width;
-                    for (row, span) in vis.spans[task * ROWS_PER_TASK..][..rows].iter().enumerate()
-                    {
-                        let range = span.range();
+                    let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
+                    for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
+                        // Of the columns the last frame drew, the rest goes back to clear.
+                        for stale in span.outside(drawn) {
+                            out.color[row * width..][stale].fill(clear);
+                        }
+                        *span = drawn;
+                        let range = drawn.range();
                         let (start, end) = (row * width + range.start, row * width + range.end);
                         let mut k = start;
                         while k < end {
                             let id = ids[k];
-                            // Uncovered pixels are left alone: Texturing never reads them.
                             if id == NO_TRIANGLE {
+                                out.color[k] = clear;
                                 k += 1;
                                 continue;
                             }
@@ -381,14 +432,13 @@ pub fn shade_pixels(
                                 &barys[k..run],
                                 k,
                                 &mut batch,
-                                diffuse,
-                                specular,
+                                &mut out,
                             );
                             count += (run - k) as u64;
                             k = run;
                         }
                     }
-                    batch.flush(&scene, diffuse, specular);
+                    batch.flush(&scene, &mut out);
                     (count, samples)
                 },
             )
@@ -449,6 +499,8 @@ pub struct TriangleShader {
     /// The screen triangle.
     pub id: u32,
     draw: u32,
+    /// Texturing applies a base-color texture to its pixels.
+    textured: bool,
     base: [Vec4; 3],
     kind: ShaderKind,
 }
@@ -505,6 +557,9 @@ impl ShadeContext<'_> {
         let mut shader = TriangleShader {
             id,
             draw: source.draw,
+            textured: inputs.base.is_some()
+                && inputs.mesh.is_some()
+                && material.shading != ShadingModel::MetallicRoughness,
             base: [material.base_color; 3],
             kind: ShaderKind::Missing,
         };
@@ -572,8 +627,8 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// Shades a run of pixels of one prepared triangle: pixels `first..` of `diffuse` and
-    /// `specular`, at barycentrics `bary`; returns the texel reads made. Phong pixels are
+    /// Shades a run of pixels of one prepared triangle: pixels `first..` of `out`, at
+    /// barycentrics `bary`; returns the texel reads made. Phong pixels are
     /// gathered in `batch` and lit [`lanes::LANES`] at a time (whatever triangle they
     /// belong to; the caller flushes the batch at the end), the others pixel by pixel.
     #[allow(clippy::too_many_arguments)]
@@ -584,12 +639,11 @@ impl ShadeContext<'_> {
         bary: &[[f32; 2]],
         first: usize,
         batch: &mut lanes::PhongBatch,
-        diffuse: &mut [Vec4],
-        specular: &mut [Vec3],
+        out: &mut ShadedPixels,
     ) -> u64 {
         if let ShaderKind::Phong { p, n } = &t.kind {
             let params = lanes::PhongParams::of(self.draws[t.draw as usize].material);
-            batch.use_params(scene, params, diffuse, specular);
+            batch.use_params(scene, params, out);
             let corners = lanes::PhongCorners {
                 p,
                 n,
@@ -600,20 +654,19 @@ impl ShadeContext<'_> {
                 // Whole blocks of this run go straight to the lanes; the rest waits in the
                 // batch for pixels of the next runs.
                 if batch.is_empty() && bary.len() - k >= lanes::LANES {
-                    let at = first + k;
                     lanes::shade_block(
                         scene,
                         &params,
                         &corners,
                         &bary[k..],
-                        &mut diffuse[at..],
-                        &mut specular[at..],
+                        (first + k, t.textured),
+                        out,
                     );
                     k += lanes::LANES;
                 } else {
                     let b = bary[k];
                     let point = (blend3(p, b), blend3(n, b), blend3(&t.base, b));
-                    batch.push(scene, point, first + k, diffuse, specular);
+                    batch.push(scene, point, (first + k, t.textured), out);
                     k += 1;
                 }
             }
@@ -622,7 +675,7 @@ impl ShadeContext<'_> {
         let mut samples = 0;
         for (k, b) in bary.iter().enumerate() {
             let shaded = self.shade_triangle(t, *b);
-            (diffuse[first + k], specular[first + k]) = (shaded.diffuse, shaded.specular);
+            out.put(first + k, shaded.diffuse, shaded.specular, t.textured);
             samples += shaded.texture_samples;
         }
         samples
