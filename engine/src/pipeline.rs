@@ -277,7 +277,8 @@ impl VisibilityBuffer {
 /// multiplied by base and vertex color) and the light added on top (`specular`), linear.
 /// Texturing multiplies `diffuse` by the texture, so the result equals a forward renderer's.
 /// Like a G-buffer, it is only meaningful at those pixels: others are not written (they keep
-/// whatever an earlier frame left); their lit color is in the [`ColorBuffer`] already.
+/// whatever an earlier frame left); their lit color is in the [`ColorBuffer`] already. In a
+/// frame without such draws both vectors are empty.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct ShadedBuffer {
     /// Base color × (ambient + diffuse light), the base color for unlit materials, or the

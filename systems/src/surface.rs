@@ -114,6 +114,15 @@ pub struct DrawInputs<'a> {
 }
 
 impl DrawInputs<'_> {
+    /// Whether Texturing applies a base-color texture to this draw's pixels: a base texture
+    /// on a classic shading model (metallic-roughness surfaces are textured while shaded).
+    #[inline]
+    pub fn textured_in_texturing(&self) -> bool {
+        self.base.is_some()
+            && self.mesh.is_some()
+            && self.material.shading != limner_engine::ShadingModel::MetallicRoughness
+    }
+
     /// Base color × vertex color × base texture at a surface point, and the texel reads.
     #[inline]
     pub fn base_color(&self, mesh: &Mesh, surface: &Surface) -> (Vec4, u64) {

@@ -7,13 +7,13 @@
 
 use crate::ROWS_PER_TASK;
 pub use crate::sampling::{SRGB_TO_LINEAR, sample, wrap};
-use crate::surface::{resolve_draws, surface_at};
+use crate::surface::{DrawInputs, resolve_draws, surface_at};
 use bevy_ecs::prelude::*;
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
     VisibilityBuffer,
 };
-use limner_engine::{Assets, Material, Mesh, ShadingModel, Texture, WorkerPool};
+use limner_engine::{Assets, Material, Mesh, Texture, WorkerPool};
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
 
@@ -37,12 +37,7 @@ pub fn apply_textures(
     }
     // Missing textures were reported by Shading.
     let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
-    let textured = |d: &crate::surface::DrawInputs| {
-        d.base.is_some()
-            && d.mesh.is_some()
-            && d.material.shading != ShadingModel::MetallicRoughness
-    };
-    if !draws.iter().any(textured) {
+    if !draws.iter().any(DrawInputs::textured_in_texturing) {
         return;
     }
     let width = vis.width as usize;
@@ -68,7 +63,7 @@ pub fn apply_textures(
                         let (Some(slot), Some(mesh)) = (&inputs.base, inputs.mesh) else {
                             continue;
                         };
-                        if !textured(inputs) {
+                        if !inputs.textured_in_texturing() {
                             continue;
                         }
                         if let Some(surface) = surface_at(vis, i, &geometry, &draws) {

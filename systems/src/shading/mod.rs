@@ -21,6 +21,7 @@ use limner_engine::{
     SpecularModel, Texture, Topology, WorkerPool,
 };
 use limner_engine::{Profiler, Stage};
+use rayon::iter::Either;
 use rayon::prelude::*;
 
 /// A light prepared for shading: world-space position/direction and radiance.
@@ -303,9 +304,6 @@ pub fn shade_pixels(
 ) {
     let n = vis.depth.len();
     let shaded = &mut *shaded;
-    // Resized only: the parallel loop below writes every textured pixel.
-    shaded.diffuse.resize(n, Vec4::ZERO);
-    shaded.specular.resize(n, Vec3::ZERO);
     let out = &mut *color;
     let clear = view
         .0
@@ -335,6 +333,17 @@ pub fn shade_pixels(
     }
     let (draws, missing) = resolve_draws(&geometry, &meshes, &materials, &textures);
     errors.0.extend(missing);
+    // Sized only when some pixel may need its parts apart (58 MB at 1080p otherwise
+    // written and kept for nothing), and then only resized: the loop below writes every
+    // textured pixel.
+    let any_textured = draws.iter().any(DrawInputs::textured_in_texturing);
+    if any_textured {
+        shaded.diffuse.resize(n, Vec4::ZERO);
+        shaded.specular.resize(n, Vec3::ZERO);
+    } else {
+        shaded.diffuse.clear();
+        shaded.specular.clear();
+    }
     let ambient = ambient.color * ambient.intensity;
     scratch.ambient = ambient;
 
@@ -376,17 +385,28 @@ pub fn shade_pixels(
     let vis = &*vis;
     let chunk = width * ROWS_PER_TASK;
     let (count, samples): (u64, u64) = pool.install(|| {
+        // Without textured draws, every worker gets empty parts (never written).
+        let parts = if any_textured {
+            Either::Left(
+                shaded
+                    .diffuse
+                    .par_chunks_mut(chunk)
+                    .zip(shaded.specular.par_chunks_mut(chunk)),
+            )
+        } else {
+            let tasks = out.color.len().div_ceil(chunk);
+            Either::Right((0..tasks).into_par_iter().map(|_| Default::default()))
+        };
         out.color
             .par_chunks_mut(chunk)
             .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
-            .zip(shaded.diffuse.par_chunks_mut(chunk))
-            .zip(shaded.specular.par_chunks_mut(chunk))
+            .zip(parts)
             .enumerate()
             // Prepared triangles are kept per worker job: a triangle spans several rows.
             .map_init(
                 || vec![None; PREPARED_SLOTS],
                 |prepared: &mut Vec<Option<TriangleShader>>,
-                 (task, (((color, spans), diffuse), specular))| {
+                 (task, ((color, spans), (diffuse, specular)))| {
                     let _timing = profiler.task(Stage::Shading);
                     let first = task * chunk;
                     let (mut count, mut samples) = (0, 0);
@@ -557,9 +577,7 @@ impl ShadeContext<'_> {
         let mut shader = TriangleShader {
             id,
             draw: source.draw,
-            textured: inputs.base.is_some()
-                && inputs.mesh.is_some()
-                && material.shading != ShadingModel::MetallicRoughness,
+            textured: inputs.textured_in_texturing(),
             base: [material.base_color; 3],
             kind: ShaderKind::Missing,
         };
