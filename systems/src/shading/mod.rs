@@ -404,8 +404,8 @@ pub fn shade_pixels(
             .enumerate()
             // Prepared triangles are kept per worker job: a triangle spans several rows.
             .map_init(
-                || vec![None; PREPARED_SLOTS],
-                |prepared: &mut Vec<Option<TriangleShader>>,
+                || vec![TriangleShader::EMPTY; PREPARED_SLOTS],
+                |prepared: &mut Vec<TriangleShader>,
                  (task, ((color, spans), (diffuse, specular)))| {
                     let _timing = profiler.task(Stage::Shading);
                     let first = task * chunk;
@@ -441,11 +441,10 @@ pub fn shade_pixels(
                             // once and shade the whole run together.
                             let run =
                                 k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
-                            let slot = &mut prepared[id as usize % PREPARED_SLOTS];
-                            let triangle = match slot {
-                                Some(t) if t.id == id => t,
-                                _ => slot.insert(ctx.triangle(id)),
-                            };
+                            let triangle = &mut prepared[id as usize % PREPARED_SLOTS];
+                            if triangle.id != id {
+                                ctx.prepare(id, triangle);
+                            }
                             samples += ctx.shade_run(
                                 &scene,
                                 triangle,
@@ -516,13 +515,24 @@ pub struct ShadeContext<'a> {
 /// only interpolates with its barycentrics. Consecutive pixels of one triangle reuse it.
 #[derive(Debug, Clone, Copy)]
 pub struct TriangleShader {
-    /// The screen triangle.
+    /// The screen triangle ([`NO_TRIANGLE`] while unused).
     pub id: u32,
     draw: u32,
     /// Texturing applies a base-color texture to its pixels.
     textured: bool,
     base: [Vec4; 3],
     kind: ShaderKind,
+}
+
+impl TriangleShader {
+    /// A slot no triangle is prepared in.
+    pub const EMPTY: TriangleShader = TriangleShader {
+        id: NO_TRIANGLE,
+        draw: 0,
+        textured: false,
+        base: [Vec4::ZERO; 3],
+        kind: ShaderKind::Missing,
+    };
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -569,20 +579,27 @@ where
 impl ShadeContext<'_> {
     /// Prepares screen triangle `id` for shading.
     pub fn triangle(&self, id: u32) -> TriangleShader {
+        let mut shader = TriangleShader::EMPTY;
+        self.prepare(id, &mut shader);
+        shader
+    }
+
+    /// Prepares screen triangle `id` for shading into `shader`, field by field: a
+    /// triangle built elsewhere and moved in would be copied by a call to `memcpy` (its
+    /// ≈ 190 bytes), once for nearly every pixel of a million-triangle frame.
+    pub fn prepare(&self, id: u32, shader: &mut TriangleShader) {
         let source = &self.geometry.sources[id as usize];
         let d = source.draw as usize;
         let inputs = &self.draws[d];
         let material = inputs.material;
         let record = &self.geometry.draws[d];
-        let mut shader = TriangleShader {
-            id,
-            draw: source.draw,
-            textured: inputs.textured_in_texturing(),
-            base: [material.base_color; 3],
-            kind: ShaderKind::Missing,
-        };
+        shader.id = id;
+        shader.draw = source.draw;
+        shader.textured = inputs.textured_in_texturing();
+        shader.base = [material.base_color; 3];
         let Some(mesh) = inputs.mesh else {
-            return shader;
+            shader.kind = ShaderKind::Missing;
+            return;
         };
         let corners = |values| at_corners(self.geometry, source.corners, values);
         let t = source.triangle as usize * 3;
@@ -633,7 +650,6 @@ impl ShadeContext<'_> {
                 .map(|n| n.extend(0.0)),
             },
         };
-        shader
     }
 
     /// The frame's lights and camera, as the [`lanes`] kernel takes them.
