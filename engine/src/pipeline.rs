@@ -281,8 +281,8 @@ impl VisibilityBuffer {
 /// frame without such draws both vectors are empty.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct ShadedBuffer {
-    /// Base color × (ambient + diffuse light), the base color for unlit materials, or the
-    /// final color for metallic-roughness ones; alpha is the base color's.
+    /// Base color × (ambient + diffuse light), or the base color for unlit materials;
+    /// alpha is the base color's.
     pub diffuse: Vec<Vec4>,
     /// Specular light.
     pub specular: Vec<Vec3>,

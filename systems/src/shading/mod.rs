@@ -480,8 +480,9 @@ fn view_vector(view: &View, p: Vec3) -> Vec3 {
 /// One shaded surface point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShadedPoint {
-    /// What [`ShadedBuffer::diffuse`] holds: base color × diffuse light, or for
-    /// metallic-roughness materials the final color (their textures are already applied).
+    /// Base color × diffuse light (what [`ShadedBuffer::diffuse`] holds for textured
+    /// pixels), or for metallic-roughness materials the final color (their textures are
+    /// already applied).
     pub diffuse: Vec4,
     /// Light added on top.
     pub specular: Vec3,
