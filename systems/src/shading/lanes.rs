@@ -565,7 +565,7 @@ mod tests {
             };
             let material_of = |k: usize| if k % 3 == 2 { &other } else { &material };
             // Every other pixel is textured: only those get their parts written apart.
-            let textured = |k: usize| k % 2 == 0;
+            let textured = |k: usize| k.is_multiple_of(2);
             let (mut color, mut diffuse, mut specular) = (
                 vec![Vec4::NAN; count],
                 vec![Vec4::NAN; count],
