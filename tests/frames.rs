@@ -563,3 +563,99 @@ fn frames_redrawn_where_they_changed_equal_frames_drawn_whole() {
         );
     }
 }
+
+#[test]
+fn textured_and_untextured_draws_in_one_frame_shade_as_they_do_alone() {
+    // Shading writes the lit color of every pixel and keeps diffuse and specular apart only
+    // for pixels with a base-color texture, which Texturing then finishes. Side by side in
+    // one frame (and again in the next): the untextured plane comes out exactly as it does
+    // alone, and every pixel of the textured one is a texel times the diffuse light plus
+    // the specular light, computed here from the lighting formula.
+    let (w, h) = (64, 32);
+    let texel = |k: u32| {
+        [
+            (40 + 50 * (k % 4)) as u8,
+            (40 + 50 * (k / 4)) as u8,
+            180,
+            255,
+        ]
+    };
+    let data: Vec<u8> = (0..16).flat_map(texel).collect();
+    let direction = Vec3::new(-0.3, -1.0, 0.2);
+    let (k_d, k_s, shininess, radiance) = (1.0, 0.6, 32.0, 0.9);
+    let build = |left: bool, right: bool| {
+        let mut app = limner::cpu_app(w, h).unwrap();
+        top_down_ortho(&mut app, 2.0);
+        app.world_mut().insert_resource(AmbientLight {
+            color: Vec3::ONE,
+            intensity: 0.0,
+        });
+        app.spawn((
+            Light::directional(radiance),
+            Transform::IDENTITY.looking_to(direction, Vec3::Z),
+        ));
+        let texture = Texture::from_rgba8(4, 4, &data, ColorSpace::Srgb)
+            .unwrap()
+            .with_sampler(Sampler {
+                wrap_u: WrapMode::Repeat,
+                wrap_v: WrapMode::Repeat,
+                filter: FilterMode::Nearest,
+            });
+        let texture = app.add_texture(texture);
+        let lit = Material {
+            diffuse: k_d,
+            specular: k_s,
+            shininess,
+            ..Material::default()
+        };
+        let textured = app.add_material(Material {
+            base_color_texture: Some(texture.into()),
+            ..lit.clone()
+        });
+        let plain = app.add_material(Material {
+            base_color: Vec4::new(0.3, 0.7, 0.5, 1.0),
+            ..lit
+        });
+        for (wanted, x, material) in [(left, -1.0, textured), (right, 1.0, plain)] {
+            if wanted {
+                let plane = spawn_plane(&mut app, 1.8, 1.8, 0.0, material);
+                *app.world_mut().get_mut::<Transform>(plane).unwrap() =
+                    Transform::from_xyz(x, 0.0, 0.0);
+            }
+        }
+        app
+    };
+    // Blinn-Phong on the +Y plane, seen from straight above.
+    let (n, l, v) = (Vec3::Y, -direction.normalize(), Vec3::Y);
+    let diffuse = k_d * n.dot(l) * radiance;
+    let specular = k_s * radiance * n.dot((l + v).normalize()).powf(shininess);
+    let expected: Vec<[u8; 3]> = (0..16)
+        .map(|k| texel(k).map(|b| srgb_encode(srgb_decode(b) * diffuse + specular)))
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    let plain_alone = build(false, true).render().unwrap().color().to_vec();
+    let mut both = build(true, true);
+    for frame in 0..2 {
+        let color = both.render().unwrap().color().to_vec();
+        let mut textured = 0;
+        for (i, px) in color.chunks(4).enumerate() {
+            if (i % w as usize) < w as usize / 2 {
+                if px == &plain_alone[i * 4..i * 4 + 4] {
+                    continue; // the clear color around the plane
+                }
+                textured += 1;
+                let near = expected
+                    .iter()
+                    .any(|e| (0..3).all(|c| px[c].abs_diff(e[c]) <= 1));
+                assert!(near, "frame {frame}, pixel {i}: {px:?} is no lit texel");
+            } else {
+                assert_eq!(
+                    px,
+                    &plain_alone[i * 4..i * 4 + 4],
+                    "frame {frame}, pixel {i}"
+                );
+            }
+        }
+        assert!(textured > 500, "frame {frame}: {textured} textured pixels");
+    }
+}
