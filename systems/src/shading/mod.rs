@@ -14,7 +14,7 @@ use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, Corners, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats,
-    ShadedBuffer, View, VisibilityBuffer,
+    RowSpan, ShadedBuffer, View, VisibilityBuffer,
 };
 use limner_engine::{
     AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
@@ -313,7 +313,7 @@ pub fn shade_pixels(
         let width = vis.width as usize;
         for (row, span) in out.spans.iter_mut().enumerate() {
             out.color[row * width..][span.range()].fill(clear);
-            *span = limner_engine::pipeline::RowSpan::EMPTY;
+            *span = RowSpan::EMPTY;
         }
         return;
     };
