@@ -16,9 +16,7 @@ use glam::Vec4;
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
-use limner_engine::{
-    AlphaMode, Assets, Material, Mesh, Profiler, ShadingModel, Stage, Texture, WorkerPool,
-};
+use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Texture, WorkerPool};
 use rayon::prelude::*;
 
 /// The linear RGBA color of a surface point: shading, then the base texture for the
@@ -35,15 +33,15 @@ pub fn surface_color(
     let shaded = ctx.shade_triangle(shader, bary);
     let inputs = &draws[surface.draw];
     let specular = shaded.specular.extend(0.0);
-    match (&inputs.base, inputs.mesh) {
-        (Some(slot), Some(mesh)) if inputs.material.shading != ShadingModel::MetallicRoughness => {
+    match inputs.texturing_slot() {
+        Some((slot, mesh)) => {
             let (texel, reads) = slot.sample(mesh, surface);
             (
                 shaded.diffuse * texel + specular,
                 shaded.texture_samples + reads,
             )
         }
-        _ => (shaded.diffuse + specular, shaded.texture_samples),
+        None => (shaded.diffuse + specular, shaded.texture_samples),
     }
 }
 

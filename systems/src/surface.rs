@@ -114,13 +114,26 @@ pub struct DrawInputs<'a> {
 }
 
 impl DrawInputs<'_> {
-    /// Whether Texturing applies a base-color texture to this draw's pixels: a base texture
-    /// on a classic shading model (metallic-roughness surfaces are textured while shaded).
+    /// The base-color texture that Texturing (or the blend pass) applies to this draw's
+    /// lit color, with the mesh it is sampled on: a base texture on a classic shading model
+    /// (metallic-roughness surfaces are textured while shaded).
+    #[inline]
+    pub fn texturing_slot(&self) -> Option<(&ResolvedSlot<'_>, &Mesh)> {
+        match (&self.base, self.mesh) {
+            (Some(slot), Some(mesh))
+                if self.material.shading != limner_engine::ShadingModel::MetallicRoughness =>
+            {
+                Some((slot, mesh))
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether Texturing applies a base-color texture to this draw's pixels
+    /// ([`Self::texturing_slot`]).
     #[inline]
     pub fn textured_in_texturing(&self) -> bool {
-        self.base.is_some()
-            && self.mesh.is_some()
-            && self.material.shading != limner_engine::ShadingModel::MetallicRoughness
+        self.texturing_slot().is_some()
     }
 
     /// Base color × vertex color × base texture at a surface point, and the texel reads.

@@ -60,12 +60,9 @@ pub fn apply_textures(
                         }
                         // Only textured draws need the surface rebuilt (for its uvs).
                         let inputs = &draws[geometry.sources[id as usize].draw as usize];
-                        let (Some(slot), Some(mesh)) = (&inputs.base, inputs.mesh) else {
+                        let Some((slot, mesh)) = inputs.texturing_slot() else {
                             continue;
                         };
-                        if !inputs.textured_in_texturing() {
-                            continue;
-                        }
                         if let Some(surface) = surface_at(vis, i, &geometry, &draws) {
                             let (texel, reads) = slot.sample(mesh, &surface);
                             samples += reads;
