@@ -7,7 +7,7 @@
 //!
 //! [`light_point`]: super::light_point
 
-use super::{LightSample, PreparedKind, ShadedPixels};
+use super::{BaseColor, LightSample, PreparedKind, ShadedPixels};
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::View;
 use limner_engine::{Material, SpecularModel};
@@ -294,8 +294,8 @@ pub struct PhongCorners<'a> {
     pub p: &'a [Vec4; 3],
     /// World normals (facing the viewer, not yet normalized; `w` = 0).
     pub n: &'a [Vec4; 3],
-    /// Base colors.
-    pub base: &'a [Vec4; 3],
+    /// Base color.
+    pub base: &'a BaseColor,
 }
 
 /// Lights [`LANES`] consecutive pixels of one Phong triangle at barycentrics `bary` straight
@@ -327,7 +327,10 @@ pub fn shade_block(
     };
     let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
     const PIXEL: [usize; LANES] = [0, 2, 4, 6, 1, 3, 5, 7];
-    let base = PIXEL.map(|k| super::blend3(corners.base, bary[k]));
+    let base = match corners.base {
+        BaseColor::Uniform(c) => [*c; LANES],
+        BaseColor::Corners(c) => PIXEL.map(|k| super::blend3(c, bary[k])),
+    };
     put_results(&base, light, |k, d, s| {
         out.put(at + PIXEL[k], d, s, textured);
     });
@@ -500,7 +503,7 @@ mod tests {
         let n = blend3(c.n, b).truncate().normalize_or_zero();
         let v = view_vector(scene.view, p);
         let lit = light_point(material, scene.ambient, scene.lights, p, n, v);
-        let base = blend3(c.base, b);
+        let base = c.base.at(b);
         ((base.truncate() * lit.diffuse).extend(base.w), lit.specular)
     }
 
@@ -542,7 +545,13 @@ mod tests {
             if case % 11 == 0 {
                 n = [Vec4::ZERO; 3];
             }
-            let base = [0, 1, 2].map(|_| Vec4::new(rng.unit(), rng.unit(), rng.unit(), 1.0));
+            // Every third triangle has one base color (no vertex colors).
+            let base = match case % 3 {
+                0 => BaseColor::Uniform(Vec4::new(rng.unit(), rng.unit(), rng.unit(), 0.5)),
+                _ => BaseColor::Corners(
+                    [0, 1, 2].map(|_| Vec4::new(rng.unit(), rng.unit(), rng.unit(), 1.0)),
+                ),
+            };
             let corners = PhongCorners {
                 p: &p,
                 n: &n,
@@ -578,7 +587,7 @@ mod tests {
             };
             let mut batch = PhongBatch::default();
             for (k, &b) in bary.iter().enumerate() {
-                let point = (blend3(&p, b), blend3(&n, b), blend3(&base, b));
+                let point = (blend3(&p, b), blend3(&n, b), base.at(b));
                 let params = PhongParams::of(material_of(k));
                 batch.use_params(&scene, params, &mut out);
                 batch.push(&scene, point, (k, textured(k)), &mut out);

@@ -521,8 +521,39 @@ pub struct TriangleShader {
     draw: u32,
     /// Texturing applies a base-color texture to its pixels.
     textured: bool,
-    base: [Vec4; 3],
+    base: BaseColor,
     kind: ShaderKind,
+}
+
+/// A triangle's base color (material color × vertex colors).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BaseColor {
+    /// The same at all three corners (always so without vertex colors): the color of every
+    /// pixel, exactly, with no interpolation.
+    Uniform(Vec4),
+    /// At the screen corners, interpolated per pixel.
+    Corners([Vec4; 3]),
+}
+
+impl BaseColor {
+    /// The base color of corners `c`, uniform when they are equal.
+    #[inline]
+    pub fn of(c: [Vec4; 3]) -> Self {
+        if c[0] == c[1] && c[1] == c[2] {
+            BaseColor::Uniform(c[0])
+        } else {
+            BaseColor::Corners(c)
+        }
+    }
+
+    /// The base color at perspective-correct barycentrics `(b1, b2)`.
+    #[inline(always)]
+    pub fn at(&self, b: [f32; 2]) -> Vec4 {
+        match self {
+            BaseColor::Uniform(c) => *c,
+            BaseColor::Corners(c) => blend3(c, b),
+        }
+    }
 }
 
 impl TriangleShader {
@@ -531,7 +562,7 @@ impl TriangleShader {
         id: NO_TRIANGLE,
         draw: 0,
         textured: false,
-        base: [Vec4::ZERO; 3],
+        base: BaseColor::Uniform(Vec4::ZERO),
         kind: ShaderKind::Missing,
     };
 }
@@ -597,7 +628,7 @@ impl ShadeContext<'_> {
         shader.id = id;
         shader.draw = source.draw;
         shader.textured = inputs.textured_in_texturing();
-        shader.base = [material.base_color; 3];
+        shader.base = BaseColor::Uniform(material.base_color);
         let Some(mesh) = inputs.mesh else {
             shader.kind = ShaderKind::Missing;
             return;
@@ -608,7 +639,7 @@ impl ShadeContext<'_> {
         let world = vertices.map(|i| (i + record.first_vertex) as usize);
         if let Some(colors) = mesh.colors() {
             let c = corners(vertices.map(|i| colors[i as usize]));
-            shader.base = c.map(|c| material.base_color * c);
+            shader.base = BaseColor::of(c.map(|c| material.base_color * c));
         }
         let facing = if source.back_facing { -1.0 } else { 1.0 };
         let (lights, ambient) = (&self.lighting.lights, self.lighting.ambient);
@@ -700,7 +731,7 @@ impl ShadeContext<'_> {
                     k += lanes::LANES;
                 } else {
                     let b = bary[k];
-                    let point = (blend3(p, b), blend3(n, b), blend3(&t.base, b));
+                    let point = (blend3(p, b), blend3(n, b), t.base.at(b));
                     batch.push(scene, point, (first + k, t.textured), out);
                     k += 1;
                 }
@@ -751,7 +782,7 @@ impl ShadeContext<'_> {
                 )
             }
         };
-        let base = blend3(&t.base, bary);
+        let base = t.base.at(bary);
         ShadedPoint {
             diffuse: (base.truncate() * lighting.diffuse).extend(base.w),
             specular: lighting.specular,
@@ -842,5 +873,42 @@ impl ShadeContext<'_> {
             specular: Vec3::ZERO,
             texture_samples: samples,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_corner_colors_are_one_exact_color() {
+        let c = Vec4::new(0.1, 0.7, 0.3, 0.9);
+        let uniform = BaseColor::of([c; 3]);
+        assert_eq!(uniform, BaseColor::Uniform(c));
+        let mut rng = crate::test_support::Rng(7);
+        let mut blending_drifts = false;
+        for _ in 0..1000 {
+            let b1 = rng.unit();
+            let b = [b1, (1.0 - b1) * rng.unit()];
+            assert_eq!(uniform.at(b), c, "at {b:?}");
+            blending_drifts |= blend3(&[c; 3], b) != c;
+        }
+        // What interpolating the equal corners would have given instead.
+        assert!(blending_drifts);
+        // Corners that differ in one channel, or are NaN, are interpolated.
+        let other = Vec4::new(0.1, 0.7, 0.3, 1.0);
+        assert_eq!(
+            BaseColor::of([c, c, other]),
+            BaseColor::Corners([c, c, other])
+        );
+        assert!(matches!(
+            BaseColor::of([Vec4::NAN; 3]),
+            BaseColor::Corners(_)
+        ));
+        let corners = BaseColor::Corners([c, other, other]);
+        assert_eq!(
+            corners.at([0.25, 0.5]),
+            blend3(&[c, other, other], [0.25, 0.5])
+        );
     }
 }
