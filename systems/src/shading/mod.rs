@@ -717,9 +717,10 @@ impl ShadeContext<'_> {
             };
             let mut k = 0;
             while k < bary.len() {
-                // Whole blocks of this run go straight to the lanes; the rest waits in the
-                // batch for pixels of the next runs.
-                if batch.is_empty() && bary.len() - k >= lanes::LANES {
+                // Whole blocks of this run go straight to the lanes, even while the batch
+                // holds pixels of earlier runs (pixels are lit independently, in any
+                // order); the rest waits in the batch for pixels of the next runs.
+                if bary.len() - k >= lanes::LANES {
                     lanes::shade_block(
                         scene,
                         &params,
