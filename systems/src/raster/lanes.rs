@@ -27,6 +27,8 @@ pub(super) fn fits_lanes(tri: &ScreenTriangle) -> bool {
 /// A triangle's per-lane constants, set up once for all its blocks.
 struct Lanes {
     offsets: [f64x4; 3],
+    /// Change of the edge values from one block to the next.
+    block_steps: [f64x4; 3],
     biases: [f64x4; 3],
     inv_area: f64x4,
     z: [f32x4; 3],
@@ -39,6 +41,7 @@ impl Lanes {
         let lane = f64x4::from([0.0, 1.0, 2.0, 3.0]);
         Self {
             offsets: steps.map(|s| f64x4::splat(s as f64) * lane),
+            block_steps: steps.map(|s| f64x4::splat((s * i64::from(LANES)) as f64)),
             biases: cov.biases().map(|b| f64x4::splat(b as f64)),
             inv_area: f64x4::splat(cov.inv_area),
             z: tri.z.map(f32x4::splat),
@@ -76,34 +79,32 @@ impl Band<'_> {
             self.draw_narrow(index, &lanes, cov);
             return;
         }
-        cov.rows(|y, first, mut e| {
+        cov.rows(|y, run, e| {
             let (mut lo, mut hi) = (u32::MAX, 0);
-            let mut x = first;
-            loop {
-                if x + LANES > limit {
-                    // The last pixels before the rectangle's edge, one at a time.
-                    while x < cov.rect.x1 && cov.inside(&e) {
-                        self.fragment(index, tri, x, y, cov.lambda(&e), None);
-                        for i in 0..3 {
-                            e[i] += steps[i];
-                        }
-                        x += 1;
-                    }
-                    break;
-                }
-                let ev = lanes.edges(e);
-                let covered = lanes.covered(&ev);
-                if covered == 0 {
-                    break;
-                }
+            let mut ev = lanes.edges(e);
+            let mut x = run.start;
+            // Whole blocks inside the run need no edge test: its ends are exact.
+            while x < run.end && x + LANES <= limit {
+                let left = run.end - x;
+                let covered = if left >= LANES {
+                    0b1111
+                } else {
+                    (1 << left) - 1
+                };
                 self.block(index, &lanes, x, y, &ev, covered, (&mut lo, &mut hi));
-                if covered != 0b1111 {
-                    break; // the row's run ended inside this block
-                }
                 for i in 0..3 {
-                    e[i] += steps[i] * i64::from(LANES);
+                    ev[i] += lanes.block_steps[i];
                 }
                 x += LANES;
+            }
+            // The last pixels before the rectangle's edge, one at a time.
+            let mut e = std::array::from_fn(|i| e[i] + steps[i] * i64::from(x - run.start));
+            while x < run.end {
+                self.fragment(index, tri, x, y, cov.lambda(&e), None);
+                for i in 0..3 {
+                    e[i] += steps[i];
+                }
+                x += 1;
             }
             self.widen_span(y, lo, hi);
         });

@@ -155,32 +155,38 @@ impl Coverage {
         [1.0 - l1 - l2, l1, l2]
     }
 
-    /// Calls `row(y, x, e)` for every row the triangle covers: `x` is the first covered
-    /// column, `e` the edge values at its center. The row's pixels are one run from there
-    /// (a triangle is convex), ending at the first pixel outside or at `rect.x1`.
+    /// Calls `row(y, x0..x1, e)` for every row the triangle covers: `x0..x1` are the covered
+    /// columns (one run: a triangle is convex), `e` the edge values at `x0`'s center.
+    /// The run's ends are exact: per edge, the first column where an edge that rises to
+    /// the right passes and the last where one that falls still does (integer division),
+    /// so no pixel inside the run needs an edge test and none outside is visited.
     #[inline]
-    pub fn rows(&self, mut row: impl FnMut(u32, u32, [i64; 3])) {
+    pub fn rows(&self, mut row: impl FnMut(u32, std::ops::Range<u32>, [i64; 3])) {
         let (edges, r) = (&self.edges, self.rect);
+        let width = i64::from(r.x1 - r.x0);
         let mut start = self.origin;
         for y in r.y0..r.y1 {
-            // Jump to the first column where every edge that rises to the right passes
-            // (exact integer division); an edge that fails there and does not rise never
-            // passes.
-            let mut skip = 0i64;
+            let (mut first, mut end) = (0i64, width);
             for i in 0..3 {
-                let short = edges[i].bias - start[i];
-                if short > 0 {
-                    skip = match edges[i].step_x {
-                        step if step > 0 => skip.max((short + step - 1) / step),
-                        _ => i64::MAX,
+                // How far the row's first pixel is inside the edge (negative: outside).
+                let inside = start[i] - edges[i].bias;
+                let step = edges[i].step_x;
+                if inside < 0 {
+                    // Passes from the first column where it has risen enough; an edge that
+                    // does not rise never passes.
+                    first = match step {
+                        step if step > 0 => first.max((step - 1 - inside) / step),
+                        _ => width,
                     };
+                } else if step < 0 {
+                    // Passes up to the last column before it has fallen below.
+                    end = end.min(inside / -step + 1);
                 }
             }
-            if skip < i64::from(r.x1 - r.x0) {
-                let e = std::array::from_fn(|i| start[i] + edges[i].step_x * skip);
-                if self.inside(&e) {
-                    row(y, r.x0 + skip as u32, e);
-                }
+            if first < end {
+                let e = std::array::from_fn(|i| start[i] + edges[i].step_x * first);
+                debug_assert!(self.inside(&e));
+                row(y, r.x0 + first as u32..r.x0 + end as u32, e);
             }
             for i in 0..3 {
                 start[i] += edges[i].step_y;
@@ -202,11 +208,8 @@ pub fn for_each_covered_pixel(
         return;
     };
     let steps = coverage.steps();
-    coverage.rows(|y, first, mut e| {
-        for x in first..coverage.rect.x1 {
-            if !coverage.inside(&e) {
-                break;
-            }
+    coverage.rows(|y, run, mut e| {
+        for x in run {
             covered(x, y, coverage.lambda(&e));
             for i in 0..3 {
                 e[i] += steps[i];
