@@ -229,23 +229,21 @@ mod tests {
             1e30,
             -1e30,
         ]);
-        // An odd number of pixels: the last one goes through the scalar remainder.
         let colors: Vec<Vec4> = values
             .chunks(4)
             .map(|c| Vec4::from_array(std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.3))))
             .chain([Vec4::new(0.2, f32::NAN, 2.0, 0.5)])
             .collect();
-        let colors = if colors.len().is_multiple_of(2) {
-            &colors[1..]
-        } else {
-            &colors[..]
-        };
-        let mut out = vec![0u8; colors.len() * 4];
-        encode_unorm8(colors, &mut out);
-        let expected: Vec<u8> = colors
-            .iter()
-            .flat_map(|c| c.to_array().map(linear_to_unorm8))
-            .collect();
-        assert_eq!(out, expected);
+        // Even and odd counts: the last pixel of an odd one goes through the scalar path.
+        for skip in 0..2 {
+            let colors = &colors[skip..];
+            let mut out = vec![0u8; colors.len() * 4];
+            encode_unorm8(colors, &mut out);
+            let expected: Vec<u8> = colors
+                .iter()
+                .flat_map(|c| c.to_array().map(linear_to_unorm8))
+                .collect();
+            assert_eq!(out, expected, "from pixel {skip}");
+        }
     }
 }
