@@ -123,6 +123,8 @@ pub struct PhongParams {
     diffuse: f32,
     specular: f32,
     shininess: f32,
+    /// `shininess` as a whole exponent, if it is one.
+    exponent: Option<u32>,
     model: SpecularModel,
 }
 
@@ -134,6 +136,7 @@ impl PhongParams {
             diffuse: material.diffuse,
             specular: material.specular,
             shininess: material.shininess,
+            exponent: super::whole_exponent(material.shininess),
             model: material.specular_model,
         }
     }
@@ -368,7 +371,7 @@ fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3,
                     ok.blend(n.dot(h).max(Lane::ZERO), Lane::ZERO)
                 }
             };
-            let power = power_lanes(term, material.shininess);
+            let power = power_lanes(term, material);
             specular.add_where(
                 above,
                 radiance.scale(Lane::splat(material.specular) * power),
@@ -445,10 +448,10 @@ fn clamp01(x: Lane) -> Lane {
 /// [`super::specular_power`] per lane: the exponent is the same for every lane, so whole
 /// exponents square all lanes together.
 #[inline(always)]
-fn power_lanes(term: Lane, shininess: f32) -> Lane {
-    match super::whole_exponent(shininess) {
+fn power_lanes(term: Lane, material: &PhongParams) -> Lane {
+    match material.exponent {
         Some(n) => super::whole_power(term, n, Lane::ONE),
-        None => Lane::from(term.to_array().map(|t| t.powf(shininess))),
+        None => Lane::from(term.to_array().map(|t| t.powf(material.shininess))),
     }
 }
 

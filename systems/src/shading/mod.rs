@@ -577,7 +577,12 @@ enum ShaderKind {
     Gouraud([Lighting; 3]),
     /// World position and normal (facing the viewer) at the screen vertices, `w` = 0: four
     /// lanes interpolate them at once, and the lanes kernel transposes them.
-    Phong { p: [Vec4; 3], n: [Vec4; 3] },
+    Phong {
+        p: [Vec4; 3],
+        n: [Vec4; 3],
+        /// The material's constants, read once per triangle rather than per run.
+        params: lanes::PhongParams,
+    },
     /// Metallic-roughness: textures need the mesh surface, rebuilt per pixel.
     MetallicRoughness,
     /// The draw's mesh is missing.
@@ -673,6 +678,7 @@ impl ShadeContext<'_> {
                 ShaderKind::Flat(light_point(material, ambient, lights, centroid, n, v))
             }
             ShadingModel::Phong => ShaderKind::Phong {
+                params: lanes::PhongParams::of(material),
                 p: at_corners(self.geometry, source.corners, positions).map(|p| p.extend(0.0)),
                 n: at_corners(
                     self.geometry,
@@ -707,35 +713,26 @@ impl ShadeContext<'_> {
         batch: &mut lanes::PhongBatch,
         out: &mut ShadedPixels,
     ) -> u64 {
-        if let ShaderKind::Phong { p, n } = &t.kind {
-            let params = lanes::PhongParams::of(self.draws[t.draw as usize].material);
-            batch.use_params(scene, params, out);
+        if let ShaderKind::Phong { p, n, params } = &t.kind {
             let corners = lanes::PhongCorners {
                 p,
                 n,
                 base: &t.base,
             };
-            let mut k = 0;
-            while k < bary.len() {
-                // Whole blocks of this run go straight to the lanes, even while the batch
-                // holds pixels of earlier runs (pixels are lit independently, in any
-                // order); the rest waits in the batch for pixels of the next runs.
-                if bary.len() - k >= lanes::LANES {
-                    lanes::shade_block(
-                        scene,
-                        &params,
-                        &corners,
-                        &bary[k..],
-                        (first + k, t.textured),
-                        out,
-                    );
-                    k += lanes::LANES;
-                } else {
-                    let b = bary[k];
-                    let point = (blend3(p, b), blend3(n, b), t.base.at(b));
-                    batch.push(scene, point, (first + k, t.textured), out);
-                    k += 1;
-                }
+            // Whole blocks of this run go straight to the lanes, even while the batch holds
+            // pixels of earlier runs (pixels are lit independently, in any order); the rest
+            // waits in the batch for pixels of the next runs.
+            let whole = bary.len() / lanes::LANES * lanes::LANES;
+            for k in (0..whole).step_by(lanes::LANES) {
+                let at = (first + k, t.textured);
+                lanes::shade_block(scene, params, &corners, &bary[k..], at, out);
+            }
+            if whole < bary.len() {
+                batch.use_params(scene, *params, out);
+            }
+            for (k, &b) in bary.iter().enumerate().skip(whole) {
+                let point = (blend3(p, b), blend3(n, b), t.base.at(b));
+                batch.push(scene, point, (first + k, t.textured), out);
             }
             return 0;
         }
@@ -768,7 +765,7 @@ impl ShadeContext<'_> {
             },
             ShaderKind::Flat(lighting) => lighting,
             ShaderKind::Gouraud(corners) => blend3(&corners, bary),
-            ShaderKind::Phong { p, n } => {
+            ShaderKind::Phong { p, n, .. } => {
                 let material = self.draws[t.draw as usize].material;
                 let p = blend3(&p, bary).truncate();
                 let n = blend3(&n, bary).truncate().normalize_or_zero();
