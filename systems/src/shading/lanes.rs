@@ -149,6 +149,8 @@ impl PhongParams {
 /// them back as vectors would stall on store forwarding.
 pub struct PhongBatch {
     params: Option<PhongParams>,
+    /// The draw whose constants `params` are, if known: its pixels need no comparison.
+    draw: Option<u32>,
     len: usize,
     p: [Vec4; LANES],
     n: [Vec4; LANES],
@@ -161,6 +163,7 @@ impl Default for PhongBatch {
     fn default() -> Self {
         Self {
             params: None,
+            draw: None,
             len: 0,
             p: [Vec4::ZERO; LANES],
             n: [Vec4::ZERO; LANES],
@@ -240,6 +243,23 @@ impl PhongBatch {
         if self.params != Some(params) {
             self.flush(scene, out);
             self.params = Some(params);
+        }
+        self.draw = None;
+    }
+
+    /// [`Self::use_params`] for the constants of draw `draw`: only compared when the draw
+    /// changes.
+    #[inline]
+    pub fn use_draw_params(
+        &mut self,
+        scene: &PhongScene,
+        draw: u32,
+        params: &PhongParams,
+        out: &mut ShadedPixels,
+    ) {
+        if self.draw != Some(draw) {
+            self.use_params(scene, *params, out);
+            self.draw = Some(draw);
         }
     }
 

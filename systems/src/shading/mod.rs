@@ -728,7 +728,7 @@ impl ShadeContext<'_> {
                 lanes::shade_block(scene, params, &corners, &bary[k..], at, out);
             }
             if whole < bary.len() {
-                batch.use_params(scene, *params, out);
+                batch.use_draw_params(scene, t.draw, params, out);
             }
             for (k, &b) in bary.iter().enumerate().skip(whole) {
                 let point = (blend3(p, b), blend3(n, b), t.base.at(b));
