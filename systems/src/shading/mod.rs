@@ -722,17 +722,19 @@ impl ShadeContext<'_> {
             // Whole blocks of this run go straight to the lanes, even while the batch holds
             // pixels of earlier runs (pixels are lit independently, in any order); the rest
             // waits in the batch for pixels of the next runs.
-            let whole = bary.len() / lanes::LANES * lanes::LANES;
-            for k in (0..whole).step_by(lanes::LANES) {
-                let at = (first + k, t.textured);
-                lanes::shade_block(scene, params, &corners, &bary[k..], at, out);
+            let mut blocks = bary.chunks_exact(lanes::LANES);
+            for (j, block) in (&mut blocks).enumerate() {
+                let at = (first + j * lanes::LANES, t.textured);
+                lanes::shade_block(scene, params, &corners, block, at, out);
             }
-            if whole < bary.len() {
+            let tail = blocks.remainder();
+            if !tail.is_empty() {
                 batch.use_draw_params(scene, t.draw, params, out);
             }
-            for (k, &b) in bary.iter().enumerate().skip(whole) {
+            let at = first + bary.len() - tail.len();
+            for (k, &b) in tail.iter().enumerate() {
                 let point = (blend3(p, b), blend3(n, b), t.base.at(b));
-                batch.push(scene, point, (first + k, t.textured), out);
+                batch.push(scene, point, (at + k, t.textured), out);
             }
             return 0;
         }
