@@ -350,6 +350,19 @@ pub fn shade_block(
     };
     let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
     const PIXEL: [usize; LANES] = [0, 2, 4, 6, 1, 3, 5, 7];
+    if let (BaseColor::Uniform(c), false) = (corners.base, textured) {
+        // Only the lit color is written: combined in lanes, one transpose.
+        let (diffuse, specular) = light;
+        let lit = V3 {
+            x: Lane::splat(c.x) * diffuse.x + specular.x,
+            y: Lane::splat(c.y) * diffuse.y + specular.y,
+            z: Lane::splat(c.z) * diffuse.z + specular.z,
+        };
+        for (k, color) in lanes_to_rows(lit, 1.0).into_iter().enumerate() {
+            out.color[at + PIXEL[k]] = color;
+        }
+        return;
+    }
     let base = match corners.base {
         BaseColor::Uniform(c) => [*c; LANES],
         BaseColor::Corners(c) => PIXEL.map(|k| super::blend3(c, bary[k])),
@@ -618,8 +631,9 @@ mod tests {
             batch.flush(&scene, &mut out);
             let bits = |v: Vec4| v.to_array().map(f32::to_bits);
             let bits3 = |v: Vec3| bits(v.extend(0.0));
-            // Whole blocks of one triangle's pixels, lit without the batch.
-            if count >= LANES {
+            // Whole blocks of one triangle's pixels, lit without the batch: textured (the
+            // parts written too) and not (the lit color only).
+            for textured in [true, false].into_iter().filter(|_| count >= LANES) {
                 let (mut c, mut d, mut s) =
                     ([Vec4::NAN; LANES], [Vec4::NAN; LANES], [Vec3::NAN; LANES]);
                 let mut block = ShadedPixels {
@@ -628,12 +642,17 @@ mod tests {
                     specular: &mut s,
                 };
                 let params = PhongParams::of(&material);
-                shade_block(&scene, &params, &corners, &bary, (0, true), &mut block);
+                shade_block(&scene, &params, &corners, &bary, (0, textured), &mut block);
                 for k in 0..LANES {
                     let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
-                    assert_eq!(bits(d[k]), bits(want_d), "case {case} block pixel {k}");
-                    assert_eq!(bits3(s[k]), bits3(want_s));
-                    assert_eq!(bits(c[k]), bits(lit_color(want_d, want_s)));
+                    let color = lit_color(want_d, want_s);
+                    assert_eq!(bits(c[k]), bits(color), "case {case} block pixel {k}");
+                    if textured {
+                        assert_eq!(bits(d[k]), bits(want_d), "case {case} block pixel {k}");
+                        assert_eq!(bits3(s[k]), bits3(want_s));
+                    } else {
+                        assert!(d[k].is_nan() && s[k].is_nan(), "case {case}");
+                    }
                 }
             }
             for k in 0..count {
