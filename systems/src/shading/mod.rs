@@ -252,6 +252,36 @@ pub struct LightingInputs {
 /// (512 slots cost 6 % of the 102 400-triangle frame in re-preparation).
 const PREPARED_SLOTS: usize = 2048;
 
+/// Prepared-triangle slots of every worker thread, kept between frames: a new set per rayon
+/// job cost about 27 allocations and fills of ≈ 430 KB per 1080p frame.
+#[derive(Default)]
+pub struct PreparedCache {
+    /// By rayon thread index; each locked only by its own thread (never contended).
+    workers: Vec<std::sync::Mutex<WorkerSlots>>,
+    /// Frames shaded so far: slots filled in another frame are stale (ids are per frame).
+    frame: u64,
+}
+
+/// One worker's prepared triangles, direct-mapped by id.
+#[derive(Default)]
+pub struct WorkerSlots {
+    /// The frame the slots were filled in.
+    frame: u64,
+    slots: Vec<TriangleShader>,
+}
+
+impl WorkerSlots {
+    /// The slots, emptied if they were filled in another frame than `frame`.
+    fn for_frame(&mut self, frame: u64) -> &mut [TriangleShader] {
+        if self.frame != frame || self.slots.len() != PREPARED_SLOTS {
+            self.slots.clear();
+            self.slots.resize(PREPARED_SLOTS, TriangleShader::EMPTY);
+            self.frame = frame;
+        }
+        &mut self.slots
+    }
+}
+
 /// The color of a pixel no texture changes: base color × diffuse light plus specular light,
 /// covering the pixel fully (blended surfaces are composed over it later, by the blend pass).
 #[inline]
@@ -301,6 +331,7 @@ pub fn shade_pixels(
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
     mut scratch: ResMut<LightingInputs>,
+    mut cache: Local<PreparedCache>,
 ) {
     let n = vis.depth.len();
     let shaded = &mut *shaded;
@@ -384,6 +415,12 @@ pub fn shade_pixels(
     let width = vis.width as usize;
     let vis = &*vis;
     let chunk = width * ROWS_PER_TASK;
+    let cache = &mut *cache;
+    cache.frame += 1;
+    if cache.workers.len() < pool.threads() {
+        cache.workers.resize_with(pool.threads(), Default::default);
+    }
+    let cache = &*cache;
     let (count, samples): (u64, u64) = pool.install(|| {
         // Without textured draws, every worker gets empty parts (never written).
         let parts = if any_textured {
@@ -402,65 +439,67 @@ pub fn shade_pixels(
             .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
             .zip(parts)
             .enumerate()
-            // Prepared triangles are kept per worker job: a triangle spans several rows.
-            .map_init(
-                || vec![TriangleShader::EMPTY; PREPARED_SLOTS],
-                |prepared: &mut Vec<TriangleShader>,
-                 (task, ((color, spans), (diffuse, specular)))| {
-                    let _timing = profiler.task(Stage::Shading);
-                    let first = task * chunk;
-                    let (mut count, mut samples) = (0, 0);
-                    let ids = &vis.triangle[first..first + color.len()];
-                    let barys = &vis.barycentrics[first..first + color.len()];
-                    let scene = ctx.phong_scene();
-                    let mut batch = lanes::PhongBatch::default();
-                    let mut out = ShadedPixels {
-                        color,
-                        diffuse,
-                        specular,
-                    };
-                    // Only the columns of each row that Rasterization drew.
-                    let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
-                    for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
-                        // Of the columns the last frame drew, the rest goes back to clear.
-                        for stale in span.outside(drawn) {
-                            out.color[row * width..][stale].fill(clear);
-                        }
-                        *span = drawn;
-                        let range = drawn.range();
-                        let (start, end) = (row * width + range.start, row * width + range.end);
-                        let mut k = start;
-                        while k < end {
-                            let id = ids[k];
-                            if id == NO_TRIANGLE {
-                                out.color[k] = clear;
-                                k += 1;
-                                continue;
-                            }
-                            // Neighbouring pixels mostly show the same triangle: prepare it
-                            // once and shade the whole run together.
-                            let run =
-                                k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
-                            let triangle = &mut prepared[id as usize % PREPARED_SLOTS];
-                            if triangle.id != id {
-                                ctx.prepare(id, triangle);
-                            }
-                            samples += ctx.shade_run(
-                                &scene,
-                                triangle,
-                                &barys[k..run],
-                                k,
-                                &mut batch,
-                                &mut out,
-                            );
-                            count += (run - k) as u64;
-                            k = run;
-                        }
+            .map(|(task, ((color, spans), (diffuse, specular)))| {
+                let _timing = profiler.task(Stage::Shading);
+                // Prepared triangles are kept per worker thread: a triangle spans
+                // several rows, and often several tasks.
+                let mut own = WorkerSlots::default();
+                let mut held = rayon::current_thread_index()
+                    .and_then(|i| cache.workers.get(i))
+                    .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
+                let worker = held.as_deref_mut().unwrap_or(&mut own);
+                let prepared = worker.for_frame(cache.frame);
+                let first = task * chunk;
+                let (mut count, mut samples) = (0, 0);
+                let ids = &vis.triangle[first..first + color.len()];
+                let barys = &vis.barycentrics[first..first + color.len()];
+                let scene = ctx.phong_scene();
+                let mut batch = lanes::PhongBatch::default();
+                let mut out = ShadedPixels {
+                    color,
+                    diffuse,
+                    specular,
+                };
+                // Only the columns of each row that Rasterization drew.
+                let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
+                for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
+                    // Of the columns the last frame drew, the rest goes back to clear.
+                    for stale in span.outside(drawn) {
+                        out.color[row * width..][stale].fill(clear);
                     }
-                    batch.flush(&scene, &mut out);
-                    (count, samples)
-                },
-            )
+                    *span = drawn;
+                    let range = drawn.range();
+                    let (start, end) = (row * width + range.start, row * width + range.end);
+                    let mut k = start;
+                    while k < end {
+                        let id = ids[k];
+                        if id == NO_TRIANGLE {
+                            out.color[k] = clear;
+                            k += 1;
+                            continue;
+                        }
+                        // Neighbouring pixels mostly show the same triangle: prepare it
+                        // once and shade the whole run together.
+                        let run = k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
+                        let triangle = &mut prepared[id as usize % PREPARED_SLOTS];
+                        if triangle.id != id {
+                            ctx.prepare(id, triangle);
+                        }
+                        samples += ctx.shade_run(
+                            &scene,
+                            triangle,
+                            &barys[k..run],
+                            k,
+                            &mut batch,
+                            &mut out,
+                        );
+                        count += (run - k) as u64;
+                        k = run;
+                    }
+                }
+                batch.flush(&scene, &mut out);
+                (count, samples)
+            })
             .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     });
     stats.pixels_shaded += count;
