@@ -92,8 +92,8 @@ impl Band<'_> {
                     (1 << left) - 1
                 };
                 self.block(index, &lanes, x, y, &ev, covered, (&mut lo, &mut hi));
-                for i in 0..3 {
-                    ev[i] += lanes.block_steps[i];
+                for (e, step) in ev.iter_mut().zip(&lanes.block_steps) {
+                    *e += *step;
                 }
                 x += LANES;
             }
