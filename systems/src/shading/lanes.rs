@@ -263,12 +263,6 @@ impl PhongBatch {
         }
     }
 
-    /// Whether no pixel is waiting to be lit.
-    #[inline]
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
     /// Adds pixel `index` of `out` (world position, unnormalized normal, base color; whether
     /// Texturing textures it); lights the batch when it is full.
     #[inline]
