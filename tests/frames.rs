@@ -659,3 +659,61 @@ fn textured_and_untextured_draws_in_one_frame_shade_as_they_do_alone() {
         assert!(textured > 500, "frame {frame}: {textured} textured pixels");
     }
 }
+
+#[test]
+fn shading_follows_objects_and_light_from_frame_to_frame() {
+    // Shading keeps prepared triangles (corner positions and normals, Flat lighting) per
+    // worker thread, and triangle ids repeat from frame to frame. As a Phong and a Flat
+    // sphere turn and move and the light swings, each frame must equal a fresh app's.
+    let (w, h) = (64, 48);
+    let pose = |step: usize| {
+        let a = step as f32 * 0.7;
+        (
+            Transform::from_xyz(-0.8 + 0.1 * step as f32, 0.0, 0.0)
+                .with_rotation(Quat::from_rotation_y(a)),
+            Transform::from_xyz(0.8, 0.0, 0.1 * step as f32)
+                .with_rotation(Quat::from_rotation_x(a)),
+            Transform::IDENTITY.looking_to(Vec3::new(a.cos(), -1.0, a.sin()), Vec3::Y),
+        )
+    };
+    let place = |app: &mut App, entities: [Entity; 3], step: usize| {
+        let (a, b, light) = pose(step);
+        for (entity, transform) in entities.into_iter().zip([a, b, light]) {
+            *app.world_mut().get_mut::<Transform>(entity).unwrap() = transform;
+        }
+    };
+    let build = |step: usize| {
+        let mut app = limner::cpu_app(w, h).unwrap();
+        app.spawn((
+            Camera::perspective(0.9, 0.1, 100.0).unwrap(),
+            Transform::from_xyz(0.0, 1.5, 4.0).looking_at(Vec3::ZERO, Vec3::Y),
+        ));
+        let sphere = app.add_mesh(shapes::uv_sphere(0.6, 16, 8).unwrap());
+        let lit = |shading| Material {
+            base_color: Vec4::new(0.8, 0.6, 0.4, 1.0),
+            shading,
+            specular: 0.5,
+            shininess: 32.0,
+            ..Material::default()
+        };
+        let phong = app.add_material(lit(ShadingModel::Phong));
+        let flat = app.add_material(lit(ShadingModel::Flat));
+        let entities = [
+            app.spawn((Mesh3d(sphere), MeshMaterial(phong), Transform::IDENTITY)),
+            app.spawn((Mesh3d(sphere), MeshMaterial(flat), Transform::IDENTITY)),
+            app.spawn((Light::directional(1.5), Transform::IDENTITY)),
+        ];
+        place(&mut app, entities, step);
+        (app, entities)
+    };
+    let (mut app, entities) = build(0);
+    for step in 0..4 {
+        place(&mut app, entities, step);
+        let frame = app.render().unwrap().clone();
+        let (mut fresh, _) = build(step);
+        assert!(
+            frame == *fresh.render().unwrap(),
+            "step {step}: the frame differs from a fresh render"
+        );
+    }
+}
