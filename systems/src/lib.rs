@@ -13,6 +13,7 @@ pub mod projection;
 pub mod raster;
 pub mod sampling;
 pub mod shading;
+pub mod streaming;
 pub mod surface;
 pub mod texturing;
 pub mod transform;

@@ -78,9 +78,14 @@ pub fn linear_to_unorm8(v: f32) -> u8 {
     (c * 255.0 + 0.5) as u8
 }
 
-/// [`linear_to_unorm8`] on every channel of `colors` into `out` (4 bytes per pixel), two
-/// pixels per SIMD vector.
+/// [`linear_to_unorm8`] on every channel of `colors` into `out` (4 bytes per pixel), with
+/// streaming stores where the target has them ([`crate::streaming`]).
 pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
+    crate::streaming::encode_unorm8(colors, out);
+}
+
+/// [`encode_unorm8`] with plain stores, two pixels per SIMD vector.
+pub fn encode_unorm8_scalar(colors: &[Vec4], out: &mut [u8]) {
     let mut pairs = colors.chunks_exact(2);
     let mut bytes = out.chunks_exact_mut(8);
     for (pair, bytes) in (&mut pairs).zip(&mut bytes) {
@@ -168,7 +173,10 @@ pub fn encode_frame(
                     }
                     *kept = drawn;
                     let span = drawn.range();
-                    depth[span.clone()].copy_from_slice(&vis.depth[at..][span.clone()]);
+                    crate::streaming::copy_f32(
+                        &mut depth[span.clone()],
+                        &vis.depth[at..][span.clone()],
+                    );
                     let colors = &color.color[at..][span.clone()];
                     let out = &mut out[span.start * 4..span.end * 4];
                     if *encoding == OutputEncoding::Linear {
@@ -184,6 +192,7 @@ pub fn encode_frame(
                         px.copy_from_slice(&last.1);
                     }
                 }
+                crate::streaming::fence();
             })
     });
     *background = Some(Background {
@@ -234,16 +243,33 @@ mod tests {
             .map(|c| Vec4::from_array(std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.3))))
             .chain([Vec4::new(0.2, f32::NAN, 2.0, 0.5)])
             .collect();
-        // Even and odd counts: the last pixel of an odd one goes through the scalar path.
-        for skip in 0..2 {
+        // Every count modulo 4 and every output alignment: the pixels before the first
+        // 16-byte boundary and after the last whole group of four take the plain path.
+        for skip in 0..4 {
             let colors = &colors[skip..];
-            let mut out = vec![0u8; colors.len() * 4];
-            encode_unorm8(colors, &mut out);
             let expected: Vec<u8> = colors
                 .iter()
                 .flat_map(|c| c.to_array().map(linear_to_unorm8))
                 .collect();
-            assert_eq!(out, expected, "from pixel {skip}");
+            for offset in 0..4 {
+                let mut out = vec![7u8; (colors.len() + 4) * 4];
+                let at = offset * 4..(offset + colors.len()) * 4;
+                encode_unorm8(colors, &mut out[at.clone()]);
+                assert_eq!(
+                    out[at.clone()],
+                    expected,
+                    "from pixel {skip}, offset {offset}"
+                );
+                assert!(
+                    out[..at.start]
+                        .iter()
+                        .chain(&out[at.end..])
+                        .all(|&b| b == 7)
+                );
+                let mut plain = vec![0u8; colors.len() * 4];
+                encode_unorm8_scalar(colors, &mut plain);
+                assert_eq!(plain, expected, "plain stores, from pixel {skip}");
+            }
         }
     }
 }

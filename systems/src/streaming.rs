@@ -1,0 +1,98 @@
+//! Stores that bypass the caches (x86-64's non-temporal stores) for frame-sized outputs that
+//! nothing reads again in the same stage: a normal store first reads each cache line it
+//! does not hold (a frame's worth of reads for nothing) and then evicts data still in use.
+//! Other targets use plain stores. Writers call [`fence`] when their part is done, so that
+//! the stores are visible before another thread reads them.
+
+use glam::Vec4;
+
+/// Copies `src` into `dst` (equal lengths).
+pub fn copy_f32(dst: &mut [f32], src: &[f32]) {
+    assert_eq!(dst.len(), src.len(), "copy_f32: lengths differ");
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
+        let head = dst.as_ptr().align_offset(16).min(dst.len());
+        dst[..head].copy_from_slice(&src[..head]);
+        let (dst, src) = (&mut dst[head..], &src[head..]);
+        let mut out = dst.chunks_exact_mut(4);
+        let mut from = src.chunks_exact(4);
+        for (o, f) in (&mut out).zip(&mut from) {
+            // SAFETY: `o` is 16-byte aligned (after `head`) and holds four floats, `f` holds
+            // four floats; SSE is part of the x86-64 baseline.
+            unsafe { _mm_stream_ps(o.as_mut_ptr(), _mm_loadu_ps(f.as_ptr())) };
+        }
+        out.into_remainder().copy_from_slice(from.remainder());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    dst.copy_from_slice(src);
+}
+
+/// Linear colors to UNORM bytes (`c` clamped to `[0, 1]`, NaN as 0, `⌊c · 255 + ½⌋`), four
+/// bytes per pixel into `out`, as [`crate::output::linear_to_unorm8`] does per channel.
+pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
+    assert_eq!(out.len(), colors.len() * 4, "encode_unorm8: lengths differ");
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        let head = (out.as_ptr().align_offset(16) / 4).min(colors.len());
+        crate::output::encode_unorm8_scalar(&colors[..head], &mut out[..head * 4]);
+        let (colors, out) = (&colors[head..], &mut out[head * 4..]);
+        let mut quads = colors.chunks_exact(4);
+        let mut bytes = out.chunks_exact_mut(16);
+        // SAFETY (all below): SSE2 is part of the x86-64 baseline; `Vec4` is a 16-byte
+        // aligned `__m128` on this target; `b` is 16-byte aligned (after `head`) and holds 16
+        // bytes.
+        unsafe {
+            let (zero, one) = (_mm_setzero_ps(), _mm_set1_ps(1.0));
+            let (scale, half) = (_mm_set1_ps(255.0), _mm_set1_ps(0.5));
+            // `max(v, 0)` gives its second operand where `v` is NaN: 0.
+            let unorm = |v: Vec4| {
+                let c = _mm_min_ps(_mm_max_ps(v.into(), zero), one);
+                _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(c, scale), half))
+            };
+            for (q, b) in (&mut quads).zip(&mut bytes) {
+                let lo = _mm_packs_epi32(unorm(q[0]), unorm(q[1]));
+                let hi = _mm_packs_epi32(unorm(q[2]), unorm(q[3]));
+                _mm_stream_si128(b.as_mut_ptr().cast::<__m128i>(), _mm_packus_epi16(lo, hi));
+            }
+        }
+        crate::output::encode_unorm8_scalar(quads.remainder(), bytes.into_remainder());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    crate::output::encode_unorm8_scalar(colors, out);
+}
+
+/// Orders this thread's streaming stores before its later stores (and so before the
+/// synchronization that hands its output to another thread).
+#[inline]
+pub fn fence() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of the x86-64 baseline.
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn copies_equal_the_source_at_every_alignment() {
+        let src: Vec<f32> = (0..103).map(|i| i as f32 * 0.37 - 5.0).collect();
+        for start in 0..8 {
+            for len in [0, 1, 3, 4, 5, 17, 64, 95] {
+                let mut dst = vec![f32::NAN; 110];
+                copy_f32(&mut dst[start..start + len], &src[..len]);
+                assert_eq!(&dst[start..start + len], &src[..len], "from {start}, {len}");
+                assert!(
+                    dst[..start]
+                        .iter()
+                        .chain(&dst[start + len..])
+                        .all(|v| v.is_nan())
+                );
+            }
+        }
+    }
+}
