@@ -5,6 +5,7 @@
 //! the stores are visible before another thread reads them.
 
 use glam::Vec4;
+use limner_engine::pipeline::ScreenTriangle;
 
 /// Copies `src` into `dst` (equal lengths).
 pub fn copy_f32(dst: &mut [f32], src: &[f32]) {
@@ -63,6 +64,33 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
     crate::output::encode_unorm8_scalar(colors, out);
 }
 
+/// Copies `src` into `dst` (equal lengths).
+pub fn copy_triangles(dst: &mut [ScreenTriangle], src: &[ScreenTriangle]) {
+    assert_eq!(dst.len(), src.len(), "copy_triangles: lengths differ");
+    // Twelve 4-byte fields and no padding: three 16-byte words, all bytes initialized.
+    const _: () = assert!(std::mem::size_of::<ScreenTriangle>() == 48);
+    #[cfg(target_arch = "x86_64")]
+    if dst.as_ptr().align_offset(16) == 0 {
+        use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_stream_si128};
+        for (to, from) in dst.iter_mut().zip(src) {
+            let (to, from) = (
+                (to as *mut ScreenTriangle).cast::<__m128i>(),
+                (from as *const ScreenTriangle).cast::<__m128i>(),
+            );
+            // SAFETY: both point to 48 initialized bytes (no padding, asserted above); `to`
+            // is 16-byte aligned (the slice's start is, and 48 is a multiple of 16); SSE2
+            // is part of the x86-64 baseline.
+            unsafe {
+                for k in 0..3 {
+                    _mm_stream_si128(to.add(k), _mm_loadu_si128(from.add(k)));
+                }
+            }
+        }
+        return;
+    }
+    dst.copy_from_slice(src);
+}
+
 /// Orders this thread's streaming stores before its later stores (and so before the
 /// synchronization that hands its output to another thread).
 #[inline]
@@ -94,5 +122,21 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn triangle_copies_equal_the_source() {
+        let tri = |i: i32| ScreenTriangle {
+            x: [i, i + 1, i + 2],
+            y: [-i, 7, i * 3],
+            z: [0.25, i as f32, 0.5],
+            inv_w: [1.0, 2.0, i as f32 * 0.1],
+        };
+        let src: Vec<ScreenTriangle> = (0..37).map(tri).collect();
+        let unused = tri(-1);
+        let mut dst = vec![unused; 39];
+        copy_triangles(&mut dst[1..38], &src);
+        assert_eq!(&dst[1..38], &src[..]);
+        assert_eq!((dst[0], dst[38]), (unused, unused));
     }
 }

@@ -310,7 +310,7 @@ pub fn project_triangles(
             .into_par_iter()
             .for_each(|(output, triangles, sources, base)| {
                 let stream = &output.stream;
-                triangles.copy_from_slice(&stream.triangles);
+                crate::streaming::copy_triangles(triangles, &stream.triangles);
                 for (to, from) in sources.iter_mut().zip(&stream.sources) {
                     *to = match from.corners {
                         Corners::Clipped(i) => TriangleSource {
@@ -320,6 +320,7 @@ pub fn project_triangles(
                         _ => *from,
                     };
                 }
+                crate::streaming::fence();
             });
     });
     stats.triangles_rasterized += out.triangles.len() as u64;
