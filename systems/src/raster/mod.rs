@@ -20,8 +20,9 @@ use limner_engine::{
 use rayon::prelude::*;
 pub use triangle::{Coverage, PixelRect, bounding_rect, for_each_covered_pixel};
 
-/// Rows per parallel band.
-pub const BAND_ROWS: u32 = 16;
+/// Rows per parallel band. Taller bands set up fewer triangles twice (once per band they
+/// touch); 32 measured fastest at 1080p with two threads (16 and 64 rows: 2–5 % slower).
+pub const BAND_ROWS: u32 = 32;
 
 /// Perspective-correct barycentrics `(b1, b2)` of vertices 1 and 2 from screen-space ones:
 /// `b_i ∝ λ_i / w_i` (`b0 = 1 − b1 − b2`).
