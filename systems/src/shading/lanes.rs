@@ -75,19 +75,24 @@ impl V3 {
         self.dot(self).sqrt()
     }
 
-    /// glam's `try_normalize`: the unit vector and where it exists (an all-ones mask).
+    /// glam's `try_normalize`: the unit vector and where it exists (an all-ones mask:
+    /// `1 / length` finite and positive).
     #[inline(always)]
     fn try_normalize(self) -> (Self, Lane) {
         let rcp = Lane::ONE / self.length();
-        let ok = rcp.is_finite() & rcp.cmp_gt(Lane::ZERO);
+        let ok = rcp.cmp_gt(Lane::ZERO) & rcp.cmp_lt(Lane::splat(f32::INFINITY));
         (self.scale(rcp), ok)
     }
 
-    /// glam's `normalize_or`.
+    /// glam's `normalize_or`. Every lane normalizes in practice: then no select is needed.
     #[inline(always)]
     fn normalize_or(self, fallback: Self) -> Self {
         let (unit, ok) = self.try_normalize();
-        Self::select(ok, unit, fallback)
+        if ok.all() {
+            unit
+        } else {
+            Self::select(ok, unit, fallback)
+        }
     }
 
     #[inline(always)]
@@ -99,10 +104,13 @@ impl V3 {
         }
     }
 
-    /// `self + term` where `mask` holds, `self` elsewhere.
+    /// `self + radiance · factor` where `mask` holds, `self` elsewhere: elsewhere the factor
+    /// is masked to +0, and `radiance · 0 = 0` for the finite, non-negative radiance of a
+    /// valid light. (One mask per lane instead of a select per component; the only
+    /// difference, a −0 sum turned +0, vanishes once a color is added to it.)
     #[inline(always)]
-    fn add_where(&mut self, mask: Lane, term: Self) {
-        *self = Self::select(mask, self.add(term), *self);
+    fn add_light_where(&mut self, mask: Lane, radiance: Self, factor: Lane) {
+        *self = self.add(radiance.scale(factor & mask));
     }
 }
 
@@ -383,10 +391,7 @@ fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3,
         let (l, radiance, reaches) = incidence_lanes(light, p);
         let n_dot_l = n.dot(l);
         let above = reaches & n_dot_l.cmp_gt(Lane::ZERO);
-        diffuse.add_where(
-            above,
-            radiance.scale(Lane::splat(material.diffuse) * n_dot_l),
-        );
+        diffuse.add_light_where(above, radiance, Lane::splat(material.diffuse) * n_dot_l);
         if material.specular > 0.0 {
             let term = match material.model {
                 SpecularModel::Phong => {
@@ -395,14 +400,11 @@ fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3,
                 }
                 SpecularModel::BlinnPhong => {
                     let (h, ok) = l.add(v).try_normalize();
-                    ok.blend(n.dot(h).max(Lane::ZERO), Lane::ZERO)
+                    n.dot(h).max(Lane::ZERO) & ok
                 }
             };
             let power = power_lanes(term, material);
-            specular.add_where(
-                above,
-                radiance.scale(Lane::splat(material.specular) * power),
-            );
+            specular.add_light_where(above, radiance, Lane::splat(material.specular) * power);
         }
     }
     (diffuse, specular)
@@ -555,6 +557,13 @@ mod tests {
                 }
             }
             let view = view(eye, case % 5 == 0);
+            if case % 10 == 5 {
+                // Orthographic, lit from straight behind: `L + V` is exactly zero, so the
+                // half vector does not exist (Blinn-Phong's specular term is 0 there).
+                scene_lights[0].kind = PreparedKind::Directional {
+                    to_light: view.forward,
+                };
+            }
             let scene = PhongScene {
                 view: &view,
                 ambient: Vec3::splat(rng.unit() * 0.3),
