@@ -182,21 +182,17 @@ impl Default for PhongBatch {
     }
 }
 
-/// Lanes `0..4` from `a`, `4..8` from `b`.
+/// Lanes `0..4` from `a`, `4..8` from `b` (the same bytes: on SSE an `f32x8` is two
+/// `f32x4` registers, so this moves nothing).
 #[inline(always)]
 fn join(a: f32x4, b: f32x4) -> Lane {
-    let (a, b) = (a.to_array(), b.to_array());
-    Lane::from([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
+    bytemuck::cast([a, b])
 }
 
 /// Lanes `0..4` and `4..8`.
 #[inline(always)]
 fn split(v: Lane) -> [f32x4; 2] {
-    let v = v.to_array();
-    [
-        f32x4::from([v[0], v[1], v[2], v[3]]),
-        f32x4::from([v[4], v[5], v[6], v[7]]),
-    ]
+    bytemuck::cast(v)
 }
 
 /// The `x, y, z` of [`LANES`] rows as lanes (their `w` is ignored).
