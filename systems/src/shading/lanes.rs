@@ -475,6 +475,21 @@ fn clamp01(x: Lane) -> Lane {
 #[inline(always)]
 fn power_lanes(term: Lane, material: &PhongParams) -> Lane {
     match material.exponent {
+        // Powers of two (the usual shininess: 8, 16, 32, ...) are that many squarings, which
+        // is what `whole_power` computes for them (its last step multiplies 1 by the square),
+        // without its loop.
+        Some(n) if n.is_power_of_two() => {
+            let square = |b: Lane| b * b;
+            match n.trailing_zeros() {
+                0 => term,
+                1 => square(term),
+                2 => square(square(term)),
+                3 => square(square(square(term))),
+                4 => square(square(square(square(term)))),
+                5 => square(square(square(square(square(term))))),
+                _ => super::whole_power(term, n, Lane::ONE),
+            }
+        }
         Some(n) => super::whole_power(term, n, Lane::ONE),
         None => Lane::from(term.to_array().map(|t| t.powf(material.shininess))),
     }
@@ -571,7 +586,7 @@ mod tests {
                 } else {
                     SpecularModel::Phong
                 },
-                shininess: [32.0, 1.0, 0.0, 7.5, 256.0, 300.0][case % 6],
+                shininess: [32.0, 1.0, 0.0, 7.5, 256.0, 300.0, 2.0, 4.0, 8.0, 16.0, 64.0][case % 11],
                 specular: if case % 7 == 0 { 0.0 } else { rng.unit() },
                 ..Material::default()
             };
