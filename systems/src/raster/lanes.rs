@@ -12,6 +12,10 @@ use wide::{CmpGe, CmpGt, CmpLt, f32x4, f64x4};
 /// Pixels tested together.
 const LANES: u32 = 4;
 
+/// Bits set in each 4-bit lane mask (the baseline x86-64 target has no `popcnt`, and
+/// `count_ones` is a dozen instructions without it).
+const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
+
 /// Fixed-point coordinates below this keep every edge value under 2⁵³ (exact in `f64`).
 const EXACT_COORDINATE: u32 = 1 << 24;
 
@@ -97,6 +101,8 @@ impl Band<'_> {
                 }
                 x += LANES;
             }
+            // Every pixel of the run up to here was inside: counted once per row.
+            self.tested += u64::from(x.min(run.end) - run.start);
             // The last pixels before the rectangle's edge, one at a time.
             let mut e = std::array::from_fn(|i| e[i] + steps[i] * i64::from(x - run.start));
             while x < run.end {
@@ -119,6 +125,7 @@ impl Band<'_> {
         for y in r.y0..r.y1 {
             let ev = lanes.edges(e);
             let covered = lanes.covered(&ev) & in_box;
+            self.tested += u64::from(BITS_SET[covered as usize]);
             if covered != 0 {
                 let (mut lo, mut hi) = (u32::MAX, 0);
                 self.block(index, lanes, r.x0, y, &ev, covered, (&mut lo, &mut hi));
@@ -131,7 +138,8 @@ impl Band<'_> {
     }
 
     /// Depth-tests and writes the `covered` lanes of the four pixels from `(x, y)` (edge
-    /// values `ev`), widening `lo..hi` to the columns written.
+    /// values `ev`), widening `lo..hi` to the columns written. The caller counts the
+    /// `covered` pixels as tested.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn block(
@@ -153,7 +161,6 @@ impl Band<'_> {
         let at = (y - self.y0) as usize * self.width as usize + x as usize;
         let old: [f32; 4] = self.depth[at..at + 4].try_into().expect("four pixels");
         let nearer = depth.cmp_lt(f32x4::from(old)).move_mask() as u32 & covered;
-        self.tested += u64::from(covered.count_ones());
         if nearer == 0 {
             return;
         }
@@ -171,7 +178,7 @@ impl Band<'_> {
                 self.bary[at + k] = [b1[k], b2[k]];
             }
         }
-        self.passed += u64::from(nearer.count_ones());
+        self.passed += u64::from(BITS_SET[nearer as usize]);
         *lo = (*lo).min(x + nearer.trailing_zeros());
         *hi = (*hi).max(x + 32 - nearer.leading_zeros());
     }
