@@ -743,6 +743,7 @@ impl ShadeContext<'_> {
     /// gathered in `batch` and lit [`lanes::LANES`] at a time (whatever triangle they
     /// belong to; the caller flushes the batch at the end), the others pixel by pixel.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn shade_run(
         &self,
         scene: &lanes::PhongScene,
