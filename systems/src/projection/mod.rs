@@ -489,8 +489,9 @@ fn project_one(
 /// Culls back faces and degenerate triangles, orders the vertices so the signed area is
 /// positive (what the rasterizer expects) and appends the triangle. `weights` are the screen
 /// vertices' weights over the source triangle's vertices, `None` when they are those
-/// vertices themselves.
-#[inline]
+/// vertices themselves. Inlined into every caller: as a call per triangle, with its
+/// 48 bytes of vertices passed by value, it cost 10 % of Projection.
+#[inline(always)]
 fn emit(
     screen: [([i32; 2], f32, f32); 3],
     weights: Option<[Vec3; 3]>,
