@@ -50,6 +50,7 @@ fn edge_at(ax: i64, ay: i64, bx: i64, by: i64, px: i64, py: i64) -> i64 {
 }
 
 /// The triangle's pixel bounding box clipped to `rect`, or `None` if they don't meet.
+#[inline]
 pub fn bounding_rect(tri: &ScreenTriangle, rect: PixelRect) -> Option<PixelRect> {
     let half = i64::from(SUBPIXEL_ONE / 2);
     let one = i64::from(SUBPIXEL_ONE);
@@ -90,6 +91,7 @@ pub struct Coverage {
 impl Coverage {
     /// Sets up a triangle with positive signed area (as Projection emits them) over its
     /// bounding box within `rect`; `None` if it covers nothing there.
+    #[inline(always)]
     pub fn new(tri: &ScreenTriangle, rect: PixelRect) -> Option<Self> {
         let [x0, x1, x2] = tri.x.map(i64::from);
         let [y0, y1, y2] = tri.y.map(i64::from);
