@@ -663,6 +663,7 @@ impl ShadeContext<'_> {
     /// Prepares screen triangle `id` for shading into `shader`, field by field: a
     /// triangle built elsewhere and moved in would be copied by a call to `memcpy` (its
     /// ≈ 190 bytes), once for nearly every pixel of a million-triangle frame.
+    #[inline(always)]
     pub fn prepare(&self, id: u32, shader: &mut TriangleShader) {
         let source = &self.geometry.sources[id as usize];
         let d = source.draw as usize;
