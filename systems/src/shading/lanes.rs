@@ -550,6 +550,10 @@ mod tests {
         ((base.truncate() * lit.diffuse).extend(base.w), lit.specular)
     }
 
+    /// Whole exponents (powers of two and others, 0 and 256 at the ends), fractional ones and
+    /// one past the whole range.
+    const SHININESS: [f32; 11] = [32.0, 1.0, 0.0, 7.5, 256.0, 300.0, 2.0, 4.0, 8.0, 16.0, 64.0];
+
     #[test]
     fn lanes_are_bit_identical_to_the_scalar_lighting() {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
@@ -586,7 +590,7 @@ mod tests {
                 } else {
                     SpecularModel::Phong
                 },
-                shininess: [32.0, 1.0, 0.0, 7.5, 256.0, 300.0, 2.0, 4.0, 8.0, 16.0, 64.0][case % 11],
+                shininess: SHININESS[case % SHININESS.len()],
                 specular: if case % 7 == 0 { 0.0 } else { rng.unit() },
                 ..Material::default()
             };
