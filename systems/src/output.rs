@@ -85,7 +85,7 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
 }
 
 /// [`encode_unorm8`] with plain stores, two pixels per SIMD vector.
-pub fn encode_unorm8_scalar(colors: &[Vec4], out: &mut [u8]) {
+pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
     let mut pairs = colors.chunks_exact(2);
     let mut bytes = out.chunks_exact_mut(8);
     for (pair, bytes) in (&mut pairs).zip(&mut bytes) {
@@ -251,9 +251,11 @@ mod tests {
                 .iter()
                 .flat_map(|c| c.to_array().map(linear_to_unorm8))
                 .collect();
-            for offset in 0..4 {
+            // Byte offsets: whole pixels from a 16-byte boundary, and starts that no whole
+            // number of pixels brings to one (those take the plain path throughout).
+            for offset in [0, 4, 8, 12, 1, 2, 3, 6] {
                 let mut out = vec![7u8; (colors.len() + 4) * 4];
-                let at = offset * 4..(offset + colors.len()) * 4;
+                let at = offset..offset + colors.len() * 4;
                 encode_unorm8(colors, &mut out[at.clone()]);
                 assert_eq!(
                     out[at.clone()],
@@ -267,7 +269,7 @@ mod tests {
                         .all(|&b| b == 7)
                 );
                 let mut plain = vec![0u8; colors.len() * 4];
-                encode_unorm8_scalar(colors, &mut plain);
+                encode_unorm8_plain(colors, &mut plain);
                 assert_eq!(plain, expected, "plain stores, from pixel {skip}");
             }
         }

@@ -36,8 +36,14 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::*;
-        let head = (out.as_ptr().align_offset(16) / 4).min(colors.len());
-        crate::output::encode_unorm8_scalar(&colors[..head], &mut out[..head * 4]);
+        let offset = out.as_ptr().align_offset(16);
+        // Whole pixels reach a 16-byte boundary only from a start aligned to 4 bytes.
+        if offset % 4 != 0 {
+            crate::output::encode_unorm8_plain(colors, out);
+            return;
+        }
+        let head = (offset / 4).min(colors.len());
+        crate::output::encode_unorm8_plain(&colors[..head], &mut out[..head * 4]);
         let (colors, out) = (&colors[head..], &mut out[head * 4..]);
         let mut quads = colors.chunks_exact(4);
         let mut bytes = out.chunks_exact_mut(16);
@@ -58,10 +64,10 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
                 _mm_stream_si128(b.as_mut_ptr().cast::<__m128i>(), _mm_packus_epi16(lo, hi));
             }
         }
-        crate::output::encode_unorm8_scalar(quads.remainder(), bytes.into_remainder());
+        crate::output::encode_unorm8_plain(quads.remainder(), bytes.into_remainder());
     }
     #[cfg(not(target_arch = "x86_64"))]
-    crate::output::encode_unorm8_scalar(colors, out);
+    crate::output::encode_unorm8_plain(colors, out);
 }
 
 /// Copies `src` into `dst` (equal lengths).
