@@ -38,7 +38,7 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
         use std::arch::x86_64::*;
         let offset = out.as_ptr().align_offset(16);
         // Whole pixels reach a 16-byte boundary only from a start aligned to 4 bytes.
-        if offset % 4 != 0 {
+        if !offset.is_multiple_of(4) {
             crate::output::encode_unorm8_plain(colors, out);
             return;
         }
