@@ -78,11 +78,8 @@ pub fn linear_to_unorm8(v: f32) -> u8 {
     (c * 255.0 + 0.5) as u8
 }
 
-/// [`linear_to_unorm8`] on every channel of `colors` into `out` (4 bytes per pixel), with
-/// streaming stores where the target has them ([`crate::streaming`]).
-pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
-    crate::streaming::encode_unorm8(colors, out);
-}
+/// [`linear_to_unorm8`] on every channel, with streaming stores where the target has them.
+pub use crate::streaming::encode_unorm8;
 
 /// [`encode_unorm8`] with plain stores, two pixels per SIMD vector.
 pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
