@@ -506,6 +506,8 @@ fn frames_redrawn_where_they_changed_equal_frames_drawn_whole() {
         }
     };
     // Left and right square positions per step (the right one leaves the view at step 2).
+    // The depth buffer a frame is drawn into is the one shown two frames before (Output
+    // trades it for the frame's), written into by the user at step 5.
     let places = [
         (-0.9, 0.2),
         (-0.3, 0.8),
@@ -513,6 +515,7 @@ fn frames_redrawn_where_they_changed_equal_frames_drawn_whole() {
         (0.0, 0.7),
         (0.0, 0.7),
         (0.0, 0.7),
+        (0.3, -0.5),
     ];
     let place = |app: &mut App, squares: [Entity; 2], (left, right): (f32, f32)| {
         for (square, x) in squares.into_iter().zip([left, right]) {

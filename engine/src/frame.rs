@@ -136,6 +136,18 @@ impl Frame {
         (&mut self.color, &mut self.depth, &mut self.background)
     }
 
+    /// Trades the depth buffer for `depth` (the same length: `false`, and nothing done,
+    /// otherwise), for a writer that has the whole depth buffer ready elsewhere: moving it
+    /// in costs nothing, copying it costs a read and a write of every pixel. A writer that
+    /// keeps the [`Background`] must give a buffer that is 1.0 outside its spans.
+    pub fn swap_depth(&mut self, depth: &mut Vec<f32>) -> bool {
+        if depth.len() != self.depth.len() {
+            return false;
+        }
+        std::mem::swap(&mut self.depth, depth);
+        true
+    }
+
     /// Depth per pixel, row-major.
     pub fn depth(&self) -> &[f32] {
         &self.depth

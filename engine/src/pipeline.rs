@@ -241,6 +241,11 @@ pub struct VisibilityBuffer {
     pub barycentrics: Vec<[f32; 2]>,
     /// Per row, the columns that hold triangles (a writer outside them must widen them).
     pub spans: Vec<RowSpan>,
+    /// Per row, the columns where [`depth`](Self::depth) may be below 1.0. After
+    /// Rasterization they are [`spans`](Self::spans); Output then trades the depth buffer
+    /// for the [`Frame`](crate::Frame)'s older one (no copy), whose columns these become,
+    /// and Rasterization clears them next frame.
+    pub depth_spans: Vec<RowSpan>,
 }
 
 impl VisibilityBuffer {
@@ -257,9 +262,10 @@ impl VisibilityBuffer {
         self.depth.resize(n, 1.0);
         self.triangle.resize(n, NO_TRIANGLE);
         self.barycentrics.resize(n, [0.0; 2]);
-        if resized {
+        if resized || self.depth_spans.len() != height as usize {
             self.spans.clear();
             self.spans.resize(height as usize, RowSpan::full(width));
+            self.depth_spans.clone_from(&self.spans);
         }
     }
 
@@ -269,6 +275,7 @@ impl VisibilityBuffer {
         self.triangle.fill(NO_TRIANGLE);
         self.barycentrics.fill([0.0; 2]);
         self.spans.fill(RowSpan::EMPTY);
+        self.depth_spans.fill(RowSpan::EMPTY);
     }
 }
 

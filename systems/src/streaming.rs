@@ -7,28 +7,6 @@
 use glam::Vec4;
 use limner_engine::pipeline::ScreenTriangle;
 
-/// Copies `src` into `dst` (equal lengths).
-pub fn copy_f32(dst: &mut [f32], src: &[f32]) {
-    assert_eq!(dst.len(), src.len(), "copy_f32: lengths differ");
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
-        let head = dst.as_ptr().align_offset(16).min(dst.len());
-        dst[..head].copy_from_slice(&src[..head]);
-        let (dst, src) = (&mut dst[head..], &src[head..]);
-        let mut out = dst.chunks_exact_mut(4);
-        let mut from = src.chunks_exact(4);
-        for (o, f) in (&mut out).zip(&mut from) {
-            // SAFETY: `o` is 16-byte aligned (after `head`) and holds four floats, `f` holds
-            // four floats; SSE is part of the x86-64 baseline.
-            unsafe { _mm_stream_ps(o.as_mut_ptr(), _mm_loadu_ps(f.as_ptr())) };
-        }
-        out.into_remainder().copy_from_slice(from.remainder());
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    dst.copy_from_slice(src);
-}
-
 /// Linear colors to UNORM bytes (`c` clamped to `[0, 1]`, NaN as 0, `⌊c · 255 + ½⌋`), four
 /// bytes per pixel into `out`, as [`crate::output::linear_to_unorm8`] does per channel.
 pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
@@ -111,24 +89,6 @@ pub fn fence() {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn copies_equal_the_source_at_every_alignment() {
-        let src: Vec<f32> = (0..103).map(|i| i as f32 * 0.37 - 5.0).collect();
-        for start in 0..8 {
-            for len in [0, 1, 3, 4, 5, 17, 64, 95] {
-                let mut dst = vec![f32::NAN; 110];
-                copy_f32(&mut dst[start..start + len], &src[..len]);
-                assert_eq!(&dst[start..start + len], &src[..len], "from {start}, {len}");
-                assert!(
-                    dst[..start]
-                        .iter()
-                        .chain(&dst[start + len..])
-                        .all(|v| v.is_nan())
-                );
-            }
-        }
-    }
 
     #[test]
     fn triangle_copies_equal_the_source() {

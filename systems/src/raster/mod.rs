@@ -94,18 +94,20 @@ pub fn rasterize(
             .zip(vis.triangle.par_chunks_mut(band_len))
             .zip(vis.barycentrics.par_chunks_mut(band_len))
             .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
+            .zip(vis.depth_spans.par_chunks_mut(BAND_ROWS as usize))
             .enumerate()
-            .map(|(band, (((depth, ids), bary), spans))| {
+            .map(|(band, ((((depth, ids), bary), spans), depth_spans))| {
                 let _timing = profiler.task(Stage::Rasterization);
-                // Each worker clears the rows it owns, and only what the last frame drew
+                // Each worker clears the rows it owns, and only what an earlier frame drew
                 // (the rest of each row is clear already): no serial pass over the buffer.
+                // The depth buffer is the one Output traded for the frame's, two frames old.
                 let w = width as usize;
-                for (row, span) in spans.iter().enumerate() {
-                    let range = span.range();
-                    let at = row * w;
-                    depth[at + range.start..at + range.end].fill(1.0);
+                for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
+                    let (range, at) = (span.range(), row * w);
                     ids[at + range.start..at + range.end].fill(NO_TRIANGLE);
                     bary[at + range.start..at + range.end].fill([0.0; 2]);
+                    let range = depth_span.range();
+                    depth[at + range.start..at + range.end].fill(1.0);
                 }
                 let y0 = band as u32 * BAND_ROWS;
                 let rows = (depth.len() / w) as u32;
@@ -122,6 +124,7 @@ pub fn rasterize(
                 });
                 if rect.y0 >= rect.y1 {
                     spans.fill(RowSpan::EMPTY);
+                    depth_spans.fill(RowSpan::EMPTY);
                     return (0, 0);
                 }
                 let mut rows_out = Band {
@@ -138,8 +141,9 @@ pub fn rasterize(
                 for index in bins.band(band) {
                     rows_out.draw(index, &triangles[index as usize], rect);
                 }
-                for span in rows_out.spans.iter_mut() {
+                for (span, depth_span) in rows_out.spans.iter_mut().zip(depth_spans) {
                     *span = RowSpan::between(span.start, span.end);
+                    *depth_span = *span;
                 }
                 (rows_out.tested, rows_out.passed)
             })
