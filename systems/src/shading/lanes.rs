@@ -1,9 +1,11 @@
-//! Per-pixel Phong shading of a run of pixels of one triangle, [`LANES`] pixels at a time in
-//! structure-of-arrays form on SIMD vectors (`wide::f32x8`: one AVX register, or two SSE
-//! ones on the baseline x86-64 target). Each lane performs exactly the floating-point
-//! operations of the scalar [`light_point`] (same order, no fused multiply-add), so the
-//! result is bit-identical to it; branches on a lane's values (a light below the surface, a
-//! degenerate half vector) become selects.
+//! Per-pixel Phong shading of pixels of one triangle or several, many pixels at a time in
+//! structure-of-arrays form on SIMD vectors: a run's whole blocks of [`BLOCK_LANES`] pixels
+//! on `wide::f32x4` (one SSE register per value, so the kernel's values stay in registers),
+//! and the mixed [`PhongBatch`] of [`BATCH_LANES`] pixels on `wide::f32x8` (two SSE
+//! registers on the baseline x86-64 target; each flush has a cost of its own). Each lane
+//! performs exactly the floating-point operations of the scalar [`light_point`] (same
+//! order, no fused multiply-add), so the result is bit-identical to it; branches on a
+//! lane's values (a light below the surface, a degenerate half vector) become selects.
 //!
 //! [`light_point`]: super::light_point
 
@@ -11,29 +13,160 @@ use super::{BaseColor, LightSample, PreparedKind, ShadedPixels};
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::View;
 use limner_engine::{Material, SpecularModel};
+use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
 use wide::{CmpGt, CmpLt, f32x4, f32x8};
 
-/// Pixels shaded together.
-pub const LANES: usize = 8;
+/// Pixels of one run lit together.
+pub const BLOCK_LANES: usize = 4;
 
-/// One `f32` per lane.
-type Lane = f32x8;
+/// Pixels the [`PhongBatch`] gathers before lighting them together.
+pub const BATCH_LANES: usize = 8;
+
+/// A SIMD vector of `f32` lanes, with what the kernel does to them (`wide`'s operations).
+trait Lane:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + BitAnd<Output = Self>
+    + MulAssign
+    + Neg<Output = Self>
+{
+    const ZERO: Self;
+    const ONE: Self;
+    /// Lanes in the vector.
+    const WIDTH: usize;
+    fn splat(v: f32) -> Self;
+    fn sqrt(self) -> Self;
+    fn max(self, o: Self) -> Self;
+    /// All-ones lanes where `self > o`.
+    fn cmp_gt(self, o: Self) -> Self;
+    /// All-ones lanes where `self < o`.
+    fn cmp_lt(self, o: Self) -> Self;
+    /// `t` where the mask `self` is set, `f` elsewhere.
+    fn blend(self, t: Self, f: Self) -> Self;
+    /// Whether every lane of the mask is set.
+    fn all(self) -> bool;
+    /// `f` on every lane.
+    fn map(self, f: impl Fn(f32) -> f32) -> Self;
+    /// The `x, y, z` of [`Self::WIDTH`] rows as lanes (their `w` is ignored).
+    fn from_rows(rows: &[Vec4]) -> V3<Self>;
+    /// Lanes as rows `(x, y, z, w)`, one per pixel, into `rows` (one per lane).
+    fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]);
+}
+
+macro_rules! lane_ops {
+    ($t:ty, $width:expr) => {
+        const ZERO: Self = <$t>::ZERO;
+        const ONE: Self = <$t>::ONE;
+        const WIDTH: usize = $width;
+        #[inline(always)]
+        fn splat(v: f32) -> Self {
+            <$t>::splat(v)
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            <$t>::sqrt(self)
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            <$t>::max(self, o)
+        }
+        #[inline(always)]
+        fn cmp_gt(self, o: Self) -> Self {
+            CmpGt::cmp_gt(self, o)
+        }
+        #[inline(always)]
+        fn cmp_lt(self, o: Self) -> Self {
+            CmpLt::cmp_lt(self, o)
+        }
+        #[inline(always)]
+        fn blend(self, t: Self, f: Self) -> Self {
+            <$t>::blend(self, t, f)
+        }
+        #[inline(always)]
+        fn all(self) -> bool {
+            <$t>::all(self)
+        }
+        #[inline(always)]
+        fn map(self, f: impl Fn(f32) -> f32) -> Self {
+            <$t>::from(self.to_array().map(f))
+        }
+    };
+}
+
+impl Lane for f32x4 {
+    lane_ops!(f32x4, 4);
+
+    #[inline(always)]
+    fn from_rows(rows: &[Vec4]) -> V3<Self> {
+        let [x, y, z, _] = quad_to_lanes(&rows[..4]);
+        V3 { x, y, z }
+    }
+
+    #[inline(always)]
+    fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
+        lanes_to_quad(v.x, v.y, v.z, w, &mut rows[..4]);
+    }
+}
+
+impl Lane for f32x8 {
+    lane_ops!(f32x8, 8);
+
+    /// Two halves of four rows; joining them moves nothing (on SSE an `f32x8` is two
+    /// `f32x4` registers).
+    #[inline(always)]
+    fn from_rows(rows: &[Vec4]) -> V3<Self> {
+        let [ax, ay, az, _] = quad_to_lanes(&rows[..4]);
+        let [bx, by, bz, _] = quad_to_lanes(&rows[4..8]);
+        let join = |a: f32x4, b: f32x4| bytemuck::cast([a, b]);
+        V3 {
+            x: join(ax, bx),
+            y: join(ay, by),
+            z: join(az, bz),
+        }
+    }
+
+    #[inline(always)]
+    fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
+        let split = |v: f32x8| -> [f32x4; 2] { bytemuck::cast(v) };
+        let ([x0, x1], [y0, y1], [z0, z1]) = (split(v.x), split(v.y), split(v.z));
+        lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
+        lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
+    }
+}
+
+/// Four rows as four lanes per component.
+#[inline(always)]
+fn quad_to_lanes(rows: &[Vec4]) -> [f32x4; 4] {
+    f32x4::transpose([0, 1, 2, 3].map(|k| f32x4::from(rows[k].to_array())))
+}
+
+/// Four lanes per component as four rows `(x, y, z, w)`.
+#[inline(always)]
+fn lanes_to_quad(x: f32x4, y: f32x4, z: f32x4, w: f32, rows: &mut [Vec4]) {
+    let quad = f32x4::transpose([x, y, z, f32x4::splat(w)]);
+    for (row, lanes) in rows.iter_mut().zip(quad) {
+        *row = Vec4::from_array(lanes.to_array());
+    }
+}
 
 /// A 3-vector per lane.
 #[derive(Clone, Copy)]
-struct V3 {
-    x: Lane,
-    y: Lane,
-    z: Lane,
+struct V3<L> {
+    x: L,
+    y: L,
+    z: L,
 }
 
-impl V3 {
+impl<L: Lane> V3<L> {
     #[inline(always)]
     fn splat(v: Vec3) -> Self {
         Self {
-            x: Lane::splat(v.x),
-            y: Lane::splat(v.y),
-            z: Lane::splat(v.z),
+            x: L::splat(v.x),
+            y: L::splat(v.y),
+            z: L::splat(v.z),
         }
     }
 
@@ -56,7 +189,7 @@ impl V3 {
     }
 
     #[inline(always)]
-    fn scale(self, s: Lane) -> Self {
+    fn scale(self, s: L) -> Self {
         Self {
             x: self.x * s,
             y: self.y * s,
@@ -66,21 +199,21 @@ impl V3 {
 
     /// `(x·x + y·y) + z·z`, glam's order.
     #[inline(always)]
-    fn dot(self, o: Self) -> Lane {
+    fn dot(self, o: Self) -> L {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
 
     #[inline(always)]
-    fn length(self) -> Lane {
+    fn length(self) -> L {
         self.dot(self).sqrt()
     }
 
     /// glam's `try_normalize`: the unit vector and where it exists (an all-ones mask:
     /// `1 / length` finite and positive).
     #[inline(always)]
-    fn try_normalize(self) -> (Self, Lane) {
-        let rcp = Lane::ONE / self.length();
-        let ok = rcp.cmp_gt(Lane::ZERO) & rcp.cmp_lt(Lane::splat(f32::INFINITY));
+    fn try_normalize(self) -> (Self, L) {
+        let rcp = L::ONE / self.length();
+        let ok = rcp.cmp_gt(L::ZERO) & rcp.cmp_lt(L::splat(f32::INFINITY));
         (self.scale(rcp), ok)
     }
 
@@ -96,7 +229,7 @@ impl V3 {
     }
 
     #[inline(always)]
-    fn select(mask: Lane, a: Self, b: Self) -> Self {
+    fn select(mask: L, a: Self, b: Self) -> Self {
         Self {
             x: mask.blend(a.x, b.x),
             y: mask.blend(a.y, b.y),
@@ -109,7 +242,7 @@ impl V3 {
     /// valid light. (One mask per lane instead of a select per component; the only
     /// difference, a −0 sum turned +0, vanishes once a color is added to it.)
     #[inline(always)]
-    fn add_light_where(&mut self, mask: Lane, radiance: Self, factor: Lane) {
+    fn add_light_where(&mut self, mask: L, radiance: Self, factor: L) {
         *self = self.add(radiance.scale(factor & mask));
     }
 }
@@ -150,7 +283,7 @@ impl PhongParams {
     }
 }
 
-/// Phong pixels gathered across triangles until [`LANES`] of them can be lit together.
+/// Phong pixels gathered across triangles until [`BATCH_LANES`] of them can be lit together.
 /// Each holds its interpolated world position, normal (not yet normalized) and base color,
 /// and where its result goes. Pixels are kept as rows (one `Vec4` each, as interpolated)
 /// and turned into lanes by transposes: writing lanes one float at a time and reading
@@ -160,11 +293,11 @@ pub struct PhongBatch {
     /// The draw whose constants `params` are, if known: its pixels need no comparison.
     draw: Option<u32>,
     len: usize,
-    p: [Vec4; LANES],
-    n: [Vec4; LANES],
-    base: [Vec4; LANES],
-    index: [usize; LANES],
-    textured: [bool; LANES],
+    p: [Vec4; BATCH_LANES],
+    n: [Vec4; BATCH_LANES],
+    base: [Vec4; BATCH_LANES],
+    index: [usize; BATCH_LANES],
+    textured: [bool; BATCH_LANES],
 }
 
 impl Default for PhongBatch {
@@ -173,69 +306,32 @@ impl Default for PhongBatch {
             params: None,
             draw: None,
             len: 0,
-            p: [Vec4::ZERO; LANES],
-            n: [Vec4::ZERO; LANES],
-            base: [Vec4::ZERO; LANES],
-            index: [0; LANES],
-            textured: [false; LANES],
+            p: [Vec4::ZERO; BATCH_LANES],
+            n: [Vec4::ZERO; BATCH_LANES],
+            base: [Vec4::ZERO; BATCH_LANES],
+            index: [0; BATCH_LANES],
+            textured: [false; BATCH_LANES],
         }
     }
 }
 
-/// Lanes `0..4` from `a`, `4..8` from `b` (the same bytes: on SSE an `f32x8` is two
-/// `f32x4` registers, so this moves nothing).
-#[inline(always)]
-fn join(a: f32x4, b: f32x4) -> Lane {
-    bytemuck::cast([a, b])
-}
-
-/// Lanes `0..4` and `4..8`.
-#[inline(always)]
-fn split(v: Lane) -> [f32x4; 2] {
-    bytemuck::cast(v)
-}
-
-/// The `x, y, z` of [`LANES`] rows as lanes (their `w` is ignored).
-#[inline(always)]
-fn rows_to_lanes(rows: &[Vec4; LANES]) -> V3 {
-    let half = |r: &[Vec4]| f32x4::transpose([0, 1, 2, 3].map(|k| f32x4::from(r[k].to_array())));
-    let [ax, ay, az, _] = half(&rows[..4]);
-    let [bx, by, bz, _] = half(&rows[4..]);
-    V3 {
-        x: join(ax, bx),
-        y: join(ay, by),
-        z: join(az, bz),
-    }
-}
-
-/// Lanes as rows `(x, y, z, w)`, one per pixel.
-#[inline(always)]
-fn lanes_to_rows(v: V3, w: f32) -> [Vec4; LANES] {
-    let ([x0, x1], [y0, y1], [z0, z1]) = (split(v.x), split(v.y), split(v.z));
-    let w = f32x4::splat(w);
-    let [a, b] = [[x0, y0, z0, w], [x1, y1, z1, w]].map(f32x4::transpose);
-    let row = |r: f32x4| Vec4::from_array(r.to_array());
-    [
-        row(a[0]),
-        row(a[1]),
-        row(a[2]),
-        row(a[3]),
-        row(b[0]),
-        row(b[1]),
-        row(b[2]),
-        row(b[3]),
-    ]
-}
+/// Most lanes of any width.
+const MAX_LANES: usize = BATCH_LANES;
 
 /// Writes the first `base.len()` pixels' results through `put(k, diffuse, specular)`:
 /// `diffuse` is the base color times the diffuse light (alpha the base color's, times 1),
 /// as [`super::ShadeContext::shade_triangle`] computes it.
 #[inline(always)]
-fn put_results(base: &[Vec4], light: (V3, V3), mut put: impl FnMut(usize, Vec4, Vec3)) {
-    let diffuse = lanes_to_rows(light.0, 1.0);
-    let specular = lanes_to_rows(light.1, 0.0);
+fn put_results<L: Lane>(
+    base: &[Vec4],
+    (diffuse, specular): (V3<L>, V3<L>),
+    mut put: impl FnMut(usize, Vec4, Vec3),
+) {
+    let mut rows = [[Vec4::ZERO; MAX_LANES]; 2];
+    L::to_rows(diffuse, 1.0, &mut rows[0][..L::WIDTH]);
+    L::to_rows(specular, 0.0, &mut rows[1][..L::WIDTH]);
     for (k, base) in base.iter().enumerate() {
-        put(k, *base * diffuse[k], specular[k].truncate());
+        put(k, *base * rows[0][k], rows[1][k].truncate());
     }
 }
 
@@ -281,7 +377,7 @@ impl PhongBatch {
         (self.p[k], self.n[k], self.base[k]) = (p, n, base);
         (self.index[k], self.textured[k]) = (index, textured);
         self.len += 1;
-        if self.len == LANES {
+        if self.len == BATCH_LANES {
             self.flush(scene, out);
         }
     }
@@ -296,8 +392,8 @@ impl PhongBatch {
         let light = light_lanes(
             scene,
             &params,
-            rows_to_lanes(&self.p),
-            rows_to_lanes(&self.n),
+            f32x8::from_rows(&self.p),
+            f32x8::from_rows(&self.n),
         );
         let (index, textured) = (&self.index, &self.textured);
         put_results(&self.base[..self.len], light, |k, d, s| {
@@ -319,8 +415,8 @@ pub struct PhongCorners<'a> {
     pub base: &'a BaseColor,
 }
 
-/// Lights [`LANES`] consecutive pixels of one Phong triangle at barycentrics `bary` straight
-/// into pixels `at..` of `out`: interpolated in lanes, with no gather through a
+/// Lights [`BLOCK_LANES`] consecutive pixels of one Phong triangle at barycentrics `bary`
+/// straight into pixels `at..` of `out`: interpolated in lanes, with no gather through a
 /// [`PhongBatch`]. Each lane computes what the batch (and the scalar
 /// [`super::light_point`]) would: `blend3`'s operations in its order.
 #[inline]
@@ -332,48 +428,52 @@ pub fn shade_block(
     (at, textured): (usize, bool),
     out: &mut ShadedPixels,
 ) {
-    let bary = &bary[..LANES];
-    // Four pixels' `(b1, b2)` per row, transposed: pixels 0, 2, 4, 6 in the first two rows.
-    let flat = bary.as_flattened();
-    let quad = |j: usize| f32x4::from([flat[j], flat[j + 1], flat[j + 2], flat[j + 3]]);
-    let [even1, even2, odd1, odd2] = f32x4::transpose([quad(0), quad(4), quad(8), quad(12)]);
-    // Lanes in pixel order 0, 2, 4, 6, 1, 3, 5, 7: each computes alone, so the order only
-    // matters when the results are written back.
-    let (b1, b2) = (join(even1, odd1), join(even2, odd2));
-    let b0 = Lane::ONE - b1 - b2;
+    let bary: &[[f32; 2]; BLOCK_LANES] = bary[..BLOCK_LANES].try_into().expect("a block");
+    let b1 = f32x4::from(bary.map(|b| b[0]));
+    let b2 = f32x4::from(bary.map(|b| b[1]));
+    let b0 = f32x4::ONE - b1 - b2;
     let blend = |v: &[Vec4; 3]| V3 {
-        x: Lane::splat(v[0].x) * b0 + Lane::splat(v[1].x) * b1 + Lane::splat(v[2].x) * b2,
-        y: Lane::splat(v[0].y) * b0 + Lane::splat(v[1].y) * b1 + Lane::splat(v[2].y) * b2,
-        z: Lane::splat(v[0].z) * b0 + Lane::splat(v[1].z) * b1 + Lane::splat(v[2].z) * b2,
+        x: f32x4::splat(v[0].x) * b0 + f32x4::splat(v[1].x) * b1 + f32x4::splat(v[2].x) * b2,
+        y: f32x4::splat(v[0].y) * b0 + f32x4::splat(v[1].y) * b1 + f32x4::splat(v[2].y) * b2,
+        z: f32x4::splat(v[0].z) * b0 + f32x4::splat(v[1].z) * b1 + f32x4::splat(v[2].z) * b2,
     };
     let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
-    const PIXEL: [usize; LANES] = [0, 2, 4, 6, 1, 3, 5, 7];
     if let (BaseColor::Uniform(c), false) = (corners.base, textured) {
         // Only the lit color is written: combined in lanes, one transpose.
         let (diffuse, specular) = light;
-        let lit = V3 {
-            x: Lane::splat(c.x) * diffuse.x + specular.x,
-            y: Lane::splat(c.y) * diffuse.y + specular.y,
-            z: Lane::splat(c.z) * diffuse.z + specular.z,
-        };
-        for (k, color) in lanes_to_rows(lit, 1.0).into_iter().enumerate() {
-            out.color[at + PIXEL[k]] = color;
-        }
+        let splat = |v: f32| f32x4::splat(v);
+        let lit = (
+            splat(c.x) * diffuse.x + specular.x,
+            splat(c.y) * diffuse.y + specular.y,
+            splat(c.z) * diffuse.z + specular.z,
+        );
+        lanes_to_quad(
+            lit.0,
+            lit.1,
+            lit.2,
+            1.0,
+            &mut out.color[at..at + BLOCK_LANES],
+        );
         return;
     }
     let base = match corners.base {
-        BaseColor::Uniform(c) => [*c; LANES],
-        BaseColor::Corners(c) => PIXEL.map(|k| super::blend3(c, bary[k])),
+        BaseColor::Uniform(c) => [*c; BLOCK_LANES],
+        BaseColor::Corners(c) => bary.map(|b| super::blend3(c, b)),
     };
     put_results(&base, light, |k, d, s| {
-        out.put(at + PIXEL[k], d, s, textured);
+        out.put(at + k, d, s, textured);
     });
 }
 
-/// [`super::light_point`] for [`LANES`] pixels at world positions `p` with interpolated
+/// [`super::light_point`] per lane, at world positions `p` with interpolated
 /// normals `n`: diffuse and specular light.
 #[inline(always)]
-fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3, V3) {
+fn light_lanes<L: Lane>(
+    scene: &PhongScene,
+    material: &PhongParams,
+    p: V3<L>,
+    n: V3<L>,
+) -> (V3<L>, V3<L>) {
     let n = n.normalize_or(V3::splat(Vec3::ZERO));
     let back = V3::splat(-scene.view.forward);
     let v = if scene.view.orthographic {
@@ -386,21 +486,21 @@ fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3,
     for light in scene.lights {
         let (l, radiance, reaches) = incidence_lanes(light, p);
         let n_dot_l = n.dot(l);
-        let above = reaches & n_dot_l.cmp_gt(Lane::ZERO);
-        diffuse.add_light_where(above, radiance, Lane::splat(material.diffuse) * n_dot_l);
+        let above = reaches & n_dot_l.cmp_gt(L::ZERO);
+        diffuse.add_light_where(above, radiance, L::splat(material.diffuse) * n_dot_l);
         if material.specular > 0.0 {
             let term = match material.model {
                 SpecularModel::Phong => {
-                    let r = n.scale(Lane::splat(2.0) * n_dot_l).sub(l);
-                    r.dot(v).max(Lane::ZERO)
+                    let r = n.scale(L::splat(2.0) * n_dot_l).sub(l);
+                    r.dot(v).max(L::ZERO)
                 }
                 SpecularModel::BlinnPhong => {
                     let (h, ok) = l.add(v).try_normalize();
-                    n.dot(h).max(Lane::ZERO) & ok
+                    n.dot(h).max(L::ZERO) & ok
                 }
             };
             let power = power_lanes(term, material);
-            specular.add_light_where(above, radiance, Lane::splat(material.specular) * power);
+            specular.add_light_where(above, radiance, L::splat(material.specular) * power);
         }
     }
     (diffuse, specular)
@@ -409,9 +509,9 @@ fn light_lanes(scene: &PhongScene, material: &PhongParams, p: V3, n: V3) -> (V3,
 /// [`LightSample::incidence`] per lane: direction to the light, radiance arriving, and
 /// where the direction exists (an all-ones mask).
 #[inline(always)]
-fn incidence_lanes(light: &LightSample, p: V3) -> (V3, V3, Lane) {
+fn incidence_lanes<L: Lane>(light: &LightSample, p: V3<L>) -> (V3<L>, V3<L>, L) {
     let radiance = V3::splat(light.radiance);
-    let all = Lane::ZERO.cmp_lt(Lane::ONE);
+    let all = L::ZERO.cmp_lt(L::ONE);
     match light.kind {
         PreparedKind::Directional { to_light } => (V3::splat(to_light), radiance, all),
         PreparedKind::Point { position, range } => {
@@ -448,38 +548,38 @@ fn incidence_lanes(light: &LightSample, p: V3) -> (V3, V3, Lane) {
 
 /// [`super::distance_attenuation`] per lane.
 #[inline(always)]
-fn distance_attenuation(distance: Lane, range: f32) -> Lane {
-    let ratio = distance / Lane::splat(range);
-    let window = clamp01(Lane::ONE - ratio * ratio * ratio * ratio);
-    window * window / (distance * distance).max(Lane::splat(1e-8))
+fn distance_attenuation<L: Lane>(distance: L, range: f32) -> L {
+    let ratio = distance / L::splat(range);
+    let window = clamp01(L::ONE - ratio * ratio * ratio * ratio);
+    window * window / (distance * distance).max(L::splat(1e-8))
 }
 
 /// [`super::spot_attenuation`] per lane.
 #[inline(always)]
-fn spot_attenuation(cos_angle: Lane, cos_inner: f32, cos_outer: f32) -> Lane {
+fn spot_attenuation<L: Lane>(cos_angle: L, cos_inner: f32, cos_outer: f32) -> L {
     let width = (cos_inner - cos_outer).max(1e-6);
-    let t = clamp01((cos_angle - Lane::splat(cos_outer)) / Lane::splat(width));
+    let t = clamp01((cos_angle - L::splat(cos_outer)) / L::splat(width));
     t * t
 }
 
 /// `f32::clamp(x, 0, 1)` per lane (NaN stays NaN).
 #[inline(always)]
-fn clamp01(x: Lane) -> Lane {
-    let below = x.cmp_lt(Lane::ZERO);
-    let above = x.cmp_gt(Lane::ONE);
-    below.blend(Lane::ZERO, above.blend(Lane::ONE, x))
+fn clamp01<L: Lane>(x: L) -> L {
+    let below = x.cmp_lt(L::ZERO);
+    let above = x.cmp_gt(L::ONE);
+    below.blend(L::ZERO, above.blend(L::ONE, x))
 }
 
 /// [`super::specular_power`] per lane: the exponent is the same for every lane, so whole
 /// exponents square all lanes together.
 #[inline(always)]
-fn power_lanes(term: Lane, material: &PhongParams) -> Lane {
+fn power_lanes<L: Lane>(term: L, material: &PhongParams) -> L {
     match material.exponent {
         // Powers of two (the usual shininess: 8, 16, 32, ...) are that many squarings, which
         // is what `whole_power` computes for them (its last step multiplies 1 by the square),
         // without its loop.
         Some(n) if n.is_power_of_two() => {
-            let square = |b: Lane| b * b;
+            let square = |b: L| b * b;
             match n.trailing_zeros() {
                 0 => term,
                 1 => square(term),
@@ -487,11 +587,11 @@ fn power_lanes(term: Lane, material: &PhongParams) -> Lane {
                 3 => square(square(square(term))),
                 4 => square(square(square(square(term)))),
                 5 => square(square(square(square(square(term))))),
-                _ => super::whole_power(term, n, Lane::ONE),
+                _ => super::whole_power(term, n, L::ONE),
             }
         }
-        Some(n) => super::whole_power(term, n, Lane::ONE),
-        None => Lane::from(term.to_array().map(|t| t.powf(material.shininess))),
+        Some(n) => super::whole_power(term, n, L::ONE),
+        None => term.map(|t| t.powf(material.shininess)),
     }
 }
 
@@ -651,9 +751,12 @@ mod tests {
             let bits3 = |v: Vec3| bits(v.extend(0.0));
             // Whole blocks of one triangle's pixels, lit without the batch: textured (the
             // parts written too) and not (the lit color only).
-            for textured in [true, false].into_iter().filter(|_| count >= LANES) {
-                let (mut c, mut d, mut s) =
-                    ([Vec4::NAN; LANES], [Vec4::NAN; LANES], [Vec3::NAN; LANES]);
+            for textured in [true, false].into_iter().filter(|_| count >= BLOCK_LANES) {
+                let (mut c, mut d, mut s) = (
+                    [Vec4::NAN; BLOCK_LANES],
+                    [Vec4::NAN; BLOCK_LANES],
+                    [Vec3::NAN; BLOCK_LANES],
+                );
                 let mut block = ShadedPixels {
                     color: &mut c,
                     diffuse: &mut d,
@@ -661,7 +764,7 @@ mod tests {
                 };
                 let params = PhongParams::of(&material);
                 shade_block(&scene, &params, &corners, &bary, (0, textured), &mut block);
-                for k in 0..LANES {
+                for k in 0..BLOCK_LANES {
                     let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
                     let color = lit_color(want_d, want_s);
                     assert_eq!(bits(c[k]), bits(color), "case {case} block pixel {k}");

@@ -740,9 +740,10 @@ impl ShadeContext<'_> {
     }
 
     /// Shades a run of pixels of one prepared triangle: pixels `first..` of `out`, at
-    /// barycentrics `bary`; returns the texel reads made. Phong pixels are
-    /// gathered in `batch` and lit [`lanes::LANES`] at a time (whatever triangle they
-    /// belong to; the caller flushes the batch at the end), the others pixel by pixel.
+    /// barycentrics `bary`; returns the texel reads made. Phong pixels are lit in lanes:
+    /// the run's whole blocks of [`lanes::BLOCK_LANES`] directly, the rest gathered in
+    /// `batch` and lit [`lanes::BATCH_LANES`] at a time (whatever triangle they belong to;
+    /// the caller flushes the batch at the end); the others pixel by pixel.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn shade_run(
@@ -763,9 +764,9 @@ impl ShadeContext<'_> {
             // Whole blocks of this run go straight to the lanes, even while the batch holds
             // pixels of earlier runs (pixels are lit independently, in any order); the rest
             // waits in the batch for pixels of the next runs.
-            let mut blocks = bary.chunks_exact(lanes::LANES);
+            let mut blocks = bary.chunks_exact(lanes::BLOCK_LANES);
             for (j, block) in (&mut blocks).enumerate() {
-                let at = (first + j * lanes::LANES, t.textured);
+                let at = (first + j * lanes::BLOCK_LANES, t.textured);
                 lanes::shade_block(scene, params, &corners, block, at, out);
             }
             let tail = blocks.remainder();
