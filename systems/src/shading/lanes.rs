@@ -54,6 +54,8 @@ trait Lane:
     fn from_rows(rows: &[Vec4]) -> V3<Self>;
     /// Lanes as rows `(x, y, z, w)`, one per pixel, into `rows` (one per lane).
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]);
+    /// The first [`Self::WIDTH`] values as lanes.
+    fn from_slice(values: &[f32]) -> Self;
 }
 
 macro_rules! lane_ops {
@@ -92,6 +94,10 @@ macro_rules! lane_ops {
         #[inline(always)]
         fn map(self, f: impl Fn(f32) -> f32) -> Self {
             <$t>::from(self.to_array().map(f))
+        }
+        #[inline(always)]
+        fn from_slice(values: &[f32]) -> Self {
+            <$t>::from(<[f32; $width]>::try_from(&values[..$width]).expect("a lane per value"))
         }
     };
 }
@@ -415,12 +421,39 @@ pub struct PhongCorners<'a> {
     pub base: &'a BaseColor,
 }
 
-/// Lights [`BLOCK_LANES`] consecutive pixels of one Phong triangle at barycentrics `bary`
-/// straight into pixels `at..` of `out`: interpolated in lanes, with no gather through a
-/// [`PhongBatch`]. Each lane computes what the batch (and the scalar
-/// [`super::light_point`]) would: `blend3`'s operations in its order.
-#[inline]
-pub fn shade_block(
+/// Lights the whole blocks at the start of a run of one Phong triangle's pixels (at
+/// barycentrics `bary`, pixels `first..` of `out`) straight into `out`: interpolated in
+/// lanes, with no gather through a [`PhongBatch`]. Blocks of [`BATCH_LANES`] first, then
+/// one of [`BLOCK_LANES`] if as many pixels are left; returns how many pixels were lit.
+/// Not inlined: in the row loop its two kernels would crowd the short runs' code.
+#[inline(never)]
+pub fn shade_blocks(
+    scene: &PhongScene,
+    params: &PhongParams,
+    corners: &PhongCorners,
+    bary: &[[f32; 2]],
+    (first, textured): (usize, bool),
+    out: &mut ShadedPixels,
+) -> usize {
+    let mut done = 0;
+    while bary.len() - done >= BATCH_LANES {
+        let at = (first + done, textured);
+        shade_block::<f32x8>(scene, params, corners, &bary[done..], at, out);
+        done += BATCH_LANES;
+    }
+    if bary.len() - done >= BLOCK_LANES {
+        let at = (first + done, textured);
+        shade_block::<f32x4>(scene, params, corners, &bary[done..], at, out);
+        done += BLOCK_LANES;
+    }
+    done
+}
+
+/// Lights the first `L::WIDTH` pixels of `bary` into pixels `at..` of `out`. Each lane
+/// computes what the batch (and the scalar [`super::light_point`]) would: `blend3`'s
+/// operations in its order.
+#[inline(always)]
+fn shade_block<L: Lane>(
     scene: &PhongScene,
     params: &PhongParams,
     corners: &PhongCorners,
@@ -428,39 +461,35 @@ pub fn shade_block(
     (at, textured): (usize, bool),
     out: &mut ShadedPixels,
 ) {
-    let bary: &[[f32; 2]; BLOCK_LANES] = bary[..BLOCK_LANES].try_into().expect("a block");
-    let b1 = f32x4::from(bary.map(|b| b[0]));
-    let b2 = f32x4::from(bary.map(|b| b[1]));
-    let b0 = f32x4::ONE - b1 - b2;
+    let (bary, width) = (&bary[..L::WIDTH], L::WIDTH);
+    let (mut b1, mut b2) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+    for (k, b) in bary.iter().enumerate() {
+        (b1[k], b2[k]) = (b[0], b[1]);
+    }
+    let (b1, b2) = (L::from_slice(&b1[..width]), L::from_slice(&b2[..width]));
+    let b0 = L::ONE - b1 - b2;
     let blend = |v: &[Vec4; 3]| V3 {
-        x: f32x4::splat(v[0].x) * b0 + f32x4::splat(v[1].x) * b1 + f32x4::splat(v[2].x) * b2,
-        y: f32x4::splat(v[0].y) * b0 + f32x4::splat(v[1].y) * b1 + f32x4::splat(v[2].y) * b2,
-        z: f32x4::splat(v[0].z) * b0 + f32x4::splat(v[1].z) * b1 + f32x4::splat(v[2].z) * b2,
+        x: L::splat(v[0].x) * b0 + L::splat(v[1].x) * b1 + L::splat(v[2].x) * b2,
+        y: L::splat(v[0].y) * b0 + L::splat(v[1].y) * b1 + L::splat(v[2].y) * b2,
+        z: L::splat(v[0].z) * b0 + L::splat(v[1].z) * b1 + L::splat(v[2].z) * b2,
     };
     let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
     if let (BaseColor::Uniform(c), false) = (corners.base, textured) {
         // Only the lit color is written: combined in lanes, one transpose.
         let (diffuse, specular) = light;
-        let splat = |v: f32| f32x4::splat(v);
-        let lit = (
-            splat(c.x) * diffuse.x + specular.x,
-            splat(c.y) * diffuse.y + specular.y,
-            splat(c.z) * diffuse.z + specular.z,
-        );
-        lanes_to_quad(
-            lit.0,
-            lit.1,
-            lit.2,
-            1.0,
-            &mut out.color[at..at + BLOCK_LANES],
-        );
+        let lit = V3 {
+            x: L::splat(c.x) * diffuse.x + specular.x,
+            y: L::splat(c.y) * diffuse.y + specular.y,
+            z: L::splat(c.z) * diffuse.z + specular.z,
+        };
+        L::to_rows(lit, 1.0, &mut out.color[at..at + width]);
         return;
     }
-    let base = match corners.base {
-        BaseColor::Uniform(c) => [*c; BLOCK_LANES],
-        BaseColor::Corners(c) => bary.map(|b| super::blend3(c, b)),
-    };
-    put_results(&base, light, |k, d, s| {
+    let mut base = [Vec4::ZERO; MAX_LANES];
+    for (base, b) in base.iter_mut().zip(bary) {
+        *base = corners.base.at(*b);
+    }
+    put_results(&base[..width], light, |k, d, s| {
         out.put(at + k, d, s, textured);
     });
 }
@@ -749,13 +778,13 @@ mod tests {
             batch.flush(&scene, &mut out);
             let bits = |v: Vec4| v.to_array().map(f32::to_bits);
             let bits3 = |v: Vec3| bits(v.extend(0.0));
-            // Whole blocks of one triangle's pixels, lit without the batch: textured (the
-            // parts written too) and not (the lit color only).
-            for textured in [true, false].into_iter().filter(|_| count >= BLOCK_LANES) {
+            // Whole blocks of one triangle's pixels (of 8, then of 4), lit without the batch:
+            // textured (the parts written too) and not (the lit color only).
+            for textured in [true, false] {
                 let (mut c, mut d, mut s) = (
-                    [Vec4::NAN; BLOCK_LANES],
-                    [Vec4::NAN; BLOCK_LANES],
-                    [Vec3::NAN; BLOCK_LANES],
+                    vec![Vec4::NAN; count],
+                    vec![Vec4::NAN; count],
+                    vec![Vec3::NAN; count],
                 );
                 let mut block = ShadedPixels {
                     color: &mut c,
@@ -763,8 +792,16 @@ mod tests {
                     specular: &mut s,
                 };
                 let params = PhongParams::of(&material);
-                shade_block(&scene, &params, &corners, &bary, (0, textured), &mut block);
-                for k in 0..BLOCK_LANES {
+                let done =
+                    shade_blocks(&scene, &params, &corners, &bary, (0, textured), &mut block);
+                let expected = count / BATCH_LANES * BATCH_LANES;
+                let expected = expected + (count - expected) / BLOCK_LANES * BLOCK_LANES;
+                assert_eq!(done, expected, "case {case}");
+                for k in 0..count {
+                    if k >= done {
+                        assert!(c[k].is_nan() && d[k].is_nan(), "case {case} pixel {k}");
+                        continue;
+                    }
                     let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
                     let color = lit_color(want_d, want_s);
                     assert_eq!(bits(c[k]), bits(color), "case {case} block pixel {k}");

@@ -741,7 +741,7 @@ impl ShadeContext<'_> {
 
     /// Shades a run of pixels of one prepared triangle: pixels `first..` of `out`, at
     /// barycentrics `bary`; returns the texel reads made. Phong pixels are lit in lanes:
-    /// the run's whole blocks of [`lanes::BLOCK_LANES`] directly, the rest gathered in
+    /// the run's whole blocks directly ([`lanes::shade_blocks`]), the rest gathered in
     /// `batch` and lit [`lanes::BATCH_LANES`] at a time (whatever triangle they belong to;
     /// the caller flushes the batch at the end); the others pixel by pixel.
     #[allow(clippy::too_many_arguments)]
@@ -764,12 +764,13 @@ impl ShadeContext<'_> {
             // Whole blocks of this run go straight to the lanes, even while the batch holds
             // pixels of earlier runs (pixels are lit independently, in any order); the rest
             // waits in the batch for pixels of the next runs.
-            let mut blocks = bary.chunks_exact(lanes::BLOCK_LANES);
-            for (j, block) in (&mut blocks).enumerate() {
-                let at = (first + j * lanes::BLOCK_LANES, t.textured);
-                lanes::shade_block(scene, params, &corners, block, at, out);
-            }
-            let tail = blocks.remainder();
+            // Most runs of small triangles are shorter than a block.
+            let done = if bary.len() >= lanes::BLOCK_LANES {
+                lanes::shade_blocks(scene, params, &corners, bary, (first, t.textured), out)
+            } else {
+                0
+            };
+            let tail = &bary[done..];
             if !tail.is_empty() {
                 batch.use_draw_params(scene, t.draw, params, out);
             }
