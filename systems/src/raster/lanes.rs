@@ -171,11 +171,19 @@ impl Band<'_> {
         let b1 = positive.blend(q[1] / sum, l1).to_array();
         let b2 = positive.blend(q[2] / sum, l2).to_array();
         let depth = depth.to_array();
-        for k in 0..LANES as usize {
-            if nearer & (1 << k) != 0 {
-                self.depth[at + k] = depth[k];
-                self.ids[at + k] = index;
-                self.bary[at + k] = [b1[k], b2[k]];
+        if nearer == 0b1111 {
+            // The usual case inside a triangle: whole vectors, no test per lane.
+            self.depth[at..at + 4].copy_from_slice(&depth);
+            self.ids[at..at + 4].fill(index);
+            let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
+            self.bary[at..at + 4].copy_from_slice(&bary);
+        } else {
+            for k in 0..LANES as usize {
+                if nearer & (1 << k) != 0 {
+                    self.depth[at + k] = depth[k];
+                    self.ids[at + k] = index;
+                    self.bary[at + k] = [b1[k], b2[k]];
+                }
             }
         }
         self.passed += u64::from(BITS_SET[nearer as usize]);
