@@ -23,6 +23,7 @@ use limner_engine::{
 use limner_engine::{Profiler, Stage};
 use rayon::iter::Either;
 use rayon::prelude::*;
+use wide::{CmpEq, i32x4};
 
 /// A light prepared for shading: world-space position/direction and radiance.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -480,7 +481,7 @@ pub fn shade_pixels(
                         }
                         // Neighbouring pixels mostly show the same triangle: prepare it
                         // once and shade the whole run together.
-                        let run = k + ids[k..end].iter().position(|&i| i != id).unwrap_or(end - k);
+                        let run = k + run_length(&ids[k..end], id);
                         let triangle = &mut prepared[id as usize % PREPARED_SLOTS];
                         if triangle.id != id {
                             ctx.prepare(id, triangle);
@@ -504,6 +505,27 @@ pub fn shade_pixels(
     });
     stats.pixels_shaded += count;
     stats.texture_samples += samples;
+}
+
+/// How many ids from the first on equal `id`: compared four at a time (one compare and a
+/// mask per four pixels instead of a branch per pixel, mispredicted at every run's end).
+#[inline(always)]
+fn run_length(ids: &[u32], id: u32) -> usize {
+    let mut quads = ids.chunks_exact(4);
+    let wanted = i32x4::splat(id as i32);
+    let mut n = 0;
+    for quad in &mut quads {
+        let quad: [u32; 4] = quad.try_into().expect("four ids");
+        let equal = i32x4::from(quad.map(|i| i as i32))
+            .cmp_eq(wanted)
+            .move_mask();
+        if equal != 0b1111 {
+            return n + (!equal).trailing_zeros() as usize;
+        }
+        n += 4;
+    }
+    let rest = quads.remainder();
+    n + rest.iter().position(|&i| i != id).unwrap_or(rest.len())
 }
 
 /// Unit vector from `p` towards the viewer.
@@ -922,6 +944,24 @@ impl ShadeContext<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn run_length_counts_the_leading_equal_ids() {
+        let mut rng = crate::test_support::Rng(0x2545_f491_4f6c_dd1d);
+        for case in 0..2000 {
+            // Runs of every length, ids that differ in one bit or all, NO_TRIANGLE among them.
+            let len = rng.below(23) as usize;
+            let id = [7, NO_TRIANGLE, 0x8000_0007][case % 3];
+            let other = [id ^ 1, id ^ 0x8000_0000, 0][rng.below(3) as usize];
+            let ids: Vec<u32> = (0..len)
+                .map(|_| if rng.below(9) == 0 { other } else { id })
+                .collect();
+            let expected = ids.iter().position(|&i| i != id).unwrap_or(len);
+            assert_eq!(run_length(&ids, id), expected, "{ids:?}");
+        }
+        assert_eq!(run_length(&[], 3), 0);
+        assert_eq!(run_length(&[3; 9], 3), 9);
+    }
 
     #[test]
     fn equal_corner_colors_are_one_exact_color() {
