@@ -177,13 +177,15 @@ impl Band<'_> {
             self.ids[at..at + 4].fill(index);
             let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
             self.bary[at..at + 4].copy_from_slice(&bary);
-        } else {
-            for k in 0..LANES as usize {
-                if nearer & (1 << k) != 0 {
-                    self.depth[at + k] = depth[k];
-                    self.ids[at + k] = index;
-                    self.bary[at + k] = [b1[k], b2[k]];
-                }
+            self.passed += u64::from(LANES);
+            (*lo, *hi) = ((*lo).min(x), (*hi).max(x + LANES));
+            return;
+        }
+        for k in 0..LANES as usize {
+            if nearer & (1 << k) != 0 {
+                self.depth[at + k] = depth[k];
+                self.ids[at + k] = index;
+                self.bary[at + k] = [b1[k], b2[k]];
             }
         }
         self.passed += u64::from(BITS_SET[nearer as usize]);
