@@ -136,16 +136,15 @@ impl Frame {
         (&mut self.color, &mut self.depth, &mut self.background)
     }
 
-    /// Trades the depth buffer for `depth` (the same length: `false`, and nothing done,
-    /// otherwise), for a writer that has the whole depth buffer ready elsewhere: moving it
-    /// in costs nothing, copying it costs a read and a write of every pixel. A writer that
-    /// keeps the [`Background`] must give a buffer that is 1.0 outside its spans.
-    pub fn swap_depth(&mut self, depth: &mut Vec<f32>) -> bool {
-        if depth.len() != self.depth.len() {
-            return false;
-        }
+    /// Trades the depth buffer for `depth`, one value per pixel (a buffer of another
+    /// length is cut, or padded with 1.0), for a writer that has the whole depth buffer
+    /// ready elsewhere: moving it in costs nothing, copying it costs a read and a write of
+    /// every pixel. A writer that keeps the [`Background`] must give a buffer that is 1.0
+    /// outside its spans.
+    pub fn swap_depth(&mut self, depth: &mut Vec<f32>) {
         std::mem::swap(&mut self.depth, depth);
-        true
+        self.depth
+            .resize(self.width as usize * self.height as usize, 1.0);
     }
 
     /// Depth per pixel, row-major.

@@ -129,8 +129,7 @@ pub fn encode_frame(
     let width = target.width() as usize;
     let frame = &mut *frame;
     let vis = &mut *vis;
-    let traded = frame.swap_depth(&mut vis.depth);
-    debug_assert!(traded, "both depth buffers hold one value per pixel");
+    frame.swap_depth(&mut vis.depth);
     let srgb = srgb_encoder();
     let encode = |c: Vec4| {
         let rgb = match *encoding {

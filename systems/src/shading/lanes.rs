@@ -1,8 +1,9 @@
 //! Per-pixel Phong shading of pixels of one triangle or several, many pixels at a time in
-//! structure-of-arrays form on SIMD vectors: a run's whole blocks of [`BLOCK_LANES`] pixels
-//! on `wide::f32x4` (one SSE register per value, so the kernel's values stay in registers),
-//! and the mixed [`PhongBatch`] of [`BATCH_LANES`] pixels on `wide::f32x8` (two SSE
-//! registers on the baseline x86-64 target; each flush has a cost of its own). Each lane
+//! structure-of-arrays form on SIMD vectors, one kernel for every width: a run's whole
+//! blocks of [`WIDE_BLOCK_LANES`] pixels on `wide::f32x8` (two SSE registers per value on
+//! the baseline x86-64 target: more work per instruction), then one of [`BLOCK_LANES`] on
+//! `f32x4` (so that runs of 4 to 7 pixels have a block too), and the mixed [`PhongBatch`]
+//! of [`BATCH_LANES`] pixels across triangles for the rest, on `f32x8`. Each lane
 //! performs exactly the floating-point operations of the scalar [`light_point`] (same
 //! order, no fused multiply-add), so the result is bit-identical to it; branches on a
 //! lane's values (a light below the surface, a degenerate half vector) become selects.
@@ -16,7 +17,10 @@ use limner_engine::{Material, SpecularModel};
 use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
 use wide::{CmpGt, CmpLt, f32x4, f32x8};
 
-/// Pixels of one run lit together.
+/// Pixels of one run lit together while as many are left.
+pub const WIDE_BLOCK_LANES: usize = 8;
+
+/// Pixels of one run lit together after the wide blocks, if as many are left.
 pub const BLOCK_LANES: usize = 4;
 
 /// Pixels the [`PhongBatch`] gathers before lighting them together.
@@ -322,7 +326,13 @@ impl Default for PhongBatch {
 }
 
 /// Most lanes of any width.
-const MAX_LANES: usize = BATCH_LANES;
+const MAX_LANES: usize = 8;
+const _: () = assert!(
+    <f32x8 as Lane>::WIDTH == WIDE_BLOCK_LANES
+        && <f32x4 as Lane>::WIDTH == BLOCK_LANES
+        && <f32x8 as Lane>::WIDTH == BATCH_LANES
+        && WIDE_BLOCK_LANES <= MAX_LANES
+);
 
 /// Writes the first `base.len()` pixels' results through `put(k, diffuse, specular)`:
 /// `diffuse` is the base color times the diffuse light (alpha the base color's, times 1),
@@ -423,7 +433,7 @@ pub struct PhongCorners<'a> {
 
 /// Lights the whole blocks at the start of a run of one Phong triangle's pixels (at
 /// barycentrics `bary`, pixels `first..` of `out`) straight into `out`: interpolated in
-/// lanes, with no gather through a [`PhongBatch`]. Blocks of [`BATCH_LANES`] first, then
+/// lanes, with no gather through a [`PhongBatch`]. Blocks of [`WIDE_BLOCK_LANES`] first, then
 /// one of [`BLOCK_LANES`] if as many pixels are left; returns how many pixels were lit.
 /// Not inlined: in the row loop its two kernels would crowd the short runs' code.
 #[inline(never)]
@@ -436,10 +446,10 @@ pub fn shade_blocks(
     out: &mut ShadedPixels,
 ) -> usize {
     let mut done = 0;
-    while bary.len() - done >= BATCH_LANES {
+    while bary.len() - done >= WIDE_BLOCK_LANES {
         let at = (first + done, textured);
         shade_block::<f32x8>(scene, params, corners, &bary[done..], at, out);
-        done += BATCH_LANES;
+        done += WIDE_BLOCK_LANES;
     }
     if bary.len() - done >= BLOCK_LANES {
         let at = (first + done, textured);
@@ -794,7 +804,7 @@ mod tests {
                 let params = PhongParams::of(&material);
                 let done =
                     shade_blocks(&scene, &params, &corners, &bary, (0, textured), &mut block);
-                let expected = count / BATCH_LANES * BATCH_LANES;
+                let expected = count / WIDE_BLOCK_LANES * WIDE_BLOCK_LANES;
                 let expected = expected + (count - expected) / BLOCK_LANES * BLOCK_LANES;
                 assert_eq!(done, expected, "case {case}");
                 for k in 0..count {
