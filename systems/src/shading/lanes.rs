@@ -54,8 +54,6 @@ trait Lane:
     fn all(self) -> bool;
     /// `f` on every lane.
     fn map(self, f: impl Fn(f32) -> f32) -> Self;
-    /// The `x, y, z` of [`Self::WIDTH`] rows as lanes (their `w` is ignored).
-    fn from_rows(rows: &[Vec4]) -> V3<Self>;
     /// Lanes as rows `(x, y, z, w)`, one per pixel, into `rows` (one per lane).
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]);
     /// The first [`Self::WIDTH`] values as lanes.
@@ -110,12 +108,6 @@ impl Lane for f32x4 {
     lane_ops!(f32x4, 4);
 
     #[inline(always)]
-    fn from_rows(rows: &[Vec4]) -> V3<Self> {
-        let [x, y, z, _] = quad_to_lanes(&rows[..4]);
-        V3 { x, y, z }
-    }
-
-    #[inline(always)]
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
         lanes_to_quad(v.x, v.y, v.z, w, &mut rows[..4]);
     }
@@ -124,26 +116,26 @@ impl Lane for f32x4 {
 impl Lane for f32x8 {
     lane_ops!(f32x8, 8);
 
-    /// Two halves of four rows; joining them moves nothing (on SSE an `f32x8` is two
-    /// `f32x4` registers).
-    #[inline(always)]
-    fn from_rows(rows: &[Vec4]) -> V3<Self> {
-        let [ax, ay, az, _] = quad_to_lanes(&rows[..4]);
-        let [bx, by, bz, _] = quad_to_lanes(&rows[4..8]);
-        let join = |a: f32x4, b: f32x4| bytemuck::cast([a, b]);
-        V3 {
-            x: join(ax, bx),
-            y: join(ay, by),
-            z: join(az, bz),
-        }
-    }
-
     #[inline(always)]
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
         let split = |v: f32x8| -> [f32x4; 2] { bytemuck::cast(v) };
         let ([x0, x1], [y0, y1], [z0, z1]) = (split(v.x), split(v.y), split(v.z));
         lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
         lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
+    }
+}
+
+/// The `x, y, z` of the batch's rows as lanes (their `w` is ignored): two halves of four
+/// rows; joining them moves nothing (on SSE an `f32x8` is two `f32x4` registers).
+#[inline(always)]
+fn batch_rows_to_lanes(rows: &[Vec4; BATCH_LANES]) -> V3<f32x8> {
+    let [ax, ay, az, _] = quad_to_lanes(&rows[..4]);
+    let [bx, by, bz, _] = quad_to_lanes(&rows[4..8]);
+    let join = |a: f32x4, b: f32x4| bytemuck::cast([a, b]);
+    V3 {
+        x: join(ax, bx),
+        y: join(ay, by),
+        z: join(az, bz),
     }
 }
 
@@ -408,8 +400,8 @@ impl PhongBatch {
         let light = light_lanes(
             scene,
             &params,
-            f32x8::from_rows(&self.p),
-            f32x8::from_rows(&self.n),
+            batch_rows_to_lanes(&self.p),
+            batch_rows_to_lanes(&self.n),
         );
         let (index, textured) = (&self.index, &self.textured);
         put_results(&self.base[..self.len], light, |k, d, s| {
