@@ -3,8 +3,13 @@
 use limner::prelude::*;
 
 fn render_frames(threads: usize) -> Vec<(Vec<u8>, Vec<f32>)> {
+    render_frames_with(threads, SystemExecution::Sequential)
+}
+
+fn render_frames_with(threads: usize, execution: SystemExecution) -> Vec<(Vec<u8>, Vec<f32>)> {
     let mut app = limner::cpu_app(320, 240).unwrap();
     app.set_threads(threads).unwrap();
+    app.set_system_execution(execution);
     limner::scenes::spinning_cube(&mut app).unwrap();
     let mut frames = Vec::new();
     for _ in 0..4 {
@@ -34,6 +39,13 @@ fn one_and_two_threads_give_identical_bytes() {
     // The animation moves: consecutive frames differ, and something was drawn.
     assert_ne!(one[0].0, one[1].0);
     assert!(one[0].1.iter().any(|&d| d < 1.0));
+}
+
+#[test]
+fn sequential_and_parallel_systems_give_identical_frames() {
+    let sequential = render_frames_with(2, SystemExecution::Sequential);
+    let parallel = render_frames_with(2, SystemExecution::Parallel);
+    assert!(sequential == parallel, "frames differ between executors");
 }
 
 #[test]

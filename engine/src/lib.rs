@@ -23,7 +23,7 @@ pub use animation::{
     AnimationClip, AnimationPlayer, Channel, ChannelValue, Interpolation, Keyframes, Skin,
     SkinnedMesh,
 };
-pub use app::{App, Plugin};
+pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, Projection, Viewport};
 pub use error::{LimnerError, Result};
@@ -46,8 +46,8 @@ pub mod prelude {
         AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, ColorSpace,
         FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material, Mesh,
         Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget, Sampler,
-        ShadingModel, SpecularModel, Stage, StageSystemsExt, Texture, Time, Transform, Viewport,
-        WrapMode,
+        ShadingModel, SpecularModel, Stage, StageSystemsExt, SystemExecution, Texture, Time,
+        Transform, Viewport, WrapMode,
     };
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,
