@@ -266,6 +266,7 @@ pub fn project_triangles(
     }
     let view_projection = view.view_projection;
     let viewport = view.viewport;
+    // One hand-over to the workers: projection, then the merge of its streams.
     pool.install(|| {
         jobs.par_iter()
             .zip(slices.into_par_iter())
@@ -282,30 +283,29 @@ pub fn project_triangles(
                     guard,
                 );
             });
-    });
-    // Concatenate the per-draw streams in draw order, in parallel: each draw copies into its
-    // own slice of the frame's arrays. Clipped weights are numbered per draw and renumbered.
-    let outputs = &scratch.outputs[..jobs.len()];
-    let total: usize = outputs.iter().map(|o| o.stream.triangles.len()).sum();
-    out.triangles.resize(total, UNUSED_TRIANGLE);
-    out.sources.resize(total, UNUSED_SOURCE);
-    let mut pieces = Vec::with_capacity(outputs.len());
-    let (mut triangles, mut sources) = (out.triangles.as_mut_slice(), out.sources.as_mut_slice());
-    for output in outputs {
-        let n = output.stream.triangles.len();
-        let (t, rest_t) = triangles.split_at_mut(n);
-        let (s, rest_s) = sources.split_at_mut(n);
-        (triangles, sources) = (rest_t, rest_s);
-        pieces.push((output, t, s, out.clip_weights.len() as u32));
-        out.clip_weights
-            .extend_from_slice(&output.stream.clip_weights);
-        let c = output.counts;
-        stats.triangles_outside += c.outside;
-        stats.triangles_degenerate += c.degenerate;
-        stats.triangles_backface_culled += c.backface;
-        stats.triangles_clipped += c.clipped;
-    }
-    pool.install(|| {
+        // Concatenate the per-draw streams in draw order, in parallel: each draw copies into its
+        // own slice of the frame's arrays. Clipped weights are numbered per draw and renumbered.
+        let outputs = &scratch.outputs[..jobs.len()];
+        let total: usize = outputs.iter().map(|o| o.stream.triangles.len()).sum();
+        out.triangles.resize(total, UNUSED_TRIANGLE);
+        out.sources.resize(total, UNUSED_SOURCE);
+        let mut pieces = Vec::with_capacity(outputs.len());
+        let (mut triangles, mut sources) =
+            (out.triangles.as_mut_slice(), out.sources.as_mut_slice());
+        for output in outputs {
+            let n = output.stream.triangles.len();
+            let (t, rest_t) = triangles.split_at_mut(n);
+            let (s, rest_s) = sources.split_at_mut(n);
+            (triangles, sources) = (rest_t, rest_s);
+            pieces.push((output, t, s, out.clip_weights.len() as u32));
+            out.clip_weights
+                .extend_from_slice(&output.stream.clip_weights);
+            let c = output.counts;
+            stats.triangles_outside += c.outside;
+            stats.triangles_degenerate += c.degenerate;
+            stats.triangles_backface_culled += c.backface;
+            stats.triangles_clipped += c.clipped;
+        }
         pieces
             .into_par_iter()
             .for_each(|(output, triangles, sources, base)| {

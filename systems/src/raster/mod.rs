@@ -72,8 +72,6 @@ pub fn rasterize(
     let band_len = (BAND_ROWS * width) as usize;
     let vis = &mut *vis;
     let triangles = &geometry.triangles;
-    pool.install(|| bins.sort(triangles, viewport, height.div_ceil(BAND_ROWS) as usize));
-    let bins = &*bins;
     // Per-draw inputs are only needed when some draw is not opaque.
     let any_alpha = geometry
         .draws
@@ -88,7 +86,10 @@ pub fn rasterize(
         geometry: &geometry,
         draws: &draws,
     });
+    // One hand-over to the workers for both passes.
     let (tested, passed) = pool.install(|| {
+        bins.sort(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
+        let bins = &*bins;
         vis.depth
             .par_chunks_mut(band_len)
             .zip(vis.triangle.par_chunks_mut(band_len))
