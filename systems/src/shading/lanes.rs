@@ -10,7 +10,7 @@
 //!
 //! [`light_point`]: super::light_point
 
-use super::{BaseColor, LightSample, PreparedKind, ShadedPixels};
+use super::{BaseColor, Interpolant, LightSample, PreparedKind, ShadedPixels};
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::View;
 use limner_engine::{Material, SpecularModel};
@@ -416,9 +416,9 @@ impl PhongBatch {
 #[derive(Debug, Clone, Copy)]
 pub struct PhongCorners<'a> {
     /// World positions (`w` = 0).
-    pub p: &'a [Vec4; 3],
+    pub p: &'a Interpolant,
     /// World normals (facing the viewer, not yet normalized; `w` = 0).
-    pub n: &'a [Vec4; 3],
+    pub n: &'a Interpolant,
     /// Base color.
     pub base: &'a BaseColor,
 }
@@ -452,7 +452,7 @@ pub fn shade_blocks(
 }
 
 /// Lights the first `L::WIDTH` pixels of `bary` into pixels `at..` of `out`. Each lane
-/// computes what the batch (and the scalar [`super::light_point`]) would: `blend3`'s
+/// computes what the batch (and the scalar [`super::light_point`]) would: [`Interpolant::at`]'s
 /// operations in its order.
 #[inline(always)]
 fn shade_block<L: Lane>(
@@ -469,11 +469,13 @@ fn shade_block<L: Lane>(
         (b1[k], b2[k]) = (b[0], b[1]);
     }
     let (b1, b2) = (L::from_slice(&b1[..width]), L::from_slice(&b2[..width]));
-    let b0 = L::ONE - b1 - b2;
-    let blend = |v: &[Vec4; 3]| V3 {
-        x: L::splat(v[0].x) * b0 + L::splat(v[1].x) * b1 + L::splat(v[2].x) * b2,
-        y: L::splat(v[0].y) * b0 + L::splat(v[1].y) * b1 + L::splat(v[2].y) * b2,
-        z: L::splat(v[0].z) * b0 + L::splat(v[1].z) * b1 + L::splat(v[2].z) * b2,
+    let blend = |v: &Interpolant| {
+        let at = |o: f32, d1: f32, d2: f32| L::splat(o) + L::splat(d1) * b1 + L::splat(d2) * b2;
+        V3 {
+            x: at(v.origin.x, v.d1.x, v.d2.x),
+            y: at(v.origin.y, v.d1.y, v.d2.y),
+            z: at(v.origin.z, v.d1.z, v.d2.z),
+        }
     };
     let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
     if let (BaseColor::Uniform(c), false) = (corners.base, textured) {
@@ -629,7 +631,7 @@ fn power_lanes<L: Lane>(term: L, material: &PhongParams) -> L {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shading::{blend3, light_point, lit_color, view_vector};
+    use crate::shading::{light_point, lit_color, view_vector};
     use crate::test_support::Rng;
 
     fn view(eye: Vec3, orthographic: bool) -> View {
@@ -673,8 +675,8 @@ mod tests {
         c: &PhongCorners,
         b: [f32; 2],
     ) -> (Vec4, Vec3) {
-        let p = blend3(c.p, b).truncate();
-        let n = blend3(c.n, b).truncate().normalize_or_zero();
+        let p = c.p.at(b).truncate();
+        let n = c.n.at(b).truncate().normalize_or_zero();
         let v = view_vector(scene.view, p);
         let lit = light_point(material, scene.ambient, scene.lights, p, n, v);
         let base = c.base.at(b);
@@ -689,17 +691,18 @@ mod tests {
     fn lanes_are_bit_identical_to_the_scalar_lighting() {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         for case in 0..400 {
-            let p = [0, 1, 2].map(|_| rng.vec3(2.0).extend(0.0));
+            let corner_p = [0, 1, 2].map(|_| rng.vec3(2.0).extend(0.0));
+            let p = Interpolant::of(corner_p);
             let mut scene_lights = lights(&mut rng);
             let mut eye = rng.vec3(5.0);
             if case % 13 == 0 {
                 // A pixel exactly at vertex 0 below: put a light, and sometimes the eye, there.
                 scene_lights[1].kind = PreparedKind::Point {
-                    position: p[0].truncate(),
+                    position: corner_p[0].truncate(),
                     range: 2.0,
                 };
                 if case % 26 == 0 {
-                    eye = p[0].truncate();
+                    eye = corner_p[0].truncate();
                 }
             }
             let view = view(eye, case % 5 == 0);
@@ -726,9 +729,9 @@ mod tests {
                 ..Material::default()
             };
             // Some triangles have a zero normal, or the eye or a light on the surface.
-            let mut n = [0, 1, 2].map(|_| rng.vec3(1.0).extend(0.0));
+            let mut n = Interpolant::of([0, 1, 2].map(|_| rng.vec3(1.0).extend(0.0)));
             if case % 11 == 0 {
-                n = [Vec4::ZERO; 3];
+                n = Interpolant::of([Vec4::ZERO; 3]);
             }
             // Every third triangle has one base color (no vertex colors).
             let base = match case % 3 {
@@ -772,7 +775,7 @@ mod tests {
             };
             let mut batch = PhongBatch::default();
             for (k, &b) in bary.iter().enumerate() {
-                let point = (blend3(&p, b), blend3(&n, b), base.at(b));
+                let point = (p.at(b), n.at(b), base.at(b));
                 let params = PhongParams::of(material_of(k));
                 batch.use_params(&scene, params, &mut out);
                 batch.push(&scene, point, (k, textured(k)), &mut out);

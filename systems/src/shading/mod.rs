@@ -636,11 +636,11 @@ enum ShaderKind {
     Flat(Lighting),
     /// Lighting at the screen vertices, interpolated.
     Gouraud([Lighting; 3]),
-    /// World position and normal (facing the viewer) at the screen vertices, `w` = 0: four
+    /// World position and normal (facing the viewer) over the screen triangle, `w` = 0: four
     /// lanes interpolate them at once, and the lanes kernel transposes them.
     Phong {
-        p: [Vec4; 3],
-        n: [Vec4; 3],
+        p: Interpolant,
+        n: Interpolant,
         /// The material's constants, read once per triangle rather than per run.
         params: lanes::PhongParams,
     },
@@ -648,6 +648,37 @@ enum ShaderKind {
     MetallicRoughness,
     /// The draw's mesh is missing.
     Missing,
+}
+
+/// An attribute over a screen triangle as its value at corner 0 and its changes towards
+/// corners 1 and 2: at barycentrics `(b₁, b₂)` it is `origin + Δ₁·b₁ + Δ₂·b₂`, two products
+/// per component where the corners' weighted sum takes three (and `b₀`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interpolant {
+    /// The value at corner 0.
+    pub origin: Vec4,
+    /// Corner 1's value minus corner 0's.
+    pub d1: Vec4,
+    /// Corner 2's value minus corner 0's.
+    pub d2: Vec4,
+}
+
+impl Interpolant {
+    /// The attribute with these values at the three corners.
+    #[inline]
+    pub fn of([c0, c1, c2]: [Vec4; 3]) -> Self {
+        Self {
+            origin: c0,
+            d1: c1 - c0,
+            d2: c2 - c0,
+        }
+    }
+
+    /// The value at barycentrics `(b1, b2)` of corners 1 and 2.
+    #[inline(always)]
+    pub fn at(&self, [b1, b2]: [f32; 2]) -> Vec4 {
+        self.origin + self.d1 * b1 + self.d2 * b2
+    }
 }
 
 /// A vertex attribute at a screen triangle's corners, from its values at the source
@@ -741,13 +772,17 @@ impl ShadeContext<'_> {
             }
             ShadingModel::Phong => ShaderKind::Phong {
                 params: lanes::PhongParams::of(material),
-                p: at_corners(self.geometry, source.corners, positions).map(|p| p.extend(0.0)),
-                n: at_corners(
-                    self.geometry,
-                    source.corners,
-                    world.map(|i| self.geometry.world_normals[i] * facing),
-                )
-                .map(|n| n.extend(0.0)),
+                p: Interpolant::of(
+                    at_corners(self.geometry, source.corners, positions).map(|p| p.extend(0.0)),
+                ),
+                n: Interpolant::of(
+                    at_corners(
+                        self.geometry,
+                        source.corners,
+                        world.map(|i| self.geometry.world_normals[i] * facing),
+                    )
+                    .map(|n| n.extend(0.0)),
+                ),
             },
         };
     }
@@ -798,7 +833,7 @@ impl ShadeContext<'_> {
             }
             let at = first + bary.len() - tail.len();
             for (k, &b) in tail.iter().enumerate() {
-                let point = (blend3(p, b), blend3(n, b), t.base.at(b));
+                let point = (p.at(b), n.at(b), t.base.at(b));
                 batch.push(scene, point, (at + k, t.textured), out);
             }
             return 0;
@@ -834,8 +869,8 @@ impl ShadeContext<'_> {
             ShaderKind::Gouraud(corners) => blend3(&corners, bary),
             ShaderKind::Phong { p, n, .. } => {
                 let material = self.draws[t.draw as usize].material;
-                let p = blend3(&p, bary).truncate();
-                let n = blend3(&n, bary).truncate().normalize_or_zero();
+                let p = p.at(bary).truncate();
+                let n = n.at(bary).truncate().normalize_or_zero();
                 let v = view_vector(self.view, p);
                 light_point(
                     material,
