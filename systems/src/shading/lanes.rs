@@ -56,8 +56,8 @@ trait Lane:
     fn map(self, f: impl Fn(f32) -> f32) -> Self;
     /// Lanes as rows `(x, y, z, w)`, one per pixel, into `rows` (one per lane).
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]);
-    /// The first [`Self::WIDTH`] values as lanes.
-    fn from_slice(values: &[f32]) -> Self;
+    /// The first [`Self::WIDTH`] pairs as two vectors, of their first and second values.
+    fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self);
 }
 
 macro_rules! lane_ops {
@@ -97,15 +97,19 @@ macro_rules! lane_ops {
         fn map(self, f: impl Fn(f32) -> f32) -> Self {
             <$t>::from(self.to_array().map(f))
         }
-        #[inline(always)]
-        fn from_slice(values: &[f32]) -> Self {
-            <$t>::from(<[f32; $width]>::try_from(&values[..$width]).expect("a lane per value"))
-        }
     };
 }
 
 impl Lane for f32x4 {
     lane_ops!(f32x4, 4);
+
+    /// Two loads and two shuffles (values stored one by one and loaded as a vector would
+    /// wait for store forwarding).
+    #[inline(always)]
+    fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
+        let quad: [[f32; 2]; 4] = pairs[..4].try_into().expect("four pairs");
+        (quad.map(|p| p[0]).into(), quad.map(|p| p[1]).into())
+    }
 
     #[inline(always)]
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
@@ -115,6 +119,12 @@ impl Lane for f32x4 {
 
 impl Lane for f32x8 {
     lane_ops!(f32x8, 8);
+
+    #[inline(always)]
+    fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
+        let ((a1, a2), (b1, b2)) = (f32x4::from_pairs(pairs), f32x4::from_pairs(&pairs[4..]));
+        (bytemuck::cast([a1, b1]), bytemuck::cast([a2, b2]))
+    }
 
     #[inline(always)]
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
@@ -464,11 +474,7 @@ fn shade_block<L: Lane>(
     out: &mut ShadedPixels,
 ) {
     let (bary, width) = (&bary[..L::WIDTH], L::WIDTH);
-    let (mut b1, mut b2) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
-    for (k, b) in bary.iter().enumerate() {
-        (b1[k], b2[k]) = (b[0], b[1]);
-    }
-    let (b1, b2) = (L::from_slice(&b1[..width]), L::from_slice(&b2[..width]));
+    let (b1, b2) = L::from_pairs(bary);
     let blend = |v: &Interpolant| {
         let at = |o: f32, d1: f32, d2: f32| L::splat(o) + L::splat(d1) * b1 + L::splat(d2) * b2;
         V3 {
