@@ -155,7 +155,7 @@ pub fn rasterize(
 }
 
 /// Triangles binned together by one worker.
-const BIN_CHUNK: usize = 16 * 1024;
+const BIN_CHUNK: usize = 4 * 1024;
 
 /// Sort-middle binning: the triangles that touch each band, in submission order, kept
 /// between frames. The triangle stream is cut into chunks binned in parallel (a counting
