@@ -7,6 +7,7 @@
 //! performs exactly the floating-point operations of the scalar [`light_point`] (same
 //! order, no fused multiply-add), so the result is bit-identical to it; branches on a
 //! lane's values (a light below the surface, a degenerate half vector) become selects.
+//! When every light is white (or gray), light is summed in one channel instead of three.
 //!
 //! [`light_point`]: super::light_point
 
@@ -259,14 +260,91 @@ impl<L: Lane> V3<L> {
     }
 }
 
+/// Light summed per lane: in three channels ([`V3`]), or in one ([`Gray`]).
+trait Channels<L: Lane>: Copy {
+    /// Radiance `v` in every lane.
+    fn splat(v: Vec3) -> Self;
+    /// Every channel times `s`.
+    fn scale(self, s: L) -> Self;
+    /// `self + radiance · factor` where `mask` holds (see [`V3::add_light_where`]).
+    fn add_light_where(&mut self, mask: L, radiance: Self, factor: L);
+    /// As three channels.
+    fn rgb(self) -> V3<L>;
+}
+
+impl<L: Lane> Channels<L> for V3<L> {
+    #[inline(always)]
+    fn splat(v: Vec3) -> Self {
+        V3::splat(v)
+    }
+    #[inline(always)]
+    fn scale(self, s: L) -> Self {
+        V3::scale(self, s)
+    }
+    #[inline(always)]
+    fn add_light_where(&mut self, mask: L, radiance: Self, factor: L) {
+        V3::add_light_where(self, mask, radiance, factor);
+    }
+    #[inline(always)]
+    fn rgb(self) -> V3<L> {
+        self
+    }
+}
+
+/// One channel standing for three equal ones (the red channel's value).
+#[derive(Clone, Copy)]
+struct Gray<L>(L);
+
+impl<L: Lane> Channels<L> for Gray<L> {
+    #[inline(always)]
+    fn splat(v: Vec3) -> Self {
+        Gray(L::splat(v.x))
+    }
+    #[inline(always)]
+    fn scale(self, s: L) -> Self {
+        Gray(self.0 * s)
+    }
+    #[inline(always)]
+    fn add_light_where(&mut self, mask: L, radiance: Self, factor: L) {
+        self.0 = self.0 + radiance.0 * (factor & mask);
+    }
+    #[inline(always)]
+    fn rgb(self) -> V3<L> {
+        V3 {
+            x: self.0,
+            y: self.0,
+            z: self.0,
+        }
+    }
+}
+
 /// What every pixel of the frame shares.
 pub struct PhongScene<'a> {
-    /// The camera.
-    pub view: &'a View,
-    /// Ambient radiance.
-    pub ambient: Vec3,
-    /// The lights.
-    pub lights: &'a [LightSample],
+    view: &'a View,
+    ambient: Vec3,
+    lights: &'a [LightSample],
+    /// The ambient light and every light's radiance have one value in all three channels
+    /// (the same bits): then the light is summed in one channel, whose bits every channel's
+    /// sum would have.
+    gray: bool,
+}
+
+impl<'a> PhongScene<'a> {
+    /// The camera, the ambient radiance and the lights.
+    pub fn new(view: &'a View, ambient: Vec3, lights: &'a [LightSample]) -> Self {
+        let gray = |v: Vec3| v.x.to_bits() == v.y.to_bits() && v.y.to_bits() == v.z.to_bits();
+        Self {
+            view,
+            ambient,
+            lights,
+            gray: gray(ambient) && lights.iter().all(|l| gray(l.radiance)),
+        }
+    }
+
+    /// Whether the light is summed in one channel (see [`PhongScene::new`]).
+    pub fn is_gray(&self) -> bool {
+        self.gray
+    }
 }
 
 /// The material constants of the lighting equation (pixels of one batch share them).
@@ -513,6 +591,22 @@ fn light_lanes<L: Lane>(
     p: V3<L>,
     n: V3<L>,
 ) -> (V3<L>, V3<L>) {
+    if scene.gray {
+        let (diffuse, specular) = light_channels::<L, Gray<L>>(scene, material, p, n);
+        (diffuse.rgb(), specular.rgb())
+    } else {
+        light_channels::<L, V3<L>>(scene, material, p, n)
+    }
+}
+
+/// [`light_lanes`] summing the light in channels `C`.
+#[inline(always)]
+fn light_channels<L: Lane, C: Channels<L>>(
+    scene: &PhongScene,
+    material: &PhongParams,
+    p: V3<L>,
+    n: V3<L>,
+) -> (C, C) {
     let n = n.normalize_or(V3::splat(Vec3::ZERO));
     let back = V3::splat(-scene.view.forward);
     let v = if scene.view.orthographic {
@@ -520,10 +614,10 @@ fn light_lanes<L: Lane>(
     } else {
         V3::splat(scene.view.eye).sub(p).normalize_or(back)
     };
-    let mut diffuse = V3::splat(scene.ambient * material.ambient);
-    let mut specular = V3::splat(Vec3::ZERO);
+    let mut diffuse = C::splat(scene.ambient * material.ambient);
+    let mut specular = C::splat(Vec3::ZERO);
     for light in scene.lights {
-        let (l, radiance, reaches) = incidence_lanes(light, p);
+        let (l, radiance, reaches) = incidence_lanes::<L, C>(light, p);
         let n_dot_l = n.dot(l);
         let above = reaches & n_dot_l.cmp_gt(L::ZERO);
         diffuse.add_light_where(above, radiance, L::splat(material.diffuse) * n_dot_l);
@@ -548,8 +642,8 @@ fn light_lanes<L: Lane>(
 /// [`LightSample::incidence`] per lane: direction to the light, radiance arriving, and
 /// where the direction exists (an all-ones mask).
 #[inline(always)]
-fn incidence_lanes<L: Lane>(light: &LightSample, p: V3<L>) -> (V3<L>, V3<L>, L) {
-    let radiance = V3::splat(light.radiance);
+fn incidence_lanes<L: Lane, C: Channels<L>>(light: &LightSample, p: V3<L>) -> (V3<L>, C, L) {
+    let radiance = C::splat(light.radiance);
     let all = L::ZERO.cmp_lt(L::ONE);
     match light.kind {
         PreparedKind::Directional { to_light } => (V3::splat(to_light), radiance, all),
@@ -719,11 +813,22 @@ mod tests {
                     to_light: view.forward,
                 };
             }
-            let scene = PhongScene {
-                view: &view,
-                ambient: Vec3::splat(rng.unit() * 0.3),
-                lights: &scene_lights,
+            // Every fourth scene has white lights of any intensity: with a white ambient light
+            // (all but every eighth scene) it is lit in one channel.
+            let gray_lights = case % 4 == 3;
+            if gray_lights {
+                for light in &mut scene_lights {
+                    light.radiance = Vec3::splat(light.radiance.x);
+                }
+            }
+            let a = rng.unit() * 0.3;
+            let ambient = match case % 8 {
+                7 => Vec3::new(a, a * 0.5, a),
+                _ => Vec3::splat(a),
             };
+            let scene = PhongScene::new(&view, ambient, &scene_lights);
+            let gray = gray_lights && case % 8 != 7;
+            assert_eq!(scene.is_gray(), gray, "case {case}");
             let material = Material {
                 specular_model: if case % 2 == 0 {
                     SpecularModel::BlinnPhong

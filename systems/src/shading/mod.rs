@@ -789,11 +789,7 @@ impl ShadeContext<'_> {
 
     /// The frame's lights and camera, as the [`lanes`] kernel takes them.
     pub fn phong_scene(&self) -> lanes::PhongScene<'_> {
-        lanes::PhongScene {
-            view: self.view,
-            ambient: self.lighting.ambient,
-            lights: &self.lighting.lights,
-        }
+        lanes::PhongScene::new(self.view, self.lighting.ambient, &self.lighting.lights)
     }
 
     /// Shades a run of pixels of one prepared triangle: pixels `first..` of `out`, at
