@@ -475,8 +475,10 @@ pub fn shade_pixels(
                     while k < end {
                         let id = ids[k];
                         if id == NO_TRIANGLE {
-                            out.color[k] = clear;
-                            k += 1;
+                            // A gap between surfaces: the clear color, run by run.
+                            let run = k + run_length(&ids[k..end], id);
+                            out.color[k..run].fill(clear);
+                            k = run;
                             continue;
                         }
                         // Neighbouring pixels mostly show the same triangle: prepare it
@@ -507,20 +509,32 @@ pub fn shade_pixels(
     stats.texture_samples += samples;
 }
 
-/// How many ids from the first on equal `id`: compared four at a time (one compare and a
-/// mask per four pixels instead of a branch per pixel, mispredicted at every run's end).
+/// How many ids from the first on equal `id`: compared sixteen at a time, four per
+/// compare and mask (instead of a branch per pixel, mispredicted at every run's end; most
+/// runs end within the first sixteen, found with one branch).
 #[inline(always)]
 fn run_length(ids: &[u32], id: u32) -> usize {
-    let mut quads = ids.chunks_exact(4);
     let wanted = i32x4::splat(id as i32);
-    let mut n = 0;
-    for quad in &mut quads {
-        let quad: [u32; 4] = quad.try_into().expect("four ids");
-        let equal = i32x4::from(quad.map(|i| i as i32))
+    let equal = |quad: &[u32]| {
+        let quad: [u32; 4] = quad[..4].try_into().expect("four ids");
+        i32x4::from(quad.map(|i| i as i32))
             .cmp_eq(wanted)
-            .move_mask();
-        if equal != 0b1111 {
-            return n + (!equal).trailing_zeros() as usize;
+            .move_mask() as u32
+    };
+    let mut n = 0;
+    while ids.len() - n >= 16 {
+        let at = &ids[n..n + 16];
+        let mask = equal(at) | equal(&at[4..]) << 4 | equal(&at[8..]) << 8 | equal(&at[12..]) << 12;
+        if mask != 0xffff {
+            return n + (!mask).trailing_zeros() as usize;
+        }
+        n += 16;
+    }
+    let mut quads = ids[n..].chunks_exact(4);
+    for quad in &mut quads {
+        let mask = equal(quad);
+        if mask != 0b1111 {
+            return n + (!mask).trailing_zeros() as usize;
         }
         n += 4;
     }
@@ -981,7 +995,8 @@ mod tests {
         let mut rng = crate::test_support::Rng(0x2545_f491_4f6c_dd1d);
         for case in 0..2000 {
             // Runs of every length, ids that differ in one bit or all, NO_TRIANGLE among them.
-            let len = rng.below(23) as usize;
+            // Up to two whole probes of sixteen, then quads, then single ids.
+            let len = rng.below(40) as usize;
             let id = [7, NO_TRIANGLE, 0x8000_0007][case % 3];
             let other = [id ^ 1, id ^ 0x8000_0000, 0][rng.below(3) as usize];
             let ids: Vec<u32> = (0..len)
@@ -992,6 +1007,7 @@ mod tests {
         }
         assert_eq!(run_length(&[], 3), 0);
         assert_eq!(run_length(&[3; 9], 3), 9);
+        assert_eq!(run_length(&[3; 35], 3), 35);
     }
 
     #[test]
