@@ -266,20 +266,47 @@ pub struct PreparedCache {
 /// One worker's prepared triangles, direct-mapped by id.
 #[derive(Default)]
 pub struct WorkerSlots {
-    /// The frame the slots were filled in.
-    frame: u64,
     slots: Vec<TriangleShader>,
+    /// The frame each slot was filled in: one from another frame is stale (emptying all the
+    /// slots every frame instead wrote ≈ 400 KB per worker).
+    filled_in: Vec<u64>,
 }
 
 impl WorkerSlots {
-    /// The slots, emptied if they were filled in another frame than `frame`.
-    fn for_frame(&mut self, frame: u64) -> &mut [TriangleShader] {
-        if self.frame != frame || self.slots.len() != PREPARED_SLOTS {
-            self.slots.clear();
-            self.slots.resize(PREPARED_SLOTS, TriangleShader::EMPTY);
-            self.frame = frame;
+    /// The slots for frame `frame` (allocated on first use).
+    fn for_frame(&mut self, frame: u64) -> FrameSlots<'_> {
+        if self.slots.len() != PREPARED_SLOTS {
+            self.slots = vec![TriangleShader::EMPTY; PREPARED_SLOTS];
+            self.filled_in = vec![0; PREPARED_SLOTS];
         }
-        &mut self.slots
+        FrameSlots {
+            frame,
+            slots: &mut self.slots,
+            filled_in: &mut self.filled_in,
+        }
+    }
+}
+
+/// A worker's slots in one frame.
+struct FrameSlots<'a> {
+    /// The frame (from 1 on: 0 marks a slot never filled).
+    frame: u64,
+    slots: &'a mut [TriangleShader],
+    filled_in: &'a mut [u64],
+}
+
+impl FrameSlots<'_> {
+    /// Triangle `id` prepared, by `prepare` if its slot holds another triangle or was filled
+    /// in an earlier frame.
+    #[inline(always)]
+    fn get(&mut self, id: u32, prepare: impl FnOnce(&mut TriangleShader)) -> &TriangleShader {
+        let k = id as usize % PREPARED_SLOTS;
+        let slot = &mut self.slots[k];
+        if slot.id != id || self.filled_in[k] != self.frame {
+            prepare(slot);
+            self.filled_in[k] = self.frame;
+        }
+        slot
     }
 }
 
@@ -449,7 +476,7 @@ pub fn shade_pixels(
                     .and_then(|i| cache.workers.get(i))
                     .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
                 let worker = held.as_deref_mut().unwrap_or(&mut own);
-                let prepared = worker.for_frame(cache.frame);
+                let mut prepared = worker.for_frame(cache.frame);
                 let first = task * chunk;
                 let (mut count, mut samples) = (0, 0);
                 let ids = &vis.triangle[first..first + color.len()];
@@ -484,10 +511,7 @@ pub fn shade_pixels(
                         // Neighbouring pixels mostly show the same triangle: prepare it
                         // once and shade the whole run together.
                         let run = k + run_length(&ids[k..end], id);
-                        let triangle = &mut prepared[id as usize % PREPARED_SLOTS];
-                        if triangle.id != id {
-                            ctx.prepare(id, triangle);
-                        }
+                        let triangle = prepared.get(id, |slot| ctx.prepare(id, slot));
                         samples += ctx.shade_run(
                             &scene,
                             triangle,
