@@ -1,7 +1,8 @@
 //! Per-pixel Phong shading of pixels of one triangle or several, many pixels at a time in
 //! structure-of-arrays form on SIMD vectors, one kernel for every width: a run's whole
-//! blocks of [`WIDE_BLOCK_LANES`] pixels on `wide::f32x8` (two SSE registers per value on
-//! the baseline x86-64 target: more work per instruction), then one of [`BLOCK_LANES`] on
+//! blocks of [`DOUBLE_BLOCK_LANES`] pixels on two `wide::f32x8` side by side, then of
+//! [`WIDE_BLOCK_LANES`] on one `f32x8` (two SSE registers per value on the baseline x86-64
+//! target: more work per instruction), then one of [`BLOCK_LANES`] on
 //! `f32x4` (so that runs of 4 to 7 pixels have a block too), and the mixed [`PhongBatch`]
 //! of [`BATCH_LANES`] pixels across triangles for the rest, on `f32x8`. Each lane
 //! performs exactly the floating-point operations of the scalar [`light_point`] (same
@@ -19,6 +20,9 @@ use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
 use wide::{CmpGt, CmpLt, f32x4, f32x8};
 
 /// Pixels of one run lit together while as many are left.
+pub const DOUBLE_BLOCK_LANES: usize = 16;
+
+/// Pixels of one run lit together after the double blocks, if as many are left.
 pub const WIDE_BLOCK_LANES: usize = 8;
 
 /// Pixels of one run lit together after the wide blocks, if as many are left.
@@ -133,6 +137,105 @@ impl Lane for f32x8 {
         let ([x0, x1], [y0, y1], [z0, z1]) = (split(v.x), split(v.y), split(v.z));
         lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
         lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
+    }
+}
+
+/// Sixteen lanes as two `f32x8` computations side by side: twice the independent work in
+/// flight, and the triangle's constants broadcast once for sixteen pixels.
+#[derive(Clone, Copy)]
+struct F32x8Pair(f32x8, f32x8);
+
+/// An arithmetic operator on both halves.
+macro_rules! pair_op {
+    ($tr:ident, $f:ident) => {
+        impl $tr for F32x8Pair {
+            type Output = F32x8Pair;
+            #[inline(always)]
+            fn $f(self, o: F32x8Pair) -> F32x8Pair {
+                F32x8Pair(self.0.$f(o.0), self.1.$f(o.1))
+            }
+        }
+    };
+}
+pair_op!(Add, add);
+pair_op!(Sub, sub);
+pair_op!(Mul, mul);
+pair_op!(Div, div);
+pair_op!(BitAnd, bitand);
+
+impl MulAssign for F32x8Pair {
+    #[inline(always)]
+    fn mul_assign(&mut self, o: F32x8Pair) {
+        *self = *self * o;
+    }
+}
+
+impl Neg for F32x8Pair {
+    type Output = F32x8Pair;
+    #[inline(always)]
+    fn neg(self) -> F32x8Pair {
+        F32x8Pair(-self.0, -self.1)
+    }
+}
+
+impl Lane for F32x8Pair {
+    const ZERO: Self = F32x8Pair(f32x8::ZERO, f32x8::ZERO);
+    const ONE: Self = F32x8Pair(f32x8::ONE, f32x8::ONE);
+    const WIDTH: usize = 2 * 8;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        F32x8Pair(f32x8::splat(v), f32x8::splat(v))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F32x8Pair(self.0.sqrt(), self.1.sqrt())
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        F32x8Pair(self.0.max(o.0), self.1.max(o.1))
+    }
+    #[inline(always)]
+    fn cmp_gt(self, o: Self) -> Self {
+        F32x8Pair(CmpGt::cmp_gt(self.0, o.0), CmpGt::cmp_gt(self.1, o.1))
+    }
+    #[inline(always)]
+    fn cmp_lt(self, o: Self) -> Self {
+        F32x8Pair(CmpLt::cmp_lt(self.0, o.0), CmpLt::cmp_lt(self.1, o.1))
+    }
+    #[inline(always)]
+    fn blend(self, t: Self, f: Self) -> Self {
+        F32x8Pair(self.0.blend(t.0, f.0), self.1.blend(t.1, f.1))
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        self.0.all() && self.1.all()
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        F32x8Pair(Lane::map(self.0, &f), Lane::map(self.1, &f))
+    }
+    #[inline(always)]
+    fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
+        let (a, b) = (
+            V3 {
+                x: v.x.0,
+                y: v.y.0,
+                z: v.z.0,
+            },
+            V3 {
+                x: v.x.1,
+                y: v.y.1,
+                z: v.z.1,
+            },
+        );
+        <f32x8 as Lane>::to_rows(a, w, &mut rows[..8]);
+        <f32x8 as Lane>::to_rows(b, w, &mut rows[8..16]);
+    }
+    #[inline(always)]
+    fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
+        let (a1, a2) = <f32x8 as Lane>::from_pairs(pairs);
+        let (b1, b2) = <f32x8 as Lane>::from_pairs(&pairs[8..]);
+        (F32x8Pair(a1, b1), F32x8Pair(a2, b2))
     }
 }
 
@@ -406,12 +509,13 @@ impl Default for PhongBatch {
 }
 
 /// Most lanes of any width.
-const MAX_LANES: usize = 8;
+const MAX_LANES: usize = 16;
 const _: () = assert!(
-    <f32x8 as Lane>::WIDTH == WIDE_BLOCK_LANES
+    <F32x8Pair as Lane>::WIDTH == DOUBLE_BLOCK_LANES
+        && <f32x8 as Lane>::WIDTH == WIDE_BLOCK_LANES
         && <f32x4 as Lane>::WIDTH == BLOCK_LANES
         && <f32x8 as Lane>::WIDTH == BATCH_LANES
-        && WIDE_BLOCK_LANES <= MAX_LANES
+        && DOUBLE_BLOCK_LANES <= MAX_LANES
 );
 
 /// Writes the first `base.len()` pixels' results through `put(k, diffuse, specular)`:
@@ -513,9 +617,10 @@ pub struct PhongCorners<'a> {
 
 /// Lights the whole blocks at the start of a run of one Phong triangle's pixels (at
 /// barycentrics `bary`, pixels `first..` of `out`) straight into `out`: interpolated in
-/// lanes, with no gather through a [`PhongBatch`]. Blocks of [`WIDE_BLOCK_LANES`] first, then
-/// one of [`BLOCK_LANES`] if as many pixels are left; returns how many pixels were lit.
-/// Not inlined: in the row loop its two kernels would crowd the short runs' code.
+/// lanes, with no gather through a [`PhongBatch`]. Blocks of [`DOUBLE_BLOCK_LANES`] first,
+/// then of [`WIDE_BLOCK_LANES`], then one of [`BLOCK_LANES`] if as many pixels are left;
+/// returns how many pixels were lit. Not inlined: in the row loop its kernels would crowd
+/// the short runs' code.
 #[inline(never)]
 pub fn shade_blocks(
     scene: &PhongScene,
@@ -526,6 +631,11 @@ pub fn shade_blocks(
     out: &mut ShadedPixels,
 ) -> usize {
     let mut done = 0;
+    while bary.len() - done >= DOUBLE_BLOCK_LANES {
+        let at = (first + done, textured);
+        shade_block::<F32x8Pair>(scene, params, corners, &bary[done..], at, out);
+        done += DOUBLE_BLOCK_LANES;
+    }
     while bary.len() - done >= WIDE_BLOCK_LANES {
         let at = (first + done, textured);
         shade_block::<f32x8>(scene, params, corners, &bary[done..], at, out);
@@ -856,7 +966,8 @@ mod tests {
                 n: &n,
                 base: &base,
             };
-            let count = 1 + case % 19;
+            // Up to two double blocks, a wide one, a narrow one and three left.
+            let count = 1 + case % 47;
             let bary: Vec<[f32; 2]> = (0..count)
                 .map(|k| match (case % 13, k) {
                     (0, 0) => [0.0, 0.0], // exactly at vertex 0
@@ -910,7 +1021,9 @@ mod tests {
                 let params = PhongParams::of(&material);
                 let done =
                     shade_blocks(&scene, &params, &corners, &bary, (0, textured), &mut block);
-                let expected = count / WIDE_BLOCK_LANES * WIDE_BLOCK_LANES;
+                // Blocks of 16, 8 and 4 leave what no block of 4 takes.
+                let expected = count / DOUBLE_BLOCK_LANES * DOUBLE_BLOCK_LANES;
+                let expected = expected + (count - expected) / WIDE_BLOCK_LANES * WIDE_BLOCK_LANES;
                 let expected = expected + (count - expected) / BLOCK_LANES * BLOCK_LANES;
                 assert_eq!(done, expected, "case {case}");
                 for k in 0..count {
