@@ -154,8 +154,12 @@ pub fn rasterize(
     stats.fragments_passed += passed;
 }
 
-/// Triangles binned together by one worker.
+/// Most triangles binned together by one worker.
 const BIN_CHUNK: usize = 4 * 1024;
+
+/// Fewest triangles binned together by one worker (below that the chunks' own cost
+/// dominates).
+const MIN_BIN_CHUNK: usize = 1024;
 
 /// Sort-middle binning: the triangles that touch each band, in submission order, kept
 /// between frames. The triangle stream is cut into chunks binned in parallel (a counting
@@ -181,15 +185,21 @@ struct ChunkBins {
 
 impl Bins {
     fn sort(&mut self, triangles: &[ScreenTriangle], viewport: PixelRect, bands: usize) {
-        self.used = triangles.len().div_ceil(BIN_CHUNK);
+        // At least two chunks per worker while they are not too small, so that a small
+        // frame's binning is shared too.
+        let per_chunk = triangles
+            .len()
+            .div_ceil(2 * rayon::current_num_threads())
+            .clamp(MIN_BIN_CHUNK, BIN_CHUNK);
+        self.used = triangles.len().div_ceil(per_chunk);
         if self.chunks.len() < self.used {
             self.chunks.resize_with(self.used, ChunkBins::default);
         }
         self.chunks[..self.used]
             .par_iter_mut()
-            .zip(triangles.par_chunks(BIN_CHUNK))
+            .zip(triangles.par_chunks(per_chunk))
             .enumerate()
-            .for_each(|(c, (bins, chunk))| bins.sort(chunk, c * BIN_CHUNK, viewport, bands));
+            .for_each(|(c, (bins, chunk))| bins.sort(chunk, c * per_chunk, viewport, bands));
     }
 
     /// Band `band`'s triangles in submission order.
