@@ -27,10 +27,13 @@ pub trait Plugin {
 /// How the frame Schedule runs its systems (see [`App::set_system_execution`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SystemExecution {
-    /// One after another on the thread that calls [`App::render`] (the default). The stages
-    /// are a chain and each built-in stage spreads its own work over the [`WorkerPool`], so
-    /// there is nothing to run side by side; handing every system to a task-pool thread and
-    /// back cost about 2 % of a 10 000-triangle frame. Systems may use non-`Send` resources.
+    /// One after another on a worker thread of the [`WorkerPool`] (the default). The stages
+    /// are a chain and each built-in stage spreads its own work over the pool, so there is
+    /// nothing to run side by side: handing every system to a task-pool thread and back cost
+    /// about 2 % of a 10 000-triangle frame, and handing each stage's loops from the calling
+    /// thread to the workers another 1 %. While the World holds non-`Send` data (which must
+    /// stay on the thread that inserted it), the systems run on the thread that calls
+    /// [`App::render`] instead.
     #[default]
     Sequential,
     /// bevy's multi-threaded executor: systems of one stage that touch different data run at
@@ -48,6 +51,7 @@ pub enum SystemExecution {
 pub struct App {
     world: World,
     schedule: Schedule,
+    execution: SystemExecution,
 }
 
 impl App {
@@ -97,7 +101,11 @@ impl App {
         for stage in Stage::ALL {
             schedule.configure_sets(BuiltIn(stage).in_set(stage));
         }
-        Ok(Self { world, schedule })
+        Ok(Self {
+            world,
+            schedule,
+            execution: SystemExecution::Sequential,
+        })
     }
 
     /// Adds a plugin's systems and resources.
@@ -190,6 +198,7 @@ impl App {
                 .schedule
                 .set_executor(bevy_ecs::schedule::MultiThreadedExecutor::new()),
         };
+        self.execution = execution;
         self
     }
 
@@ -211,7 +220,13 @@ impl App {
         let profiler = self.world.resource::<Profiler>().clone();
         let frame = self.world.resource::<Time>().frame();
         let start = profiler.begin_frame();
-        self.schedule.run(&mut self.world);
+        let (schedule, world) = (&mut self.schedule, &mut self.world);
+        if self.execution == SystemExecution::Sequential && world.storages().non_sends.is_empty() {
+            let pool = world.resource::<WorkerPool>().clone();
+            pool.run_on_worker(|| schedule.run(world));
+        } else {
+            schedule.run(world);
+        }
         if profiler.enabled() {
             let counters = *self.world.resource::<RenderStats>();
             let profile = profiler.end_frame(frame, start, counters);
@@ -290,7 +305,7 @@ mod tests {
     }
 
     #[test]
-    fn sequential_systems_run_on_the_rendering_thread() {
+    fn with_non_send_data_sequential_systems_run_on_the_rendering_thread() {
         let mut app = App::new(8, 8).unwrap();
         app.world_mut().init_resource::<RanOn>();
         app.world_mut()
@@ -303,6 +318,37 @@ mod tests {
     }
 
     #[test]
+    fn sequential_systems_run_on_a_worker_without_non_send_data() {
+        #[derive(Resource, Default)]
+        struct Workers(Vec<Option<String>>);
+        fn record_worker(mut seen: ResMut<Workers>) {
+            seen.0
+                .push(std::thread::current().name().map(str::to_owned));
+        }
+        let mut app = App::new(8, 8).unwrap();
+        app.set_threads(2).unwrap();
+        app.world_mut().init_resource::<Workers>();
+        app.add_systems(Stage::Modeling, record_worker);
+        app.add_systems(Stage::Output, record_worker);
+        app.render().unwrap();
+        let seen = &app.world().resource::<Workers>().0;
+        assert_eq!(seen.len(), 2);
+        for name in seen {
+            let name = name.as_deref().unwrap_or("");
+            assert!(name.starts_with("limner-worker-"), "ran on {name:?}");
+        }
+        // Rayon's global pool when no thread count was set.
+        let mut app = App::new(8, 8).unwrap();
+        app.world_mut().init_resource::<RanOn>();
+        app.add_systems(Stage::Modeling, |mut ran: ResMut<RanOn>| {
+            assert!(rayon::current_thread_index().is_some());
+            ran.0.push(std::thread::current().id());
+        });
+        app.render().unwrap();
+        assert_eq!(app.world().resource::<RanOn>().0.len(), 1);
+    }
+
+    #[test]
     fn parallel_systems_run_every_frame() {
         let mut app = App::new(8, 8).unwrap();
         app.set_system_execution(SystemExecution::Parallel);
@@ -312,11 +358,12 @@ mod tests {
         app.render().unwrap();
         app.render().unwrap();
         assert_eq!(app.world().resource::<RanOn>().0.len(), 4);
-        // And back: every system on the rendering thread again.
+        // And back: every system on one thread again.
         app.set_system_execution(SystemExecution::Sequential);
         app.world_mut().resource_mut::<RanOn>().0.clear();
         app.render().unwrap();
-        let here = std::thread::current().id();
-        assert_eq!(app.world().resource::<RanOn>().0, vec![here, here]);
+        let ran = &app.world().resource::<RanOn>().0;
+        assert_eq!(ran.len(), 2);
+        assert_eq!(ran[0], ran[1]);
     }
 }

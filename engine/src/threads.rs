@@ -46,6 +46,16 @@ impl WorkerPool {
         }
     }
 
+    /// Runs `work` on one of the pool's workers (the calling thread waits), so that the
+    /// parallel loops inside it start without a hand-over from a thread outside the pool.
+    pub fn run_on_worker<R: Send>(&self, work: impl FnOnce() -> R + Send) -> R {
+        match &self.0 {
+            Some(pool) => pool.install(work),
+            // A scope's body runs on a worker of rayon's global pool.
+            None => rayon::scope(|_| work()),
+        }
+    }
+
     /// Number of worker threads.
     pub fn threads(&self) -> usize {
         match &self.0 {
