@@ -31,7 +31,7 @@ pub enum SystemExecution {
     /// are a chain and each built-in stage spreads its own work over the pool, so there is
     /// nothing to run side by side: handing every system to a task-pool thread and back cost
     /// about 2 % of a 10 000-triangle frame, and handing each stage's loops from the calling
-    /// thread to the workers another 1 %. While the World holds non-`Send` data (which must
+    /// thread to the workers up to 1 % more. While the World holds non-`Send` data (which must
     /// stay on the thread that inserted it), the systems run on the thread that calls
     /// [`App::render`] instead.
     #[default]

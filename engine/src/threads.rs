@@ -1,6 +1,7 @@
-//! The worker threads the parallel stages use. Systems run on bevy's task pool, so they
-//! cannot inherit a rayon pool from the caller; stages run their parallel loops inside
-//! [`WorkerPool::install`] instead, which makes the thread count a setting of the App.
+//! The worker threads the parallel stages use. Systems do not inherit a rayon pool from
+//! the caller (they may run on another thread: see `SystemExecution`), so stages run their
+//! parallel loops inside [`WorkerPool::install`], which makes the thread count a setting of
+//! the App; `App::render` runs the schedule itself on one of the workers where it can.
 
 use crate::error::{LimnerError, Result};
 use bevy_ecs::prelude::*;
