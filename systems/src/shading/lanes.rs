@@ -352,15 +352,6 @@ impl<L: Lane> V3<L> {
             z: mask.blend(a.z, b.z),
         }
     }
-
-    /// `self + radiance · factor` where `mask` holds, `self` elsewhere: elsewhere the factor
-    /// is masked to +0, and `radiance · 0 = 0` for the finite, non-negative radiance of a
-    /// valid light. (One mask per lane instead of a select per component; the only
-    /// difference, a −0 sum turned +0, vanishes once a color is added to it.)
-    #[inline(always)]
-    fn add_light_where(&mut self, mask: L, radiance: Self, factor: L) {
-        *self = self.add(radiance.scale(factor & mask));
-    }
 }
 
 /// Light summed per lane: in three channels ([`V3`]), or in one ([`Gray`]).
@@ -369,7 +360,10 @@ trait Channels<L: Lane>: Copy {
     fn splat(v: Vec3) -> Self;
     /// Every channel times `s`.
     fn scale(self, s: L) -> Self;
-    /// `self + radiance · factor` where `mask` holds (see [`V3::add_light_where`]).
+    /// `self + radiance · factor` where `mask` holds, `self` elsewhere: elsewhere the factor
+    /// is masked to +0, and `radiance · 0 = 0` for the finite, non-negative radiance of a
+    /// valid light. (One mask per lane instead of a select per component; the only
+    /// difference, a −0 sum turned +0, vanishes once a color is added to it.)
     fn add_light_where(&mut self, mask: L, radiance: Self, factor: L);
     /// As three channels.
     fn rgb(self) -> V3<L>;
@@ -386,7 +380,7 @@ impl<L: Lane> Channels<L> for V3<L> {
     }
     #[inline(always)]
     fn add_light_where(&mut self, mask: L, radiance: Self, factor: L) {
-        V3::add_light_where(self, mask, radiance, factor);
+        *self = self.add(radiance.scale(factor & mask));
     }
     #[inline(always)]
     fn rgb(self) -> V3<L> {
