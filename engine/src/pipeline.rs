@@ -226,7 +226,9 @@ impl RowSpan {
 /// Output of Rasterization: per pixel the nearest depth, which triangle covers it and the
 /// perspective-correct barycentrics `(b1, b2)` of the pixel center (`b0 = 1 − b1 − b2`).
 /// Outside each row's [`spans`](Self::spans) entry every pixel is cleared (depth 1,
-/// [`NO_TRIANGLE`], barycentrics 0), so readers may skip it.
+/// [`NO_TRIANGLE`]), so readers may skip it. Barycentrics mean something only where a
+/// triangle is: elsewhere they keep whatever an earlier frame left (clearing them would
+/// write 8 bytes per pixel for nothing).
 #[derive(Resource, Debug, Default, Clone)]
 pub struct VisibilityBuffer {
     /// Width in pixels.
@@ -237,7 +239,8 @@ pub struct VisibilityBuffer {
     pub depth: Vec<f32>,
     /// Index into [`ProjectedGeometry::triangles`], or [`NO_TRIANGLE`].
     pub triangle: Vec<u32>,
-    /// Perspective-correct barycentrics of screen vertices 1 and 2.
+    /// Perspective-correct barycentrics of screen vertices 1 and 2 (where
+    /// [`triangle`](Self::triangle) is not [`NO_TRIANGLE`]).
     pub barycentrics: Vec<[f32; 2]>,
     /// Per row, the columns that hold triangles (a writer outside them must widen them).
     pub spans: Vec<RowSpan>,

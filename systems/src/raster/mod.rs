@@ -102,11 +102,11 @@ pub fn rasterize(
                 // Each worker clears the rows it owns, and only what an earlier frame drew
                 // (the rest of each row is clear already): no serial pass over the buffer.
                 // The depth buffer is the one Output traded for the frame's, two frames old.
+                // Barycentrics are left as they are: they mean nothing without a triangle.
                 let w = width as usize;
                 for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
                     let (range, at) = (span.range(), row * w);
                     ids[at + range.start..at + range.end].fill(NO_TRIANGLE);
-                    bary[at + range.start..at + range.end].fill([0.0; 2]);
                     let range = depth_span.range();
                     depth[at + range.start..at + range.end].fill(1.0);
                 }
