@@ -85,24 +85,28 @@ impl Band<'_> {
         }
         cov.rows(|y, run, e| {
             let (mut lo, mut hi) = (u32::MAX, 0);
+            // Blocks from the run's start while they stay left of `limit`; all but the last
+            // are inside (the run's ends are exact) and need no edge test.
+            let fit = (limit.saturating_sub(run.start) / LANES)
+                .min(run.len().div_ceil(LANES as usize) as u32);
+            let whole = fit.min(run.len() as u32 / LANES);
             let mut ev = lanes.edges(e);
-            let mut x = run.start;
-            // Whole blocks inside the run need no edge test: its ends are exact.
-            while x < run.end && x + LANES <= limit {
-                let left = run.end - x;
-                let covered = if left >= LANES {
-                    0b1111
-                } else {
-                    (1 << left) - 1
-                };
-                self.block(index, &lanes, x, y, &ev, covered, (&mut lo, &mut hi));
+            let row = (y - self.y0) as usize * self.width as usize;
+            for k in 0..whole {
+                let x = run.start + k * LANES;
+                self.block(index, &lanes, row, x, &ev, 0b1111, (&mut lo, &mut hi));
                 for (e, step) in ev.iter_mut().zip(&lanes.block_steps) {
                     *e += *step;
                 }
-                x += LANES;
+            }
+            let mut x = run.start + whole * LANES;
+            if whole < fit {
+                let covered = (1 << (run.end - x)) - 1;
+                self.block(index, &lanes, row, x, &ev, covered, (&mut lo, &mut hi));
+                x = run.end;
             }
             // Every pixel of the run up to here was inside: counted once per row.
-            self.tested += u64::from(x.min(run.end) - run.start);
+            self.tested += u64::from(x - run.start);
             // The last pixels before the rectangle's edge, one at a time.
             let mut e = std::array::from_fn(|i| e[i] + steps[i] * i64::from(x - run.start));
             while x < run.end {
@@ -128,7 +132,8 @@ impl Band<'_> {
             self.tested += u64::from(BITS_SET[covered as usize]);
             if covered != 0 {
                 let (mut lo, mut hi) = (u32::MAX, 0);
-                self.block(index, lanes, r.x0, y, &ev, covered, (&mut lo, &mut hi));
+                let row = (y - self.y0) as usize * self.width as usize;
+                self.block(index, lanes, row, r.x0, &ev, covered, (&mut lo, &mut hi));
                 self.widen_span(y, lo, hi);
             }
             for i in 0..3 {
@@ -137,8 +142,8 @@ impl Band<'_> {
         }
     }
 
-    /// Depth-tests and writes the `covered` lanes of the four pixels from `(x, y)` (edge
-    /// values `ev`), widening `lo..hi` to the columns written. The caller counts the
+    /// Depth-tests and writes the `covered` lanes of the four pixels from column `x` of the
+    /// row that starts at pixel `row` of the band (edge values `ev`), widening `lo..hi` to the columns written. The caller counts the
     /// `covered` pixels as tested.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
@@ -146,8 +151,8 @@ impl Band<'_> {
         &mut self,
         index: u32,
         lanes: &Lanes,
+        row: usize,
         x: u32,
-        y: u32,
         ev: &[f64x4; 3],
         covered: u32,
         (lo, hi): (&mut u32, &mut u32),
@@ -158,7 +163,7 @@ impl Band<'_> {
         let l0 = f32x4::ONE - l1 - l2;
         let z = &lanes.z;
         let depth = l0 * z[0] + l1 * z[1] + l2 * z[2];
-        let at = (y - self.y0) as usize * self.width as usize + x as usize;
+        let at = row + x as usize;
         let old: [f32; 4] = self.depth[at..at + 4].try_into().expect("four pixels");
         let nearer = depth.cmp_lt(f32x4::from(old)).move_mask() as u32 & covered;
         if nearer == 0 {
