@@ -16,6 +16,27 @@ const LANES: u32 = 4;
 /// `count_ones` is a dozen instructions without it).
 const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
 
+/// All-ones lanes where bit `k` of `bits` is set.
+#[inline(always)]
+fn lane_mask(bits: u32) -> f32x4 {
+    const MASKS: [[u32; 4]; 16] = {
+        let mut masks = [[0; 4]; 16];
+        let mut bits = 0;
+        while bits < 16 {
+            let mut k = 0;
+            while k < 4 {
+                if bits & (1 << k) != 0 {
+                    masks[bits][k] = u32::MAX;
+                }
+                k += 1;
+            }
+            bits += 1;
+        }
+        masks
+    };
+    bytemuck::cast(MASKS[bits as usize & 15])
+}
+
 /// Fixed-point coordinates below this keep every edge value under 2⁵³ (exact in `f64`).
 const EXACT_COORDINATE: u32 = 1 << 24;
 
@@ -143,8 +164,8 @@ impl Band<'_> {
     }
 
     /// Depth-tests and writes the `covered` lanes of the four pixels from column `x` of the
-    /// row that starts at pixel `row` of the band (edge values `ev`), widening `lo..hi` to the columns written. The caller counts the
-    /// `covered` pixels as tested.
+    /// row that starts at pixel `row` of the band (edge values `ev`), widening `lo..hi` to
+    /// the columns written. The caller counts the `covered` pixels as tested.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn block(
@@ -164,8 +185,9 @@ impl Band<'_> {
         let z = &lanes.z;
         let depth = l0 * z[0] + l1 * z[1] + l2 * z[2];
         let at = row + x as usize;
-        let old: [f32; 4] = self.depth[at..at + 4].try_into().expect("four pixels");
-        let nearer = depth.cmp_lt(f32x4::from(old)).move_mask() as u32 & covered;
+        let old = f32x4::from(<[f32; 4]>::try_from(&self.depth[at..at + 4]).expect("four pixels"));
+        let nearer_lanes = depth.cmp_lt(old) & lane_mask(covered);
+        let nearer = nearer_lanes.move_mask() as u32;
         if nearer == 0 {
             return;
         }
@@ -173,26 +195,41 @@ impl Band<'_> {
         let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
         let sum = q[0] + q[1] + q[2];
         let positive = sum.cmp_gt(f32x4::ZERO);
-        let b1 = positive.blend(q[1] / sum, l1).to_array();
-        let b2 = positive.blend(q[2] / sum, l2).to_array();
-        let depth = depth.to_array();
+        let b1 = positive.blend(q[1] / sum, l1);
+        let b2 = positive.blend(q[2] / sum, l2);
+        let (b1, b2) = (b1.to_array(), b2.to_array());
+        let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
+        let bary: [f32x4; 2] = bytemuck::cast(bary);
+        let ids: &mut [u32; 4] = (&mut self.ids[at..at + 4]).try_into().expect("four pixels");
+        let pairs: &mut [[f32; 2]; 4] = (&mut self.bary[at..at + 4])
+            .try_into()
+            .expect("four pixels");
         if nearer == 0b1111 {
-            // The usual case inside a triangle: whole vectors, no test per lane.
-            self.depth[at..at + 4].copy_from_slice(&depth);
-            self.ids[at..at + 4].fill(index);
-            let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
-            self.bary[at..at + 4].copy_from_slice(&bary);
+            // The usual case inside a triangle: whole vectors, no select.
+            self.depth[at..at + 4].copy_from_slice(&depth.to_array());
+            *ids = [index; 4];
+            *pairs = bytemuck::cast(bary);
             self.passed += u64::from(LANES);
             (*lo, *hi) = ((*lo).min(x), (*hi).max(x + LANES));
             return;
         }
-        for k in 0..LANES as usize {
-            if nearer & (1 << k) != 0 {
-                self.depth[at + k] = depth[k];
-                self.ids[at + k] = index;
-                self.bary[at + k] = [b1[k], b2[k]];
-            }
-        }
+        // Some lanes only: every lane is written, the others with what they held (the
+        // four pixels lie in the band's row, inside `limit`), so no branch per lane.
+        let select = |old: f32x4, new: f32x4, mask: f32x4| mask.blend(new, old);
+        self.depth[at..at + 4].copy_from_slice(&select(old, depth, nearer_lanes).to_array());
+        let old_ids: f32x4 = bytemuck::cast(*ids);
+        *ids = bytemuck::cast(select(old_ids, bytemuck::cast([index; 4]), nearer_lanes));
+        let old_pairs: [f32x4; 2] = bytemuck::cast(*pairs);
+        // Each pixel's mask twice, for its pair.
+        let m = nearer_lanes.to_array();
+        let pair_masks = [
+            f32x4::from([m[0], m[0], m[1], m[1]]),
+            f32x4::from([m[2], m[2], m[3], m[3]]),
+        ];
+        *pairs = bytemuck::cast([
+            select(old_pairs[0], bary[0], pair_masks[0]),
+            select(old_pairs[1], bary[1], pair_masks[1]),
+        ]);
         self.passed += u64::from(BITS_SET[nearer as usize]);
         *lo = (*lo).min(x + nearer.trailing_zeros());
         *hi = (*hi).max(x + 32 - nearer.leading_zeros());
