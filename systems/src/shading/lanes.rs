@@ -732,8 +732,10 @@ fn light_channels<L: Lane, C: Channels<L>>(
                     r.dot(v).max(L::ZERO)
                 }
                 SpecularModel::BlinnPhong => {
-                    let (h, ok) = l.add(v).try_normalize();
-                    n.dot(h).max(L::ZERO) & ok
+                    let half = l.add(v);
+                    let rcp = L::ONE / half.length();
+                    let ok = rcp.cmp_gt(L::ZERO) & rcp.cmp_lt(L::splat(f32::INFINITY));
+                    (n.dot(half) * rcp).max(L::ZERO) & ok
                 }
             };
             let power = power_lanes(term, material);

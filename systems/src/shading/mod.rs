@@ -187,10 +187,17 @@ pub fn light_point(
                     let r = 2.0 * n_dot_l * n - l; // l reflected about n
                     r.dot(v).max(0.0)
                 }
-                SpecularModel::BlinnPhong => match (l + v).try_normalize() {
-                    Some(h) => n.dot(h).max(0.0),
-                    None => 0.0,
-                },
+                SpecularModel::BlinnPhong => {
+                    // N·H for H = (L + V) / |L + V|: the dot taken before the division by
+                    // the length (one product per pixel instead of three).
+                    let half = l + v;
+                    let rcp = half.length_recip();
+                    if rcp.is_finite() && rcp > 0.0 {
+                        (n.dot(half) * rcp).max(0.0)
+                    } else {
+                        0.0
+                    }
+                }
             };
             specular += radiance * (material.specular * specular_power(term, material.shininess));
         }
