@@ -9,6 +9,8 @@
 //! order, no fused multiply-add), so the result is bit-identical to it; branches on a
 //! lane's values (a light below the surface, a degenerate half vector) become selects.
 //! When every light is white (or gray), light is summed in one channel instead of three.
+//! Where the processor has AVX (checked at run time), the blocks and the batch use its
+//! 256-bit registers for the eight-lane vectors instead: the same operations, bit for bit.
 //!
 //! [`light_point`]: super::light_point
 
@@ -140,19 +142,19 @@ impl Lane for f32x8 {
     }
 }
 
-/// Sixteen lanes as two `f32x8` computations side by side: twice the independent work in
-/// flight, and the triangle's constants broadcast once for sixteen pixels.
+/// Twice the lanes of `L` as two computations side by side: twice the independent work
+/// in flight, and the triangle's constants broadcast once for all of them.
 #[derive(Clone, Copy)]
-struct F32x8Pair(f32x8, f32x8);
+struct Pair<L>(L, L);
 
 /// An arithmetic operator on both halves.
 macro_rules! pair_op {
     ($tr:ident, $f:ident) => {
-        impl $tr for F32x8Pair {
-            type Output = F32x8Pair;
+        impl<L: Lane> $tr for Pair<L> {
+            type Output = Pair<L>;
             #[inline(always)]
-            fn $f(self, o: F32x8Pair) -> F32x8Pair {
-                F32x8Pair(self.0.$f(o.0), self.1.$f(o.1))
+            fn $f(self, o: Pair<L>) -> Pair<L> {
+                Pair(self.0.$f(o.0), self.1.$f(o.1))
             }
         }
     };
@@ -163,48 +165,48 @@ pair_op!(Mul, mul);
 pair_op!(Div, div);
 pair_op!(BitAnd, bitand);
 
-impl MulAssign for F32x8Pair {
+impl<L: Lane> MulAssign for Pair<L> {
     #[inline(always)]
-    fn mul_assign(&mut self, o: F32x8Pair) {
+    fn mul_assign(&mut self, o: Pair<L>) {
         *self = *self * o;
     }
 }
 
-impl Neg for F32x8Pair {
-    type Output = F32x8Pair;
+impl<L: Lane> Neg for Pair<L> {
+    type Output = Pair<L>;
     #[inline(always)]
-    fn neg(self) -> F32x8Pair {
-        F32x8Pair(-self.0, -self.1)
+    fn neg(self) -> Pair<L> {
+        Pair(-self.0, -self.1)
     }
 }
 
-impl Lane for F32x8Pair {
-    const ZERO: Self = F32x8Pair(f32x8::ZERO, f32x8::ZERO);
-    const ONE: Self = F32x8Pair(f32x8::ONE, f32x8::ONE);
-    const WIDTH: usize = 2 * 8;
+impl<L: Lane> Lane for Pair<L> {
+    const ZERO: Self = Pair(L::ZERO, L::ZERO);
+    const ONE: Self = Pair(L::ONE, L::ONE);
+    const WIDTH: usize = 2 * L::WIDTH;
     #[inline(always)]
     fn splat(v: f32) -> Self {
-        F32x8Pair(f32x8::splat(v), f32x8::splat(v))
+        Pair(L::splat(v), L::splat(v))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        F32x8Pair(self.0.sqrt(), self.1.sqrt())
+        Pair(self.0.sqrt(), self.1.sqrt())
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        F32x8Pair(self.0.max(o.0), self.1.max(o.1))
+        Pair(self.0.max(o.0), self.1.max(o.1))
     }
     #[inline(always)]
     fn cmp_gt(self, o: Self) -> Self {
-        F32x8Pair(CmpGt::cmp_gt(self.0, o.0), CmpGt::cmp_gt(self.1, o.1))
+        Pair(self.0.cmp_gt(o.0), self.1.cmp_gt(o.1))
     }
     #[inline(always)]
     fn cmp_lt(self, o: Self) -> Self {
-        F32x8Pair(CmpLt::cmp_lt(self.0, o.0), CmpLt::cmp_lt(self.1, o.1))
+        Pair(self.0.cmp_lt(o.0), self.1.cmp_lt(o.1))
     }
     #[inline(always)]
     fn blend(self, t: Self, f: Self) -> Self {
-        F32x8Pair(self.0.blend(t.0, f.0), self.1.blend(t.1, f.1))
+        Pair(self.0.blend(t.0, f.0), self.1.blend(t.1, f.1))
     }
     #[inline(always)]
     fn all(self) -> bool {
@@ -212,7 +214,7 @@ impl Lane for F32x8Pair {
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
-        F32x8Pair(Lane::map(self.0, &f), Lane::map(self.1, &f))
+        Pair(self.0.map(&f), self.1.map(&f))
     }
     #[inline(always)]
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
@@ -228,28 +230,194 @@ impl Lane for F32x8Pair {
                 z: v.z.1,
             },
         );
-        <f32x8 as Lane>::to_rows(a, w, &mut rows[..8]);
-        <f32x8 as Lane>::to_rows(b, w, &mut rows[8..16]);
+        L::to_rows(a, w, &mut rows[..L::WIDTH]);
+        L::to_rows(b, w, &mut rows[L::WIDTH..2 * L::WIDTH]);
     }
     #[inline(always)]
     fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
-        let (a1, a2) = <f32x8 as Lane>::from_pairs(pairs);
-        let (b1, b2) = <f32x8 as Lane>::from_pairs(&pairs[8..]);
-        (F32x8Pair(a1, b1), F32x8Pair(a2, b2))
+        let (a1, a2) = L::from_pairs(pairs);
+        let (b1, b2) = L::from_pairs(&pairs[L::WIDTH..]);
+        (Pair(a1, b1), Pair(a2, b2))
+    }
+}
+
+/// Eight lanes in one 256-bit AVX register, for the blocks on processors that have AVX
+/// (detected at run time; the build targets baseline x86-64, where `f32x8` is two SSE
+/// registers). Each operation is the AVX form of the SSE one `wide` uses, so results are
+/// bit-identical; the blocks take about half the instructions and spill fewer registers.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::{Lane, V3, lanes_to_quad};
+    use glam::Vec4;
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
+    use wide::f32x4;
+
+    /// Eight `f32` lanes. They are operated on only inside the functions compiled for AVX
+    /// ([`super::shade_blocks_avx`] and `PhongBatch::flush_avx`), which run only where
+    /// [`super::PhongScene`] found AVX: that is what makes every `unsafe` block below sound.
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx8(__m256);
+
+    /// A binary AVX operation.
+    macro_rules! avx_op {
+        ($tr:ident, $f:ident, $intrinsic:ident) => {
+            impl $tr for Avx8 {
+                type Output = Avx8;
+                #[inline(always)]
+                fn $f(self, o: Avx8) -> Avx8 {
+                    // SAFETY: AVX is present (see `Avx8`).
+                    Avx8(unsafe { $intrinsic(self.0, o.0) })
+                }
+            }
+        };
+    }
+    avx_op!(Add, add, _mm256_add_ps);
+    avx_op!(Sub, sub, _mm256_sub_ps);
+    avx_op!(Mul, mul, _mm256_mul_ps);
+    avx_op!(Div, div, _mm256_div_ps);
+    avx_op!(BitAnd, bitand, _mm256_and_ps);
+
+    impl MulAssign for Avx8 {
+        #[inline(always)]
+        fn mul_assign(&mut self, o: Avx8) {
+            *self = *self * o;
+        }
+    }
+
+    impl Neg for Avx8 {
+        type Output = Avx8;
+        /// `0 − x`, as `wide` negates.
+        #[inline(always)]
+        fn neg(self) -> Avx8 {
+            Avx8::ZERO - self
+        }
+    }
+
+    impl Avx8 {
+        #[inline(always)]
+        fn halves(self) -> [f32x4; 2] {
+            // SAFETY: AVX is present (see `Avx8`); `f32x4` is four `f32` like `__m128`.
+            unsafe {
+                std::mem::transmute::<[__m128; 2], [f32x4; 2]>([
+                    _mm256_castps256_ps128(self.0),
+                    _mm256_extractf128_ps::<1>(self.0),
+                ])
+            }
+        }
+
+        #[inline(always)]
+        pub(super) fn join(lo: f32x4, hi: f32x4) -> Avx8 {
+            // SAFETY: AVX is present (see `Avx8`); `f32x4` is four `f32` like `__m128`.
+            Avx8(unsafe {
+                let [lo, hi] = std::mem::transmute::<[f32x4; 2], [__m128; 2]>([lo, hi]);
+                _mm256_set_m128(hi, lo)
+            })
+        }
+    }
+
+    impl Lane for Avx8 {
+        // SAFETY: `__m256` is eight `f32`; a transmute needs no AVX.
+        const ZERO: Self = Avx8(unsafe { std::mem::transmute::<[f32; 8], __m256>([0.0; 8]) });
+        // SAFETY: as above.
+        const ONE: Self = Avx8(unsafe { std::mem::transmute::<[f32; 8], __m256>([1.0; 8]) });
+        const WIDTH: usize = 8;
+        #[inline(always)]
+        fn splat(v: f32) -> Self {
+            // SAFETY: AVX is present (see `Avx8`).
+            Avx8(unsafe { _mm256_set1_ps(v) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: AVX is present (see `Avx8`).
+            Avx8(unsafe { _mm256_sqrt_ps(self.0) })
+        }
+        /// `wide`'s `max`: `self` where `o` is NaN, else the SSE `max` (which gives `o` where
+        /// `self` is NaN).
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // SAFETY: AVX is present (see `Avx8`).
+            unsafe {
+                let m = _mm256_max_ps(self.0, o.0);
+                Avx8(_mm256_blendv_ps(
+                    m,
+                    self.0,
+                    _mm256_cmp_ps::<_CMP_UNORD_Q>(o.0, o.0),
+                ))
+            }
+        }
+        #[inline(always)]
+        fn cmp_gt(self, o: Self) -> Self {
+            // SAFETY: AVX is present (see `Avx8`).
+            Avx8(unsafe { _mm256_cmp_ps::<_CMP_GT_OS>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn cmp_lt(self, o: Self) -> Self {
+            // SAFETY: AVX is present (see `Avx8`).
+            Avx8(unsafe { _mm256_cmp_ps::<_CMP_LT_OS>(self.0, o.0) })
+        }
+        /// Masks are whole lanes (all ones or zeros): choosing by the sign bit is choosing by
+        /// every bit.
+        #[inline(always)]
+        fn blend(self, t: Self, f: Self) -> Self {
+            // SAFETY: AVX is present (see `Avx8`).
+            Avx8(unsafe { _mm256_blendv_ps(f.0, t.0, self.0) })
+        }
+        #[inline(always)]
+        fn all(self) -> bool {
+            // SAFETY: AVX is present (see `Avx8`).
+            unsafe { _mm256_movemask_ps(self.0) == 0xff }
+        }
+        #[inline(always)]
+        fn map(self, f: impl Fn(f32) -> f32) -> Self {
+            let [lo, hi] = self.halves();
+            Avx8::join(lo.map(&f), hi.map(&f))
+        }
+        #[inline(always)]
+        fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
+            let ([x0, x1], [y0, y1], [z0, z1]) = (v.x.halves(), v.y.halves(), v.z.halves());
+            lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
+            lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
+        }
+        #[inline(always)]
+        fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
+            let ((a1, a2), (b1, b2)) = (f32x4::from_pairs(pairs), f32x4::from_pairs(&pairs[4..]));
+            (Avx8::join(a1, b1), Avx8::join(a2, b2))
+        }
     }
 }
 
 /// The `x, y, z` of the batch's rows as lanes (their `w` is ignored): two halves of four
 /// rows; joining them moves nothing (on SSE an `f32x8` is two `f32x4` registers).
 #[inline(always)]
-fn batch_rows_to_lanes(rows: &[Vec4; BATCH_LANES]) -> V3<f32x8> {
+fn batch_rows_to_lanes<O: Octet>(rows: &[Vec4; BATCH_LANES]) -> V3<O> {
     let [ax, ay, az, _] = quad_to_lanes(&rows[..4]);
     let [bx, by, bz, _] = quad_to_lanes(&rows[4..8]);
-    let join = |a: f32x4, b: f32x4| bytemuck::cast([a, b]);
     V3 {
-        x: join(ax, bx),
-        y: join(ay, by),
-        z: join(az, bz),
+        x: O::join(ax, bx),
+        y: O::join(ay, by),
+        z: O::join(az, bz),
+    }
+}
+
+/// Eight lanes, made of two `f32x4` halves.
+trait Octet: Lane {
+    /// Lanes `lo` then `hi`.
+    fn join(lo: f32x4, hi: f32x4) -> Self;
+}
+
+impl Octet for f32x8 {
+    #[inline(always)]
+    fn join(lo: f32x4, hi: f32x4) -> Self {
+        bytemuck::cast([lo, hi])
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Octet for avx::Avx8 {
+    #[inline(always)]
+    fn join(lo: f32x4, hi: f32x4) -> Self {
+        avx::Avx8::join(lo, hi)
     }
 }
 
@@ -424,6 +592,9 @@ pub struct PhongScene<'a> {
     /// (the same bits): then the light is summed in one channel, whose bits every channel's
     /// sum would have.
     gray: bool,
+    /// The blocks run on AVX registers (the processor has AVX).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    avx: bool,
 }
 
 impl<'a> PhongScene<'a> {
@@ -435,6 +606,16 @@ impl<'a> PhongScene<'a> {
             ambient,
             lights,
             gray: gray(ambient) && lights.iter().all(|l| gray(l.radiance)),
+            avx: has_avx(),
+        }
+    }
+
+    /// The same scene with the blocks on AVX registers where the processor has AVX (the
+    /// default), or on SSE registers only (`false`); the results are identical.
+    pub fn with_avx(self, avx: bool) -> Self {
+        Self {
+            avx: avx && has_avx(),
+            ..self
         }
     }
 
@@ -442,6 +623,14 @@ impl<'a> PhongScene<'a> {
     pub fn is_gray(&self) -> bool {
         self.gray
     }
+}
+
+/// Whether the processor has AVX (checked once: `std` caches the answer).
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// The material constants of the lighting equation (pixels of one batch share them).
@@ -505,7 +694,7 @@ impl Default for PhongBatch {
 /// Most lanes of any width.
 const MAX_LANES: usize = 16;
 const _: () = assert!(
-    <F32x8Pair as Lane>::WIDTH == DOUBLE_BLOCK_LANES
+    <Pair<f32x8> as Lane>::WIDTH == DOUBLE_BLOCK_LANES
         && <f32x8 as Lane>::WIDTH == WIDE_BLOCK_LANES
         && <f32x4 as Lane>::WIDTH == BLOCK_LANES
         && <f32x8 as Lane>::WIDTH == BATCH_LANES
@@ -579,6 +768,27 @@ impl PhongBatch {
     /// Lights the pixels gathered so far and writes them to `out` as
     /// [`super::ShadeContext::shade_triangle`] would (unused lanes compute on zeros).
     pub fn flush(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
+        #[cfg(target_arch = "x86_64")]
+        if scene.avx {
+            // SAFETY: `scene.avx` is only set where the processor has AVX.
+            return unsafe { self.flush_avx(scene, out) };
+        }
+        self.light_gathered::<f32x8>(scene, out);
+    }
+
+    /// [`Self::flush`] on AVX registers.
+    ///
+    /// # Safety
+    /// The processor must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn flush_avx(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
+        self.light_gathered::<avx::Avx8>(scene, out);
+    }
+
+    /// Lights the gathered pixels in lanes `O`.
+    #[inline(always)]
+    fn light_gathered<O: Octet>(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
         let Some(params) = self.params else { return };
         if self.len == 0 {
             return;
@@ -586,8 +796,8 @@ impl PhongBatch {
         let light = light_lanes(
             scene,
             &params,
-            batch_rows_to_lanes(&self.p),
-            batch_rows_to_lanes(&self.n),
+            batch_rows_to_lanes::<O>(&self.p),
+            batch_rows_to_lanes::<O>(&self.n),
         );
         let (index, textured) = (&self.index, &self.textured);
         put_results(&self.base[..self.len], light, |k, d, s| {
@@ -621,19 +831,55 @@ pub fn shade_blocks(
     params: &PhongParams,
     corners: &PhongCorners,
     bary: &[[f32; 2]],
+    at: (usize, bool),
+    out: &mut ShadedPixels,
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if scene.avx {
+        // SAFETY: `scene.avx` is only set where the processor has AVX.
+        return unsafe { shade_blocks_avx(scene, params, corners, bary, at, out) };
+    }
+    blocks::<Pair<f32x8>, f32x8>(scene, params, corners, bary, at, out)
+}
+
+/// [`shade_blocks`] with AVX's eight-lane registers.
+///
+/// # Safety
+/// The processor must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn shade_blocks_avx(
+    scene: &PhongScene,
+    params: &PhongParams,
+    corners: &PhongCorners,
+    bary: &[[f32; 2]],
+    at: (usize, bool),
+    out: &mut ShadedPixels,
+) -> usize {
+    blocks::<Pair<avx::Avx8>, avx::Avx8>(scene, params, corners, bary, at, out)
+}
+
+/// The blocks of [`shade_blocks`]: of `D::WIDTH` pixels ([`DOUBLE_BLOCK_LANES`]), then of
+/// `W::WIDTH` ([`WIDE_BLOCK_LANES`]), then one of [`BLOCK_LANES`].
+#[inline(always)]
+fn blocks<D: Lane, W: Lane>(
+    scene: &PhongScene,
+    params: &PhongParams,
+    corners: &PhongCorners,
+    bary: &[[f32; 2]],
     (first, textured): (usize, bool),
     out: &mut ShadedPixels,
 ) -> usize {
     let mut done = 0;
-    while bary.len() - done >= DOUBLE_BLOCK_LANES {
+    while bary.len() - done >= D::WIDTH {
         let at = (first + done, textured);
-        shade_block::<F32x8Pair>(scene, params, corners, &bary[done..], at, out);
-        done += DOUBLE_BLOCK_LANES;
+        shade_block::<D>(scene, params, corners, &bary[done..], at, out);
+        done += D::WIDTH;
     }
-    while bary.len() - done >= WIDE_BLOCK_LANES {
+    while bary.len() - done >= W::WIDTH {
         let at = (first + done, textured);
-        shade_block::<f32x8>(scene, params, corners, &bary[done..], at, out);
-        done += WIDE_BLOCK_LANES;
+        shade_block::<W>(scene, params, corners, &bary[done..], at, out);
+        done += W::WIDTH;
     }
     if bary.len() - done >= BLOCK_LANES {
         let at = (first + done, textured);
@@ -657,15 +903,11 @@ fn shade_block<L: Lane>(
 ) {
     let (bary, width) = (&bary[..L::WIDTH], L::WIDTH);
     let (b1, b2) = L::from_pairs(bary);
-    let blend = |v: &Interpolant| {
-        let at = |o: f32, d1: f32, d2: f32| L::splat(o) + L::splat(d1) * b1 + L::splat(d2) * b2;
-        V3 {
-            x: at(v.origin.x, v.d1.x, v.d2.x),
-            y: at(v.origin.y, v.d1.y, v.d2.y),
-            z: at(v.origin.z, v.d1.z, v.d2.z),
-        }
-    };
-    let light = light_lanes(scene, params, blend(corners.p), blend(corners.n));
+    let (p, n) = (
+        interpolate(corners.p, b1, b2),
+        interpolate(corners.n, b1, b2),
+    );
+    let light = light_lanes(scene, params, p, n);
     if let (BaseColor::Uniform(c), false) = (corners.base, textured) {
         // Only the lit color is written: combined in lanes, one transpose.
         let (diffuse, specular) = light;
@@ -684,6 +926,23 @@ fn shade_block<L: Lane>(
     put_results(&base[..width], light, |k, d, s| {
         out.put(at + k, d, s, textured);
     });
+}
+
+/// [`Interpolant::at`] per lane, in its order (no closure: a closure's body is compiled
+/// without the AVX of [`shade_blocks_avx`], and its operations would become calls).
+#[inline(always)]
+fn interpolate<L: Lane>(v: &Interpolant, b1: L, b2: L) -> V3<L> {
+    V3 {
+        x: L::splat(v.origin.x) + L::splat(v.d1.x) * b1 + L::splat(v.d2.x) * b2,
+        y: L::splat(v.origin.y) + L::splat(v.d1.y) * b1 + L::splat(v.d2.y) * b2,
+        z: L::splat(v.origin.z) + L::splat(v.d1.z) * b1 + L::splat(v.d2.z) * b2,
+    }
+}
+
+/// `b · b`.
+#[inline(always)]
+fn square<L: Lane>(b: L) -> L {
+    b * b
 }
 
 /// [`super::light_point`] per lane, at world positions `p` with interpolated
@@ -817,18 +1076,15 @@ fn power_lanes<L: Lane>(term: L, material: &PhongParams) -> L {
         // Powers of two (the usual shininess: 8, 16, 32, ...) are that many squarings, which
         // is what `whole_power` computes for them (its last step multiplies 1 by the square),
         // without its loop.
-        Some(n) if n.is_power_of_two() => {
-            let square = |b: L| b * b;
-            match n.trailing_zeros() {
-                0 => term,
-                1 => square(term),
-                2 => square(square(term)),
-                3 => square(square(square(term))),
-                4 => square(square(square(square(term)))),
-                5 => square(square(square(square(square(term))))),
-                _ => super::whole_power(term, n, L::ONE),
-            }
-        }
+        Some(n) if n.is_power_of_two() => match n.trailing_zeros() {
+            0 => term,
+            1 => square(term),
+            2 => square(square(term)),
+            3 => square(square(square(term))),
+            4 => square(square(square(square(term)))),
+            5 => square(square(square(square(square(term))))),
+            _ => super::whole_power(term, n, L::ONE),
+        },
         Some(n) => super::whole_power(term, n, L::ONE),
         None => term.map(|t| t.powf(material.shininess)),
     }
@@ -932,7 +1188,10 @@ mod tests {
                 7 => Vec3::new(a, a * 0.5, a),
                 _ => Vec3::splat(a),
             };
-            let scene = PhongScene::new(&view, ambient, &scene_lights);
+            // Half the scenes on SSE registers only, the others on AVX where it exists.
+            let avx = (case / 5) % 2 == 0;
+            let scene = PhongScene::new(&view, ambient, &scene_lights).with_avx(avx);
+            assert_eq!(scene.avx, avx && has_avx(), "case {case}");
             let gray = gray_lights && case % 8 != 7;
             assert_eq!(scene.is_gray(), gray, "case {case}");
             let material = Material {
