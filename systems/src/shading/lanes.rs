@@ -129,16 +129,12 @@ impl Lane for f32x8 {
 
     #[inline(always)]
     fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
-        let ((a1, a2), (b1, b2)) = (f32x4::from_pairs(pairs), f32x4::from_pairs(&pairs[4..]));
-        (bytemuck::cast([a1, b1]), bytemuck::cast([a2, b2]))
+        octet_from_pairs(pairs)
     }
 
     #[inline(always)]
     fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
-        let split = |v: f32x8| -> [f32x4; 2] { bytemuck::cast(v) };
-        let ([x0, x1], [y0, y1], [z0, z1]) = (split(v.x), split(v.y), split(v.z));
-        lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
-        lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
+        octet_to_rows(v, w, rows);
     }
 }
 
@@ -247,7 +243,7 @@ impl<L: Lane> Lane for Pair<L> {
 /// bit-identical; the blocks take about half the instructions and spill fewer registers.
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::{Lane, V3, lanes_to_quad};
+    use super::{Lane, V3};
     use glam::Vec4;
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
@@ -296,7 +292,7 @@ mod avx {
 
     impl Avx8 {
         #[inline(always)]
-        fn halves(self) -> [f32x4; 2] {
+        pub(super) fn halves(self) -> [f32x4; 2] {
             // SAFETY: AVX is present (see `Avx8`); `f32x4` is four `f32` like `__m128`.
             unsafe {
                 std::mem::transmute::<[__m128; 2], [f32x4; 2]>([
@@ -375,14 +371,11 @@ mod avx {
         }
         #[inline(always)]
         fn to_rows(v: V3<Self>, w: f32, rows: &mut [Vec4]) {
-            let ([x0, x1], [y0, y1], [z0, z1]) = (v.x.halves(), v.y.halves(), v.z.halves());
-            lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
-            lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
+            super::octet_to_rows(v, w, rows);
         }
         #[inline(always)]
         fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
-            let ((a1, a2), (b1, b2)) = (f32x4::from_pairs(pairs), f32x4::from_pairs(&pairs[4..]));
-            (Avx8::join(a1, b1), Avx8::join(a2, b2))
+            super::octet_from_pairs(pairs)
         }
     }
 }
@@ -404,12 +397,18 @@ fn batch_rows_to_lanes<O: Octet>(rows: &[Vec4; BATCH_LANES]) -> V3<O> {
 trait Octet: Lane {
     /// Lanes `lo` then `hi`.
     fn join(lo: f32x4, hi: f32x4) -> Self;
+    /// The first four lanes, then the last four.
+    fn halves(self) -> [f32x4; 2];
 }
 
 impl Octet for f32x8 {
     #[inline(always)]
     fn join(lo: f32x4, hi: f32x4) -> Self {
         bytemuck::cast([lo, hi])
+    }
+    #[inline(always)]
+    fn halves(self) -> [f32x4; 2] {
+        bytemuck::cast(self)
     }
 }
 
@@ -419,6 +418,25 @@ impl Octet for avx::Avx8 {
     fn join(lo: f32x4, hi: f32x4) -> Self {
         avx::Avx8::join(lo, hi)
     }
+    #[inline(always)]
+    fn halves(self) -> [f32x4; 2] {
+        avx::Avx8::halves(self)
+    }
+}
+
+/// [`Lane::from_pairs`] of eight lanes, four pairs at a time.
+#[inline(always)]
+fn octet_from_pairs<O: Octet>(pairs: &[[f32; 2]]) -> (O, O) {
+    let ((a1, a2), (b1, b2)) = (f32x4::from_pairs(pairs), f32x4::from_pairs(&pairs[4..]));
+    (O::join(a1, b1), O::join(a2, b2))
+}
+
+/// [`Lane::to_rows`] of eight lanes, four rows at a time.
+#[inline(always)]
+fn octet_to_rows<O: Octet>(v: V3<O>, w: f32, rows: &mut [Vec4]) {
+    let ([x0, x1], [y0, y1], [z0, z1]) = (v.x.halves(), v.y.halves(), v.z.halves());
+    lanes_to_quad(x0, y0, z0, w, &mut rows[..4]);
+    lanes_to_quad(x1, y1, z1, w, &mut rows[4..8]);
 }
 
 /// Four rows as four lanes per component.
