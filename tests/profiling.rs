@@ -92,10 +92,13 @@ fn a_slow_user_system_shows_in_its_own_row() {
         }
     }
     // The stages run one after the other, so per frame their spans add up to at most the
-    // frame total; what is left is the executor's scheduling between them. Over the run it
-    // stays within 10 % of the frame time or 1 ms per frame, whichever is larger (a loaded
-    // machine can delay a single frame's hand-over between stages).
-    let (mut total, mut gaps) = (0u64, 0u64);
+    // frame total; what is left is the executor's scheduling between them. In the least
+    // disturbed frame it is less than the 5 ms wait: a stage span that lost the wait would
+    // leave at least that much unaccounted in every frame. (Not the median frame, nor a
+    // tighter bound: on a loaded machine the operating system delays the hand-overs
+    // between stages by milliseconds, up to 7.7 ms of a 24 ms frame in the median frame
+    // with two busy processes on this machine's two cores.)
+    let mut frames = Vec::new();
     for f in profile.frames() {
         let stages: u64 = f.stages.iter().map(|s| s.span_ns).sum();
         assert!(
@@ -104,12 +107,12 @@ fn a_slow_user_system_shows_in_its_own_row() {
             f.frame,
             f.total_ns
         );
-        total += f.total_ns;
-        gaps += f.total_ns - stages;
+        frames.push((f.total_ns - stages, f.total_ns));
     }
+    let (gap, total) = frames.iter().copied().min().expect("six frames");
     assert!(
-        gaps <= (total / 10).max(1_000_000 * 6),
-        "{gaps} of {total} ns unaccounted"
+        gap < 5_000_000,
+        "{gap} of {total} ns unaccounted in the least disturbed frame"
     );
     let share = profile.system("busy_wait_5ms").unwrap().share;
     assert!(share > 0.5 && share <= 1.0, "{share}");
