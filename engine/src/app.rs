@@ -71,6 +71,9 @@ impl App {
         world.init_resource::<FrameErrors>();
         world.init_resource::<ActiveView>();
         world.init_resource::<VisibleSet>();
+        world.init_resource::<crate::pipeline::ShadowViews>();
+        world.init_resource::<crate::pipeline::ShadowGeometry>();
+        world.init_resource::<crate::pipeline::ShadowMaps>();
         world.init_resource::<ProjectedGeometry>();
         world.init_resource::<VisibilityBuffer>();
         world.init_resource::<ShadedBuffer>();

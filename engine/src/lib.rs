@@ -28,7 +28,7 @@ pub use assets::{Assets, Handle};
 pub use camera::{Camera, Projection, Viewport};
 pub use error::{LimnerError, Result};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
-pub use light::{AmbientLight, Light, LightKind};
+pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
 pub use material::{
     AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,
 };
@@ -46,8 +46,8 @@ pub mod prelude {
         AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, ColorSpace,
         FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material, Mesh,
         Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget, Sampler,
-        ShadingModel, SpecularModel, Stage, StageSystemsExt, SystemExecution, Texture, Time,
-        Transform, Viewport, WrapMode,
+        ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt, SystemExecution,
+        Texture, Time, Transform, Viewport, WrapMode,
     };
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,

@@ -37,6 +37,105 @@ pub struct Light {
     pub color: Vec3,
     /// Multiplier on color (irradiance for directional lights, intensity at 1 unit for others).
     pub intensity: f32,
+    /// Shadow mapping for this light (`None`: it casts no shadows).
+    pub shadows: Option<ShadowSettings>,
+}
+
+/// How a light casts shadows: the scene is rendered depth-only from the light (one map for
+/// a spot light, six cube faces for a point light, 1–4 cascades fitted to the camera's
+/// frustum for a directional light) and every lit point compares its own depth with the
+/// map's, averaged over a square percentage-closer-filtering (PCF) kernel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowSettings {
+    /// Texels per side of each map (16 to 8192).
+    pub map_size: u32,
+    /// Constant bias: the lit point is moved this far towards the light (world units)
+    /// before its depth is compared, so a surface does not shadow itself ("acne").
+    pub depth_bias: f32,
+    /// Normal-offset bias: the lit point is moved along its surface normal by this many
+    /// shadow-map texels (measured in world units at the point), which removes acne on
+    /// surfaces seen at grazing angles without the "peter-panning" a large depth bias causes.
+    pub normal_bias: f32,
+    /// PCF kernel radius `r`: `(2r + 1)²` texels around the point's texel are compared and
+    /// the fraction that passes is the light's visibility (0: one hard comparison; at most 4).
+    pub pcf_radius: u32,
+    /// Directional lights: cascades (1 to 4), splitting the camera's depth range by the
+    /// practical split scheme so that near shadows get more texels. Other lights ignore it.
+    pub cascades: u32,
+    /// Directional lights: shadows end this far from the camera (world units; infinity:
+    /// as far as the camera and the scene's bounds reach).
+    pub max_distance: f32,
+}
+
+impl Default for ShadowSettings {
+    /// 2048² maps, depth bias 0.02, normal bias 1 texel, a 3 × 3 PCF kernel, one cascade.
+    fn default() -> Self {
+        Self {
+            map_size: 2048,
+            depth_bias: 0.02,
+            normal_bias: 1.0,
+            pcf_radius: 1,
+            cascades: 1,
+            max_distance: f32::INFINITY,
+        }
+    }
+}
+
+impl ShadowSettings {
+    /// The default settings with another map size.
+    pub fn with_map_size(map_size: u32) -> Self {
+        Self {
+            map_size,
+            ..Self::default()
+        }
+    }
+
+    /// Checks the settings: map size in 16..=8192, finite non-negative biases, PCF radius
+    /// at most 4, 1 to 4 cascades, a positive maximum distance.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name, value: String, expected| {
+            Err(LimnerError::InvalidParameter {
+                name,
+                value,
+                expected,
+            })
+        };
+        if !(16..=8192).contains(&self.map_size) {
+            return bad(
+                "shadows.map_size",
+                self.map_size.to_string(),
+                "in 16..=8192",
+            );
+        }
+        if !(self.depth_bias >= 0.0 && self.depth_bias.is_finite()) {
+            return bad(
+                "shadows.depth_bias",
+                self.depth_bias.to_string(),
+                "finite and >= 0",
+            );
+        }
+        if !(self.normal_bias >= 0.0 && self.normal_bias.is_finite()) {
+            return bad(
+                "shadows.normal_bias",
+                self.normal_bias.to_string(),
+                "finite and >= 0",
+            );
+        }
+        if self.pcf_radius > 4 {
+            return bad(
+                "shadows.pcf_radius",
+                self.pcf_radius.to_string(),
+                "at most 4",
+            );
+        }
+        if !(1..=4).contains(&self.cascades) {
+            return bad("shadows.cascades", self.cascades.to_string(), "in 1..=4");
+        }
+        if !(self.max_distance > 0.0) {
+            return bad("shadows.max_distance", self.max_distance.to_string(), "> 0");
+        }
+        Ok(())
+    }
 }
 
 impl Light {
@@ -46,6 +145,7 @@ impl Light {
             kind: LightKind::Directional,
             color: Vec3::ONE,
             intensity,
+            shadows: None,
         }
     }
 
@@ -55,6 +155,7 @@ impl Light {
             kind: LightKind::Point { range },
             color: Vec3::ONE,
             intensity,
+            shadows: None,
         }
     }
 
@@ -68,7 +169,14 @@ impl Light {
             },
             color: Vec3::ONE,
             intensity,
+            shadows: None,
         }
+    }
+
+    /// Returns the light casting shadows with these settings.
+    pub fn with_shadows(mut self, settings: ShadowSettings) -> Self {
+        self.shadows = Some(settings);
+        self
     }
 
     /// Returns the light with another color.
@@ -94,6 +202,9 @@ impl Light {
                 value: format!("{:?}", self.color),
                 expected: "finite and >= 0",
             });
+        }
+        if let Some(shadows) = &self.shadows {
+            shadows.validate()?;
         }
         match self.kind {
             LightKind::Directional => {}

@@ -4,6 +4,7 @@
 use crate::assets::Handle;
 use crate::camera::Viewport;
 use crate::error::LimnerError;
+use crate::light::ShadowSettings;
 use crate::material::{AlphaMode, Material};
 use crate::mesh::Mesh;
 use bevy_ecs::prelude::*;
@@ -59,6 +60,105 @@ pub struct Draw {
 pub struct VisibleSet {
     /// The draws of this frame.
     pub draws: Vec<Draw>,
+}
+
+/// One depth-only view of the scene from a shadow-casting light: a directional light's
+/// cascade, a spot light's cone or one face of a point light's cube. Written by Visibility,
+/// rendered by Projection and Rasterization into a [`ShadowMap`], read by Shading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadowView {
+    /// World to the map's clip space (depth 0..1).
+    pub view_projection: Mat4,
+    /// Texels per side of its map.
+    pub size: u32,
+    /// World size of one texel: everywhere for orthographic views, at unit distance from
+    /// the light for perspective ones (scale by the distance along the view's axis).
+    pub texel: f32,
+    /// Whether the projection is orthographic (directional lights).
+    pub orthographic: bool,
+    /// Unit viewing direction of the map (the axis perspective texel sizes scale along).
+    pub forward: Vec3,
+    /// The light's position (perspective views).
+    pub origin: Vec3,
+    /// The mesh instances whose bounds meet the view's frustum, in entity order.
+    pub casters: Vec<Draw>,
+}
+
+/// How a light's shadow views are laid out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightShadowKind {
+    /// A directional light's cascades; cascade `i` covers camera view depths up to
+    /// `splits[i]` (along the camera's forward axis, from its eye).
+    Cascades {
+        /// Far end of each cascade (unused entries are 0).
+        splits: [f32; 4],
+    },
+    /// A spot light's single perspective map.
+    Spot,
+    /// A point light's six cube faces (+X, −X, +Y, −Y, +Z, −Z), centred at `position`.
+    Cube {
+        /// The light's position.
+        position: Vec3,
+    },
+}
+
+/// One shadow-casting light and its views.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightShadow {
+    /// The light entity.
+    pub light: Entity,
+    /// Its shadow settings.
+    pub settings: ShadowSettings,
+    /// How its views are laid out.
+    pub kind: LightShadowKind,
+    /// Index of its first view in [`ShadowViews::views`].
+    pub first_view: u32,
+    /// How many views it has (cascades, 1 or 6).
+    pub view_count: u32,
+}
+
+/// The frame's shadow views, written by Visibility for every valid shadow-casting light
+/// (in entity order) when there is a camera view.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct ShadowViews {
+    /// The shadow-casting lights.
+    pub lights: Vec<LightShadow>,
+    /// Their views, light after light.
+    pub views: Vec<ShadowView>,
+}
+
+impl ShadowViews {
+    /// The shadow of light `entity`, if it casts one this frame.
+    pub fn of(&self, entity: Entity) -> Option<u32> {
+        self.lights
+            .binary_search_by_key(&entity, |l| l.light)
+            .ok()
+            .map(|i| i as u32)
+    }
+}
+
+/// Output of Projection for the shadow views: per view, its casters' triangles in the
+/// map's screen space (24.8 fixed point, positive area; both faces kept, as both cast).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct ShadowGeometry {
+    /// One triangle list per [`ShadowViews::views`] entry.
+    pub views: Vec<Vec<ScreenTriangle>>,
+}
+
+/// One rendered shadow map: the nearest caster depth per texel (1.0 where none).
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct ShadowMap {
+    /// Texels per side.
+    pub size: u32,
+    /// Row-major depth, y down like the screen.
+    pub depth: Vec<f32>,
+}
+
+/// Output of Rasterization for the shadow views: one depth map per view.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct ShadowMaps {
+    /// Parallel to [`ShadowViews::views`].
+    pub maps: Vec<ShadowMap>,
 }
 
 /// A triangle in screen space, ready to rasterize: 24.8 fixed-point pixel coordinates
@@ -360,6 +460,12 @@ pub struct RenderStats {
     pub pixels_shaded: u64,
     /// Texture lookups by Texturing (one per filtered sample).
     pub texture_samples: u64,
+    /// Shadow views rendered (cascades, spot maps and cube faces).
+    pub shadow_views: u64,
+    /// Triangles rasterized into shadow maps, over all shadow views.
+    pub shadow_triangles: u64,
+    /// Shadow-map texels inside a caster triangle that reached the depth test.
+    pub shadow_fragments: u64,
 }
 
 impl RenderStats {

@@ -9,7 +9,7 @@
 
 use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
-use crate::shading::{LightingInputs, ShadeContext, TriangleShader};
+use crate::shading::{LightingInputs, ShadeContext, ShadowInputs, TriangleShader};
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
 use glam::Vec4;
@@ -54,6 +54,7 @@ pub fn blend_transparent(
     vis: Res<VisibilityBuffer>,
     geometry: Res<ProjectedGeometry>,
     lighting: Res<LightingInputs>,
+    shadows: ShadowInputs,
     meshes: Res<Assets<Mesh>>,
     materials: Res<Assets<Material>>,
     textures: Res<Assets<Texture>>,
@@ -94,6 +95,7 @@ pub fn blend_transparent(
         geometry: &geometry,
         draws: &draws,
         lighting: &lighting,
+        shadows: shadows.lookup(&view),
     };
     let vp = view.viewport;
     let width = vis.width as usize;

@@ -43,21 +43,42 @@ pub fn add_scene_stages(app: &mut App) {
         )
             .chained(),
     )
-    .add_builtin_systems(Stage::Visibility, visibility::cull_to_frustum);
+    .add_builtin_systems(
+        Stage::Visibility,
+        (
+            visibility::cull_to_frustum,
+            visibility::shadow_views::fit_shadow_views,
+        )
+            .chained(),
+    );
 }
 
 impl Plugin for CpuPipeline {
     fn build(&self, app: &mut App) {
         add_scene_stages(app);
         app.world_mut().init_resource::<shading::LightingInputs>();
-        app.add_builtin_systems(Stage::Projection, projection::project_triangles)
-            .add_builtin_systems(Stage::Rasterization, raster::rasterize)
-            .add_builtin_systems(Stage::Shading, shading::shade_pixels)
-            .add_builtin_systems(
-                Stage::Texturing,
-                (texturing::apply_textures, blending::blend_transparent).chained(),
+        app.add_builtin_systems(
+            Stage::Projection,
+            (
+                projection::project_triangles,
+                projection::shadows::project_shadow_casters,
             )
-            .add_builtin_systems(Stage::Output, output::encode_frame);
+                .chained(),
+        )
+        .add_builtin_systems(
+            Stage::Rasterization,
+            (
+                raster::rasterize,
+                raster::shadow_maps::rasterize_shadow_maps,
+            )
+                .chained(),
+        )
+        .add_builtin_systems(Stage::Shading, shading::shade_pixels)
+        .add_builtin_systems(
+            Stage::Texturing,
+            (texturing::apply_textures, blending::blend_transparent).chained(),
+        )
+        .add_builtin_systems(Stage::Output, output::encode_frame);
     }
 }
 

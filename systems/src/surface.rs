@@ -4,6 +4,8 @@
 //! at a pixel (Rasterization's alpha test, Shading, Texturing).
 
 use crate::sampling::sample;
+use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer};
 use limner_engine::{AlphaMode, Assets, LimnerError, Material, Mesh, Texture, TextureSlot};
@@ -164,6 +166,24 @@ impl DrawInputs<'_> {
 
 /// The default material, for draws without one.
 pub static DEFAULT_MATERIAL: LazyLock<Material> = LazyLock::new(Material::default);
+
+/// The asset stores a draw's mesh, material and textures are looked up in.
+#[derive(SystemParam)]
+pub struct DrawAssets<'w> {
+    /// Meshes.
+    pub meshes: Res<'w, Assets<Mesh>>,
+    /// Materials.
+    pub materials: Res<'w, Assets<Material>>,
+    /// Textures.
+    pub textures: Res<'w, Assets<Texture>>,
+}
+
+impl DrawAssets<'_> {
+    /// [`resolve_draws`] over these stores.
+    pub fn resolve(&self, geometry: &ProjectedGeometry) -> (Vec<DrawInputs<'_>>, Vec<LimnerError>) {
+        resolve_draws(geometry, &self.meshes, &self.materials, &self.textures)
+    }
+}
 
 /// Looks up every draw's mesh, material and textures. A dangling texture handle leaves its
 /// slot empty and is returned as an error (Shading reports them; other stages ignore them).

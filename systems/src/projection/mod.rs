@@ -6,6 +6,7 @@
 
 pub mod clip;
 mod lines;
+pub mod shadows;
 mod vertices;
 
 use bevy_ecs::prelude::*;

@@ -1127,6 +1127,7 @@ mod tests {
                     to_light: rng.vec3(1.0).normalize(),
                 },
                 radiance: r1,
+                shadow: None,
             },
             LightSample {
                 kind: PreparedKind::Point {
@@ -1134,6 +1135,7 @@ mod tests {
                     range: rng.range(0.5, 4.0),
                 },
                 radiance: r2,
+                shadow: None,
             },
             LightSample {
                 kind: PreparedKind::Spot {
@@ -1144,6 +1146,7 @@ mod tests {
                     cos_outer: 0.6,
                 },
                 radiance: r3,
+                shadow: None,
             },
         ]
     }
@@ -1158,7 +1161,15 @@ mod tests {
         let p = c.p.at(b).truncate();
         let n = c.n.at(b).truncate().normalize_or_zero();
         let v = view_vector(scene.view, p);
-        let lit = light_point(material, scene.ambient, scene.lights, p, n, v);
+        let lit = light_point(
+            material,
+            scene.ambient,
+            scene.lights,
+            &crate::shading::ShadowLookup::NONE,
+            p,
+            n,
+            v,
+        );
         let base = c.base.at(b);
         ((base.truncate() * lit.diffuse).extend(base.w), lit.specular)
     }

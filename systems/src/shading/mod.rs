@@ -7,9 +7,10 @@
 
 pub mod lanes;
 pub mod pbr;
+pub mod shadows;
 
 use crate::ROWS_PER_TASK;
-use crate::surface::{DrawInputs, Surface, resolve_draws, surface_of};
+use crate::surface::{DrawAssets, DrawInputs, Surface, surface_of};
 use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
@@ -17,12 +18,13 @@ use limner_engine::pipeline::{
     RowSpan, ShadedBuffer, View, VisibilityBuffer,
 };
 use limner_engine::{
-    AmbientLight, Assets, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel,
-    SpecularModel, Texture, Topology, WorkerPool,
+    AmbientLight, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel, SpecularModel,
+    Topology, WorkerPool,
 };
 use limner_engine::{Profiler, Stage};
 use rayon::iter::Either;
 use rayon::prelude::*;
+pub use shadows::{ShadowInputs, ShadowLookup};
 use wide::{CmpEq, i32x4};
 
 /// A light prepared for shading: world-space position/direction and radiance.
@@ -32,6 +34,8 @@ pub struct LightSample {
     pub kind: PreparedKind,
     /// `color · intensity`.
     pub radiance: Vec3,
+    /// Its shadow: an index into the frame's `ShadowViews::lights` (`None`: unshadowed).
+    pub shadow: Option<u32>,
 }
 
 /// Kind-specific geometry of a [`LightSample`].
@@ -92,6 +96,7 @@ impl LightSample {
         Self {
             kind,
             radiance: light.color * light.intensity,
+            shadow: None,
         }
     }
 
@@ -153,17 +158,28 @@ impl std::ops::Add for Lighting {
 }
 
 /// The lights that reach point `p` from above its surface (unit normal `n`): for each, the
-/// unit direction to it, the radiance arriving and `N·L > 0`.
+/// unit direction to it, the radiance arriving (less what its shadow holds back) and
+/// `N·L > 0`.
 #[inline]
-pub fn lights_above(
-    lights: &[LightSample],
+pub fn lights_above<'a>(
+    lights: &'a [LightSample],
+    shadows: &'a ShadowLookup<'a>,
     p: Vec3,
     n: Vec3,
-) -> impl Iterator<Item = (Vec3, Vec3, f32)> + '_ {
+) -> impl Iterator<Item = (Vec3, Vec3, f32)> + 'a {
     lights.iter().filter_map(move |light| {
         let (l, radiance) = light.incidence(p)?;
         let n_dot_l = n.dot(l);
-        (n_dot_l > 0.0).then_some((l, radiance, n_dot_l))
+        if !(n_dot_l > 0.0) {
+            return None;
+        }
+        match light.shadow {
+            None => Some((l, radiance, n_dot_l)),
+            Some(shadow) => {
+                let visible = shadows.visibility(shadow, p, n, l);
+                (visible > 0.0).then_some((l, radiance * visible, n_dot_l))
+            }
+        }
     })
 }
 
@@ -173,13 +189,14 @@ pub fn light_point(
     material: &Material,
     ambient: Vec3,
     lights: &[LightSample],
+    shadows: &ShadowLookup,
     p: Vec3,
     n: Vec3,
     v: Vec3,
 ) -> Lighting {
     let mut diffuse = ambient * material.ambient;
     let mut specular = Vec3::ZERO;
-    for (l, radiance, n_dot_l) in lights_above(lights, p, n) {
+    for (l, radiance, n_dot_l) in lights_above(lights, shadows, p, n) {
         diffuse += radiance * (material.diffuse * n_dot_l);
         if material.specular > 0.0 {
             let term = match material.specular_model {
@@ -356,11 +373,10 @@ pub fn shade_pixels(
     view: Res<ActiveView>,
     vis: Res<VisibilityBuffer>,
     geometry: Res<ProjectedGeometry>,
-    meshes: Res<Assets<Mesh>>,
-    materials: Res<Assets<Material>>,
-    textures: Res<Assets<Texture>>,
+    assets: DrawAssets,
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
+    shadow_maps: ShadowInputs,
     mut shaded: ResMut<ShadedBuffer>,
     mut color: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
@@ -390,14 +406,17 @@ pub fn shade_pixels(
     sorted.sort_by_key(|(e, _, _)| *e); // a fixed order keeps sums bit-identical
     for (entity, light, global) in sorted {
         match light.validate() {
-            Ok(()) if global.is_finite() => scratch.lights.push(LightSample::new(light, global)),
+            Ok(()) if global.is_finite() => scratch.lights.push(LightSample {
+                shadow: shadow_maps.views.of(entity),
+                ..LightSample::new(light, global)
+            }),
             Ok(()) => errors.push(limner_engine::LimnerError::NonFiniteTransform {
                 entity: format!("{entity}"),
             }),
             Err(e) => errors.push(e),
         }
     }
-    let (draws, missing) = resolve_draws(&geometry, &meshes, &materials, &textures);
+    let (draws, missing) = assets.resolve(&geometry);
     errors.0.extend(missing);
     // Sized only when some pixel may need its parts apart (58 MB at 1080p otherwise
     // written and kept for nothing), and then only resized: the loop below writes every
@@ -412,6 +431,7 @@ pub fn shade_pixels(
     }
     let ambient = ambient.color * ambient.intensity;
     scratch.ambient = ambient;
+    let shadows = shadow_maps.lookup(&view);
 
     // Gouraud: light every vertex of Gouraud draws once.
     // Sized only when some draw is Gouraud: at a million vertices the fill alone costs ~1 ms.
@@ -436,8 +456,15 @@ pub fn shade_pixels(
             let p = geometry.world_positions[i];
             let nrm = geometry.world_normals[i];
             let v = view_vector(&view, p);
-            scratch.vertex_lighting[i] =
-                light_point(draws[d].material, ambient, &scratch.lights, p, nrm, v);
+            scratch.vertex_lighting[i] = light_point(
+                draws[d].material,
+                ambient,
+                &scratch.lights,
+                &shadows,
+                p,
+                nrm,
+                v,
+            );
         }
     }
 
@@ -446,6 +473,7 @@ pub fn shade_pixels(
         geometry: &geometry,
         draws: &draws,
         lighting: scratch,
+        shadows,
     };
     let width = vis.width as usize;
     let vis = &*vis;
@@ -615,6 +643,8 @@ pub struct ShadeContext<'a> {
     pub draws: &'a [DrawInputs<'a>],
     /// Lights.
     pub lighting: &'a LightingInputs,
+    /// The shadow maps the lights' shadows are looked up in.
+    pub shadows: ShadowLookup<'a>,
 }
 
 /// A screen triangle prepared for shading: its attributes at the three screen vertices
@@ -802,6 +832,7 @@ impl ShadeContext<'_> {
                     material,
                     ambient,
                     lights,
+                    &self.shadows,
                     p,
                     n,
                     view_vector(self.view, p),
@@ -813,7 +844,15 @@ impl ShadeContext<'_> {
                 let n = (b - a).cross(c - a).normalize_or_zero() * (facing * outward);
                 let centroid = (a + b + c) / 3.0;
                 let v = view_vector(self.view, centroid);
-                ShaderKind::Flat(light_point(material, ambient, lights, centroid, n, v))
+                ShaderKind::Flat(light_point(
+                    material,
+                    ambient,
+                    lights,
+                    &self.shadows,
+                    centroid,
+                    n,
+                    v,
+                ))
             }
             ShadingModel::Phong => ShaderKind::Phong {
                 params: lanes::PhongParams::of(material),
@@ -853,7 +892,11 @@ impl ShadeContext<'_> {
         batch: &mut lanes::PhongBatch,
         out: &mut ShadedPixels,
     ) -> u64 {
-        if let ShaderKind::Phong { p, n, params } = &t.kind {
+        // The lanes kernel has no shadow lookups: with shadows, Phong pixels are lit one by
+        // one below (the same operations).
+        if let ShaderKind::Phong { p, n, params } = &t.kind
+            && !self.shadows.any()
+        {
             let corners = lanes::PhongCorners {
                 p,
                 n,
@@ -917,6 +960,7 @@ impl ShadeContext<'_> {
                     material,
                     self.lighting.ambient,
                     &self.lighting.lights,
+                    &self.shadows,
                     p,
                     n,
                     v,
@@ -1005,6 +1049,7 @@ impl ShadeContext<'_> {
             },
             self.lighting.ambient,
             &self.lighting.lights,
+            &self.shadows,
             p,
             n,
             v,

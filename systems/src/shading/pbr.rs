@@ -60,6 +60,7 @@ pub fn shade(
     inputs: &PbrInputs,
     ambient: Vec3,
     lights: &[LightSample],
+    shadows: &super::ShadowLookup,
     p: Vec3,
     n: Vec3,
     v: Vec3,
@@ -70,7 +71,7 @@ pub fn shade(
     let f0 = Vec3::splat(DIELECTRIC_F0).lerp(inputs.base_color, metallic);
     let n_dot_v = n.dot(v).abs().max(1e-4);
     let mut color = ambient * inputs.base_color * inputs.occlusion + inputs.emissive;
-    for (l, radiance, n_dot_l) in super::lights_above(lights, p, n) {
+    for (l, radiance, n_dot_l) in super::lights_above(lights, shadows, p, n) {
         let h = (l + v).normalize_or(n);
         let fresnel = fresnel_schlick(f0, v.dot(h).max(0.0));
         let d = distribution_ggx(n.dot(h).max(0.0), alpha);
@@ -119,6 +120,7 @@ mod tests {
         let light = LightSample {
             kind: super::super::PreparedKind::Directional { to_light: Vec3::Z },
             radiance: Vec3::splat(2.0),
+            shadow: None,
         };
         let inputs = PbrInputs {
             base_color: Vec3::new(0.5, 0.25, 1.0),
@@ -127,7 +129,15 @@ mod tests {
             occlusion: 1.0,
             emissive: Vec3::ZERO,
         };
-        let got = shade(&inputs, Vec3::ZERO, &[light], Vec3::ZERO, Vec3::Z, Vec3::Z);
+        let got = shade(
+            &inputs,
+            Vec3::ZERO,
+            &[light],
+            &super::super::ShadowLookup::NONE,
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Z,
+        );
         let want = (inputs.base_color * 0.96 / PI + Vec3::splat(0.04 / (4.0 * PI))) * 2.0;
         assert!((got - want).abs().max_element() < 1e-5, "{got} vs {want}");
     }

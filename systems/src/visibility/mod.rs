@@ -1,6 +1,8 @@
 //! Stage **Visibility**: the active camera's [`View`] and frustum culling. Reads `Camera`,
 //! `GlobalTransform`, `WorldBounds`; writes `View`, `VisibleSet` and the culling counters.
 
+pub mod shadow_views;
+
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Vec3, Vec4};
 use limner_engine::camera::Projection;

@@ -1,0 +1,168 @@
+//! Projection for the shadow views: each view's casters transformed straight to the map's
+//! clip space (positions only: a depth-only view needs no attributes), clipped against the
+//! near and far planes and the guard band like the camera's triangles, and converted to
+//! the map's 24.8 fixed-point screen space. Both faces are kept (a closed mesh's back
+//! faces cast the same shadow, and a single-sided plane must cast one from either side);
+//! lines and points cast none, and neither do alpha-blended materials.
+
+use super::clip::{ClipVertex, Polygon};
+use super::{clip_planes, guard_band, outcode, signed_area2, to_screen};
+use bevy_ecs::prelude::*;
+use glam::{Mat4, Vec3, Vec4};
+use limner_engine::camera::Viewport;
+use limner_engine::pipeline::{RenderStats, ScreenTriangle, ShadowGeometry, ShadowViews};
+use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Topology, WorkerPool};
+use rayon::prelude::*;
+
+/// One caster of one view.
+struct Job<'a> {
+    view: usize,
+    mesh: &'a Mesh,
+    model_to_clip: Mat4,
+    viewport: Viewport,
+}
+
+/// Projection's per-caster outputs, kept between frames.
+#[derive(Default)]
+pub struct ShadowScratch {
+    outputs: Vec<(Vec<Vec4>, Vec<ScreenTriangle>)>,
+}
+
+/// Projects every shadow view's casters into [`ShadowGeometry`]; casters in parallel,
+/// concatenated per view in caster order, so the result does not depend on the thread count.
+#[allow(clippy::too_many_arguments)]
+pub fn project_shadow_casters(
+    pool: Res<WorkerPool>,
+    profiler: Res<Profiler>,
+    views: Res<ShadowViews>,
+    meshes: Res<Assets<Mesh>>,
+    materials: Res<Assets<Material>>,
+    mut out: ResMut<ShadowGeometry>,
+    mut stats: ResMut<RenderStats>,
+    mut scratch: Local<ShadowScratch>,
+) {
+    let out = &mut *out;
+    out.views.resize_with(views.views.len(), Vec::new);
+    out.views.iter_mut().for_each(Vec::clear);
+    if views.views.is_empty() {
+        return;
+    }
+    let mut jobs = Vec::new();
+    for (v, view) in views.views.iter().enumerate() {
+        let viewport = Viewport {
+            x: 0,
+            y: 0,
+            width: view.size,
+            height: view.size,
+        };
+        for draw in &view.casters {
+            let Some(mesh) = meshes.get(draw.mesh) else {
+                continue; // reported by the Transform stage
+            };
+            let blended = draw
+                .material
+                .and_then(|h| materials.get(h))
+                .is_some_and(|m| m.alpha_mode == AlphaMode::Blend);
+            if blended || mesh.topology() != Topology::Triangles {
+                continue;
+            }
+            jobs.push(Job {
+                view: v,
+                mesh,
+                model_to_clip: view.view_projection * Mat4::from(draw.world),
+                viewport,
+            });
+        }
+    }
+    if scratch.outputs.len() < jobs.len() {
+        scratch.outputs.resize_with(jobs.len(), Default::default);
+    }
+    let outputs = &mut scratch.outputs[..jobs.len()];
+    pool.install(|| {
+        jobs.par_iter()
+            .zip(outputs.par_iter_mut())
+            .for_each(|(job, (clip, triangles))| {
+                let _timing = profiler.task(Stage::Projection);
+                project_caster(job, clip, triangles);
+            });
+    });
+    for (job, (_, triangles)) in jobs.iter().zip(outputs.iter()) {
+        out.views[job.view].extend_from_slice(triangles);
+        stats.shadow_triangles += triangles.len() as u64;
+    }
+}
+
+/// One caster's triangles in its view's map.
+fn project_caster(job: &Job, clip: &mut Vec<Vec4>, triangles: &mut Vec<ScreenTriangle>) {
+    clip.clear();
+    triangles.clear();
+    clip.extend(
+        job.mesh
+            .positions()
+            .iter()
+            .map(|p| job.model_to_clip * p.extend(1.0)),
+    );
+    let guard = guard_band(&job.viewport);
+    for tri in job.mesh.indices().chunks_exact(3) {
+        let corners = [0, 1, 2].map(|k| clip[tri[k] as usize]);
+        shadow_triangle(corners, &job.viewport, guard, triangles);
+    }
+}
+
+/// Clips one triangle and appends its pieces with positive area (any facing).
+fn shadow_triangle(
+    corners: [Vec4; 3],
+    viewport: &Viewport,
+    guard: (f32, f32),
+    out: &mut Vec<ScreenTriangle>,
+) {
+    if !corners.iter().all(|c| c.is_finite()) {
+        return;
+    }
+    let codes = corners.map(outcode);
+    if codes[0] & codes[1] & codes[2] != 0 {
+        return;
+    }
+    let planes = clip_planes(guard);
+    let needs_clip = planes
+        .iter()
+        .any(|plane| corners.iter().any(|&c| plane.distance(c) < 0.0));
+    let mut push = |positions: [Vec4; 3]| {
+        let screen = positions.map(|c| to_screen(c, viewport));
+        let mut s = screen;
+        let area = signed_area2(s.map(|v| v.0[0]), s.map(|v| v.0[1]));
+        if area == 0 {
+            return;
+        }
+        if area < 0 {
+            s.swap(1, 2);
+        }
+        out.push(ScreenTriangle {
+            x: s.map(|v| v.0[0]),
+            y: s.map(|v| v.0[1]),
+            z: s.map(|v| v.1),
+            inv_w: s.map(|v| v.2),
+        });
+    };
+    if !needs_clip {
+        push(corners);
+        return;
+    }
+    let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
+        position: corners[i],
+        weights: [Vec3::X, Vec3::Y, Vec3::Z][i],
+    }));
+    for plane in planes {
+        if polygon
+            .vertices()
+            .iter()
+            .any(|v| plane.distance(v.position) < 0.0)
+        {
+            polygon = polygon.clip(plane);
+        }
+    }
+    let vs = polygon.vertices();
+    for i in 1..vs.len().saturating_sub(1) {
+        push([vs[0].position, vs[i].position, vs[i + 1].position]);
+    }
+}

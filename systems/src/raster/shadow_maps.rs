@@ -1,0 +1,102 @@
+//! Rasterization for the shadow views: depth only. Each view's triangles are binned into
+//! bands of rows like the camera's, with the same fixed-point edge functions and top-left
+//! rule, and every covered texel center keeps the nearest depth ("less"). No triangle ids
+//! or barycentrics are stored. Keeping the minimum does not depend on the order the
+//! triangles arrive in, and each band is written by one worker, so the maps are the same
+//! whatever the thread count.
+
+use super::{BAND_ROWS, Bins, Coverage, PixelRect};
+use bevy_ecs::prelude::*;
+use limner_engine::pipeline::{RenderStats, ShadowGeometry, ShadowMaps, ShadowViews};
+use limner_engine::{Profiler, Stage, WorkerPool};
+use rayon::prelude::*;
+
+/// Renders every shadow view's triangles into its [`ShadowMaps`] entry.
+pub fn rasterize_shadow_maps(
+    pool: Res<WorkerPool>,
+    profiler: Res<Profiler>,
+    views: Res<ShadowViews>,
+    geometry: Res<ShadowGeometry>,
+    mut maps: ResMut<ShadowMaps>,
+    mut stats: ResMut<RenderStats>,
+    mut bins: Local<Bins>,
+) {
+    let maps = &mut *maps;
+    maps.maps.resize_with(views.views.len(), Default::default);
+    let mut tested = 0;
+    for ((view, triangles), map) in views
+        .views
+        .iter()
+        .zip(&geometry.views)
+        .zip(maps.maps.iter_mut())
+    {
+        let size = view.size;
+        map.size = size;
+        map.depth.clear();
+        map.depth.resize(size as usize * size as usize, 1.0);
+        let whole = PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: size,
+            y1: size,
+        };
+        let band_len = (BAND_ROWS * size) as usize;
+        tested += pool.install(|| {
+            bins.sort(triangles, whole, size.div_ceil(BAND_ROWS) as usize);
+            let bins = &*bins;
+            map.depth
+                .par_chunks_mut(band_len)
+                .enumerate()
+                .map(|(band, depth)| {
+                    let _timing = profiler.task(Stage::Rasterization);
+                    let y0 = band as u32 * BAND_ROWS;
+                    let rect = PixelRect {
+                        y0,
+                        y1: (y0 + BAND_ROWS).min(size),
+                        ..whole
+                    };
+                    let mut tested = 0u64;
+                    for index in bins.band(band) {
+                        tested += depth_triangle(&triangles[index as usize], rect, y0, size, depth);
+                    }
+                    tested
+                })
+                .sum::<u64>()
+        });
+    }
+    stats.shadow_fragments += tested;
+}
+
+/// Writes one triangle's depth into the band of rows starting at `y0`; returns the texels
+/// tested.
+#[inline]
+fn depth_triangle(
+    tri: &limner_engine::pipeline::ScreenTriangle,
+    rect: PixelRect,
+    y0: u32,
+    width: u32,
+    depth: &mut [f32],
+) -> u64 {
+    let Some(coverage) = Coverage::new(tri, rect) else {
+        return 0;
+    };
+    let steps = coverage.steps();
+    let z = tri.z;
+    let mut tested = 0u64;
+    coverage.rows(|y, run, mut e| {
+        let row = ((y - y0) * width) as usize;
+        tested += u64::from(run.end - run.start);
+        for x in run {
+            let l = coverage.lambda(&e);
+            let d = l[0] * z[0] + l[1] * z[1] + l[2] * z[2];
+            let texel = &mut depth[row + x as usize];
+            if d < *texel {
+                *texel = d;
+            }
+            for i in 0..3 {
+                e[i] += steps[i];
+            }
+        }
+    });
+    tested
+}
