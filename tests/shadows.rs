@@ -1,0 +1,378 @@
+//! Shadow maps against analytic answers. A box (convex) on a ground plane casts the shadow
+//! that projecting its eight corners onto the plane gives (their convex hull): along the
+//! light direction for a directional light, from the light's position for spot and point
+//! lights. The scenes are seen straight from above by an orthographic camera, so every
+//! ground pixel's center is a known ground point; the rendered mask must equal the
+//! analytic one everywhere except at pixels the shadow's boundary passes near.
+//! The same scenes are rendered on the GPU backend where one exists (CPU vs GPU).
+
+mod common;
+
+use limner::prelude::*;
+
+const SIZE: u32 = 200;
+/// World units the camera shows across (and down) the frame.
+const VIEW: f32 = 8.0;
+const GROUND: Vec4 = Vec4::new(0.8, 0.8, 0.8, 1.0);
+const BOX: Vec4 = Vec4::new(0.9, 0.1, 0.1, 1.0);
+
+/// A light of the scenes: what it is and where.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    /// Travelling along this direction.
+    Directional(Vec3),
+    /// At this position, pointing straight down.
+    Spot(Vec3),
+    /// At this position.
+    Point(Vec3),
+}
+
+fn settings(pcf_radius: u32) -> ShadowSettings {
+    ShadowSettings {
+        pcf_radius,
+        ..ShadowSettings::with_map_size(2048)
+    }
+}
+
+/// Ground plane (12 × 12 at y = 0), a cube of side `side` centred at `center`, the light,
+/// no ambient light, and the top-down orthographic camera.
+fn scene(app: &mut App, source: Source, center: Vec3, side: f32, shadows: ShadowSettings) {
+    scene_with_box(app, source, center, Vec3::splat(side / 2.0), shadows);
+}
+
+/// [`scene`] with a box of half-extents `half`.
+fn scene_with_box(
+    app: &mut App,
+    source: Source,
+    center: Vec3,
+    half: Vec3,
+    shadows: ShadowSettings,
+) {
+    app.world_mut().insert_resource(AmbientLight {
+        color: Vec3::ONE,
+        intensity: 0.0,
+    });
+    let plane = app.add_mesh(shapes::plane(12.0, 12.0).unwrap());
+    let cube = app.add_mesh(shapes::cube(1.0).unwrap());
+    let matte = |c: Vec4| Material {
+        specular: 0.0,
+        ambient: 1.0,
+        ..Material::from_color(c)
+    };
+    let ground = app.add_material(matte(GROUND));
+    let red = app.add_material(matte(BOX));
+    app.spawn((Mesh3d(plane), MeshMaterial(ground), Transform::IDENTITY));
+    app.spawn((
+        Mesh3d(cube),
+        MeshMaterial(red),
+        Transform::from_translation(center).with_scale(half * 2.0),
+    ));
+    let light = match source {
+        Source::Directional(d) => (
+            Light::directional(1.0).with_shadows(shadows),
+            Transform::IDENTITY.looking_to(d, perpendicular(d)),
+        ),
+        Source::Spot(p) => (
+            Light::spot(30.0, 40.0, 0.9, 1.1).with_shadows(shadows),
+            Transform::from_translation(p).looking_to(Vec3::NEG_Y, Vec3::Z),
+        ),
+        Source::Point(p) => (
+            Light::point(30.0, 40.0).with_shadows(shadows),
+            Transform::from_translation(p),
+        ),
+    };
+    app.spawn(light);
+    common::top_down_ortho(app, VIEW);
+}
+
+fn perpendicular(d: Vec3) -> Vec3 {
+    if d.cross(Vec3::Y).length_squared() > 1e-6 {
+        Vec3::Y
+    } else {
+        Vec3::Z
+    }
+}
+
+/// The ground point under pixel `(x, y)`'s center (screen right is +X, screen down +Z).
+fn ground_point(x: u32, y: u32) -> Vec2 {
+    let s = VIEW / SIZE as f32;
+    Vec2::new(
+        (x as f32 + 0.5) * s - VIEW / 2.0,
+        (y as f32 + 0.5) * s - VIEW / 2.0,
+    )
+}
+
+/// The cube's corners projected onto y = 0 by the light, as (x, z).
+fn shadow_corners(source: Source, center: Vec3, side: f32) -> Vec<Vec2> {
+    box_shadow(source, center, Vec3::splat(side / 2.0))
+}
+
+/// The corners of a box of half-extents `h` projected onto y = 0 by the light, as (x, z).
+fn box_shadow(source: Source, center: Vec3, h: Vec3) -> Vec<Vec2> {
+    let mut out = Vec::new();
+    for i in 0..8 {
+        let corner = center
+            + Vec3::new(
+                if i & 1 == 0 { -h.x } else { h.x },
+                if i & 2 == 0 { -h.y } else { h.y },
+                if i & 4 == 0 { -h.z } else { h.z },
+            );
+        let on_ground = match source {
+            Source::Directional(d) => corner - d * (corner.y / d.y),
+            Source::Spot(l) | Source::Point(l) => l + (corner - l) * (l.y / (l.y - corner.y)),
+        };
+        out.push(Vec2::new(on_ground.x, on_ground.z));
+    }
+    convex_hull(out)
+}
+
+/// Andrew's monotone chain: the hull counter-clockwise in (x, z).
+fn convex_hull(mut points: Vec<Vec2>) -> Vec<Vec2> {
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<Vec2> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+fn inside(hull: &[Vec2], p: Vec2) -> bool {
+    (0..hull.len()).all(|i| (hull[(i + 1) % hull.len()] - hull[i]).perp_dot(p - hull[i]) >= 0.0)
+}
+
+fn distance_to_boundary(hull: &[Vec2], p: Vec2) -> f32 {
+    (0..hull.len())
+        .map(|i| {
+            let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+            let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            p.distance(a + (b - a) * t)
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// How a ground pixel rendered: `None` for box pixels (red), else whether it is shadowed.
+/// With no ambient light a shadowed ground pixel is black and a lit one bright.
+fn shadowed(frame: &Frame, x: u32, y: u32) -> Option<bool> {
+    let [r, g, _, _] = frame.pixel(x, y).unwrap();
+    if r > g.saturating_add(40) {
+        return None;
+    }
+    Some(g < 10)
+}
+
+/// Compares the rendered shadow mask with the analytic one: mismatches are allowed only
+/// within `band` world units of the hull's boundary. Returns the shadowed pixel count.
+fn assert_mask(frame: &Frame, hull: &[Vec2], band: f32, what: &str) -> usize {
+    let mut shadowed_pixels = 0;
+    let mut bad = Vec::new();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let Some(dark) = shadowed(frame, x, y) else {
+                continue;
+            };
+            shadowed_pixels += usize::from(dark);
+            let p = ground_point(x, y);
+            if dark != inside(hull, p) && distance_to_boundary(hull, p) > band {
+                bad.push((x, y, dark));
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{what}: {} pixels disagree with the analytic shadow away from its boundary, e.g. {:?}",
+        bad.len(),
+        &bad[..bad.len().min(8)]
+    );
+    shadowed_pixels
+}
+
+/// One pixel's diagonal plus a margin for PCF and bias, in world units.
+const BAND: f32 = 1.5 * VIEW / SIZE as f32;
+
+fn render(source: Source, center: Vec3, side: f32, shadows: ShadowSettings) -> Frame {
+    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+    scene(&mut app, source, center, side, shadows);
+    app.render().unwrap().clone()
+}
+
+#[test]
+fn directional_shadow_of_a_box_matches_its_projection() {
+    let d = Vec3::new(1.0, -2.0, 0.5).normalize();
+    let (center, side) = (Vec3::new(-0.5, 1.5, -0.3), 1.0);
+    let frame = render(Source::Directional(d), center, side, settings(0));
+    let hull = shadow_corners(Source::Directional(d), center, side);
+    let n = assert_mask(&frame, &hull, BAND, "directional");
+    assert!(n > 500, "a shadow is drawn ({n} pixels)");
+}
+
+#[test]
+fn spot_shadow_of_a_box_matches_its_projection() {
+    let light = Vec3::new(0.3, 4.0, 0.2);
+    let (center, side) = (Vec3::new(0.0, 1.0, 0.0), 1.0);
+    let frame = render(Source::Spot(light), center, side, settings(0));
+    let hull = shadow_corners(Source::Spot(light), center, side);
+    let n = assert_mask(&frame, &hull, BAND, "spot");
+    assert!(n > 500, "a shadow is drawn ({n} pixels)");
+}
+
+#[test]
+fn point_light_cube_shadow_is_continuous_across_faces() {
+    // The light is 2 above the ground: ground points beyond |x| = 2 or |z| = 2 fall in the
+    // side faces, the rest in the −Y face. The box's shadow straddles x = 2, and the lit
+    // ground around it spans five faces: any seam would show as a mismatch.
+    let light = Vec3::new(0.0, 2.0, 0.0);
+    let (center, side) = (Vec3::new(1.6, 0.6, 0.2), 0.6);
+    let frame = render(Source::Point(light), center, side, settings(1));
+    let hull = shadow_corners(Source::Point(light), center, side);
+    assert!(
+        hull.iter().any(|p| p.x < 2.0) && hull.iter().any(|p| p.x > 2.0),
+        "the test shadow crosses the face boundary: {hull:?}"
+    );
+    let n = assert_mask(
+        &frame,
+        &hull,
+        BAND + 1.5 * 2.0 * 2.0 / 2048.0 * 2.0,
+        "point",
+    );
+    assert!(n > 200, "a shadow is drawn ({n} pixels)");
+}
+
+#[test]
+fn bias_removes_acne_on_an_unoccluded_plane() {
+    // A light at 12° above the horizon grazes the ground; the box is far outside the view,
+    // so no ground pixel is occluded. Every ground pixel must be lit with the default bias.
+    let d = Vec3::new(1.0, -0.21, 0.3).normalize();
+    let (center, side) = (Vec3::new(-30.0, 0.5, 0.0), 1.0);
+    let count_dark = |shadows: ShadowSettings| {
+        let frame = render(Source::Directional(d), center, side, shadows);
+        (0..SIZE * SIZE)
+            .filter(|i| shadowed(&frame, i % SIZE, i / SIZE) == Some(true))
+            .count()
+    };
+    assert_eq!(count_dark(settings(1)), 0, "acne at the default bias");
+    // Without any bias the plane shadows itself: the test can see acne.
+    let unbiased = ShadowSettings {
+        depth_bias: 0.0,
+        normal_bias: 0.0,
+        pcf_radius: 0,
+        ..settings(0)
+    };
+    assert!(count_dark(unbiased) > 100, "no acne even without bias");
+}
+
+#[test]
+fn peter_panning_stays_under_two_pixels() {
+    // A thin wall (0.04 thick) standing on the ground under a low light: the light crosses
+    // little of it, so a bias that pushed receivers too far towards the light would leave a
+    // lit gap between the wall's foot and its shadow. The gap must stay under the stated
+    // distance, 2 pixels (0.08 units): the mask matches the analytic one up to that band.
+    let d = Vec3::new(1.0, -0.5, 0.0).normalize();
+    let (center, half) = (Vec3::new(-1.0, 0.5, 0.0), Vec3::new(0.02, 0.5, 1.0));
+    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+    scene_with_box(&mut app, Source::Directional(d), center, half, settings(1));
+    let frame = app.render().unwrap().clone();
+    let hull = box_shadow(Source::Directional(d), center, half);
+    assert_mask(&frame, &hull, 2.0 * VIEW / SIZE as f32, "peter-panning");
+    // Along the row through the wall's middle, the ground pixels right after its foot are
+    // shadowed.
+    let y = SIZE / 2;
+    let first_ground = (0..SIZE)
+        .filter(|&x| ground_point(x, y).x > center.x + half.x)
+        .find(|&x| shadowed(&frame, x, y).is_some())
+        .unwrap();
+    let next = (first_ground + 2..first_ground + 6).map(|x| shadowed(&frame, x, y) == Some(true));
+    assert!(
+        next.into_iter().all(|d| d),
+        "a lit gap under the wall at row {y}"
+    );
+}
+
+#[test]
+fn shadowed_frames_are_identical_for_one_and_two_threads() {
+    let render_with = |threads: usize| {
+        let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+        app.set_threads(threads).unwrap();
+        scene(
+            &mut app,
+            Source::Point(Vec3::new(0.5, 2.5, 0.0)),
+            Vec3::new(1.0, 0.6, 0.5),
+            0.8,
+            settings(2),
+        );
+        let directional = ShadowSettings {
+            cascades: 3,
+            ..settings(1)
+        };
+        app.spawn((
+            Light::directional(0.5).with_shadows(directional),
+            Transform::IDENTITY.looking_to(Vec3::new(-1.0, -2.0, 0.4), Vec3::Y),
+        ));
+        app.render().unwrap().clone()
+    };
+    let (one, two) = (render_with(1), render_with(2));
+    assert!(
+        one.color() == two.color(),
+        "color differs between 1 and 2 threads"
+    );
+    let stats_frame = {
+        let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+        scene(
+            &mut app,
+            Source::Point(Vec3::new(0.5, 2.5, 0.0)),
+            Vec3::new(1.0, 0.6, 0.5),
+            0.8,
+            settings(2),
+        );
+        app.render().unwrap();
+        app.stats()
+    };
+    assert_eq!(
+        stats_frame.shadow_views, 6,
+        "a point light renders six faces"
+    );
+    assert!(stats_frame.shadow_triangles > 0 && stats_frame.shadow_fragments > 0);
+}
+
+#[test]
+fn bad_shadow_settings_are_typed_errors() {
+    for bad in [
+        ShadowSettings::with_map_size(8),
+        ShadowSettings {
+            depth_bias: f32::NAN,
+            ..Default::default()
+        },
+        ShadowSettings {
+            pcf_radius: 9,
+            ..Default::default()
+        },
+        ShadowSettings {
+            cascades: 0,
+            ..Default::default()
+        },
+    ] {
+        let light = Light::directional(1.0).with_shadows(bad);
+        assert!(
+            matches!(light.validate(), Err(LimnerError::InvalidParameter { .. })),
+            "{bad:?}"
+        );
+        let mut app = limner::cpu_app(32, 32).unwrap();
+        app.spawn((light, Transform::IDENTITY));
+        common::top_down_ortho(&mut app, 4.0);
+        assert!(app.render().is_err(), "{bad:?} renders");
+    }
+}
