@@ -376,3 +376,58 @@ fn bad_shadow_settings_are_typed_errors() {
         assert!(app.render().is_err(), "{bad:?} renders");
     }
 }
+
+/// Every shadow scene above on both backends, within the cross-check tolerance.
+#[cfg(feature = "gpu")]
+#[test]
+fn cpu_and_gpu_agree_on_every_shadow_scene() {
+    let d = Vec3::new(1.0, -2.0, 0.5).normalize();
+    let scenes: [(&str, Source, Vec3, Vec3, ShadowSettings); 5] = [
+        (
+            "directional",
+            Source::Directional(d),
+            Vec3::new(-0.5, 1.5, -0.3),
+            Vec3::splat(0.5),
+            settings(0),
+        ),
+        (
+            "spot",
+            Source::Spot(Vec3::new(0.3, 4.0, 0.2)),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::splat(0.5),
+            settings(1),
+        ),
+        (
+            "point",
+            Source::Point(Vec3::new(0.0, 2.0, 0.0)),
+            Vec3::new(1.6, 0.6, 0.2),
+            Vec3::splat(0.3),
+            settings(1),
+        ),
+        (
+            "wall",
+            Source::Directional(Vec3::new(1.0, -0.5, 0.0).normalize()),
+            Vec3::new(-1.0, 0.5, 0.0),
+            Vec3::new(0.02, 0.5, 1.0),
+            settings(2),
+        ),
+        (
+            "cascades",
+            Source::Directional(d),
+            Vec3::new(-0.5, 1.5, -0.3),
+            Vec3::splat(0.5),
+            ShadowSettings {
+                cascades: 3,
+                ..settings(1)
+            },
+        ),
+    ];
+    for (name, source, center, half, shadows) in scenes {
+        let Some((cpu, gpu)) = common::gpu::both(SIZE, SIZE, |app| {
+            scene_with_box(app, source, center, half, shadows)
+        }) else {
+            return;
+        };
+        common::gpu::assert_close(&format!("shadow_{name}"), &cpu, &gpu);
+    }
+}

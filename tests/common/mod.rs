@@ -4,6 +4,9 @@
 
 use limner::prelude::*;
 
+#[cfg(feature = "gpu")]
+pub mod gpu;
+
 /// The sRGB transfer function (IEC 61966-2-1), written out independently of limner's Output.
 pub fn srgb_encode(linear: f32) -> u8 {
     let c = f64::from(linear.clamp(0.0, 1.0));

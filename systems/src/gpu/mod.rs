@@ -15,6 +15,7 @@ pub mod context;
 mod materials;
 mod meshes;
 mod pipelines;
+mod shadows;
 
 use crate::add_scene_stages;
 use crate::blend_order;
@@ -23,7 +24,9 @@ use bytemuck::{Pod, Zeroable};
 pub use context::GpuContext;
 use glam::{Mat4, Vec3};
 use limner_engine::camera::Viewport;
-use limner_engine::pipeline::{ActiveView, Draw, FrameErrors, View, VisibleSet, normal_matrix};
+use limner_engine::pipeline::{
+    ActiveView, Draw, FrameErrors, ShadowViews, View, VisibleSet, normal_matrix,
+};
 use limner_engine::{
     AmbientLight, Assets, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material,
     Mesh, OutputEncoding, Plugin, RenderTarget, ShadingModel, Stage, Texture, Topology,
@@ -86,6 +89,13 @@ struct GpuLight {
     direction: [f32; 4],
     radiance: [f32; 4],
     cone: [f32; 4],
+    /// First shadow view (−1: no shadow), kind (0 cascades, 1 spot, 2 cube), depth bias,
+    /// normal bias.
+    shadow: [f32; 4],
+    /// PCF radius, view count, unused, unused.
+    shadow_params: [f32; 4],
+    /// Cascade split depths.
+    splits: [f32; 4],
 }
 
 #[repr(C)]
@@ -205,6 +215,19 @@ pub struct GpuState {
     /// The color target's format: sRGB (encoded by the hardware on write) or linear UNORM,
     /// as `OutputEncoding` says.
     color_format: wgpu::TextureFormat,
+    /// The frame's shadow views (a uniform array, [`shadows::MAX_SHADOW_VIEWS`]).
+    shadow_views: wgpu::Buffer,
+    /// Their sizes in texels, in order (what `draw` renders).
+    shadow_sizes: Vec<u32>,
+    /// The depth array they render into.
+    shadow_targets: Option<shadows::ShadowTargets>,
+    shadow_sampler: wgpu::Sampler,
+    shadow_layout: wgpu::BindGroupLayout,
+    shadow_pipeline: wgpu::RenderPipeline,
+    /// The shadow passes' bind group (instances and shadow views).
+    shadow_group: Option<wgpu::BindGroup>,
+    /// The casters' draws, view by view.
+    shadow_draws: Vec<shadows::ShadowDraw>,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -235,8 +258,27 @@ impl GpuState {
                 buffer_entry(1, wgpu::BufferBindingType::Uniform),
                 buffer_entry(2, storage),
                 buffer_entry(3, storage),
+                buffer_entry(4, wgpu::BufferBindingType::Uniform),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 6,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
             ],
         });
+        let shadow_layout = shadows::pass_layout(ctx);
+        let shadow_pipeline = shadows::pipeline(ctx, &shader, &shadow_layout);
         let material_cache = MaterialCache::new(ctx);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("limner"),
@@ -273,6 +315,20 @@ impl GpuState {
             clear: wgpu::Color::BLACK,
             pending: false,
             color_format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            shadow_views: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("limner shadow views"),
+                size: (shadows::MAX_SHADOW_VIEWS * std::mem::size_of::<shadows::GpuShadowView>())
+                    as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            shadow_sizes: Vec::new(),
+            shadow_targets: None,
+            shadow_sampler: shadows::comparison_sampler(ctx),
+            shadow_layout,
+            shadow_pipeline,
+            shadow_group: None,
+            shadow_draws: Vec::new(),
         }
     }
 
@@ -342,6 +398,7 @@ impl GpuState {
 /// The valid lights in entity order (like the CPU pipeline); invalid ones become errors.
 fn prepare_lights(
     lights: &Query<(Entity, &Light, &GlobalTransform)>,
+    shadow_views: &ShadowViews,
     errors: &mut FrameErrors,
 ) -> Vec<GpuLight> {
     let mut sorted: Vec<_> = lights.iter().collect();
@@ -369,11 +426,18 @@ fn prepare_lights(
         };
         let forward = global.forward();
         let to_light = if kind == 0.0 { -forward } else { Vec3::ZERO };
+        let shadow = shadow_views
+            .of(entity)
+            .map(|i| &shadow_views.lights[i as usize]);
+        let [shadow, shadow_params, splits] = shadows::light_params(shadow);
         out.push(GpuLight {
             position: global.translation().extend(kind).to_array(),
             direction: to_light.extend(range).to_array(),
             radiance: (light.color * light.intensity).extend(cos_inner).to_array(),
             cone: [cos_outer, forward.x, forward.y, forward.z],
+            shadow,
+            shadow_params,
+            splits,
         });
     }
     out
@@ -405,6 +469,7 @@ pub fn extract(
     textures: Res<Assets<Texture>>,
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
+    shadow_views: Res<ShadowViews>,
     mut errors: ResMut<FrameErrors>,
 ) {
     let state = &mut *state;
@@ -433,7 +498,7 @@ pub fn extract(
         a: f64::from(c.w),
     };
 
-    let gpu_lights = prepare_lights(&lights, &mut errors);
+    let gpu_lights = prepare_lights(&lights, &shadow_views, &mut errors);
     let mut frame_materials = FrameMaterials::default();
     let default_material = Material::default();
     let mut keyed: Vec<Keyed> = Vec::with_capacity(visible.draws.len());
@@ -485,7 +550,16 @@ pub fn extract(
         ));
     }
     state.material_cache.end_frame();
-    let instances = batch(&view, keyed, &mut state.batches);
+    let mut instances = batch(&view, keyed, &mut state.batches);
+    let shadows_changed = prepare_shadows(
+        &ctx,
+        state,
+        &shadow_views,
+        &meshes,
+        &materials,
+        &mut instances,
+        &mut errors,
+    );
     let keys: Vec<_> = state.batches.iter().map(|b| b.pipeline).collect();
     for key in keys {
         state.pipeline(&ctx, key);
@@ -498,8 +572,82 @@ pub fn extract(
         gpu_lights,
         &instances,
         &frame_materials.packed,
+        shadows_changed,
         &mut errors,
     );
+}
+
+/// Sizes the shadow maps for the frame's views, writes the views' uniform array and appends
+/// the casters' instances (each tagged with its view) and draws. Returns whether the shadow
+/// texture was remade (the frame's bind group then is too).
+fn prepare_shadows(
+    ctx: &GpuContext,
+    state: &mut GpuState,
+    views: &ShadowViews,
+    meshes: &Assets<Mesh>,
+    materials: &Assets<Material>,
+    instances: &mut Vec<GpuInstance>,
+    errors: &mut FrameErrors,
+) -> bool {
+    state.shadow_draws.clear();
+    state.shadow_sizes.clear();
+    let mut count = views.views.len();
+    if count > shadows::MAX_SHADOW_VIEWS {
+        errors.push(ctx.error(format!(
+            "{count} shadow views in the scene; the GPU backend renders at most {} (the CPU pipeline has no limit)",
+            shadows::MAX_SHADOW_VIEWS
+        )));
+        count = shadows::MAX_SHADOW_VIEWS;
+    }
+    let views_of_frame = &views.views[..count];
+    let remade = !state.shadow_targets.as_ref().is_some_and(|t| t.fits(views));
+    if remade {
+        let size = views_of_frame.iter().map(|v| v.size).max().unwrap_or(1);
+        state.shadow_targets = Some(shadows::ShadowTargets::new(ctx, size, count as u32));
+    }
+    let packed: Vec<_> = views_of_frame
+        .iter()
+        .map(shadows::GpuShadowView::of)
+        .collect();
+    if !packed.is_empty() {
+        ctx.queue
+            .write_buffer(&state.shadow_views, 0, bytemuck::cast_slice(&packed));
+    }
+    for (v, view) in views_of_frame.iter().enumerate() {
+        state.shadow_sizes.push(view.size);
+        for caster in &view.casters {
+            let Some(mesh) = meshes.get(caster.mesh) else {
+                continue;
+            };
+            let blended = caster
+                .material
+                .and_then(|h| materials.get(h))
+                .is_some_and(|m| m.alpha_mode == limner_engine::AlphaMode::Blend);
+            if blended || mesh.topology() != Topology::Triangles || !caster.world.is_finite() {
+                continue;
+            }
+            let key = (caster.mesh, false);
+            state
+                .meshes
+                .ensure(ctx, key, mesh, meshes.version(caster.mesh).unwrap_or(0));
+            let first_instance = instances.len() as u32;
+            instances.push(GpuInstance {
+                model: mat(Mat4::from(caster.world)),
+                normal: mat(Mat4::IDENTITY),
+                material: [0, 0, v as u32, 0],
+            });
+            match state.shadow_draws.last_mut() {
+                Some(d) if d.view == v as u32 && d.mesh == key => d.count += 1,
+                _ => state.shadow_draws.push(shadows::ShadowDraw {
+                    view: v as u32,
+                    mesh: key,
+                    first_instance,
+                    count: 1,
+                }),
+            }
+        }
+    }
+    remade
 }
 
 /// Uploads the draw's mesh if stale and keys the draw for batching.
@@ -574,6 +722,7 @@ fn write_frame_buffers(
     mut gpu_lights: Vec<GpuLight>,
     instances: &[GpuInstance],
     gpu_materials: &[GpuMaterial],
+    shadows_changed: bool,
     errors: &mut FrameErrors,
 ) {
     if gpu_lights.len() > MAX_LIGHTS {
@@ -600,31 +749,65 @@ fn write_frame_buffers(
         ctx.queue
             .write_buffer(&state.lights, 0, bytemuck::cast_slice(&gpu_lights));
     }
-    let mut regrown = state.frame_group.is_none();
+    let mut regrown = state.frame_group.is_none() || shadows_changed;
     regrown |= state.instances.write(ctx, bytemuck::cast_slice(instances));
     regrown |= state
         .materials
         .write(ctx, bytemuck::cast_slice(gpu_materials));
     if regrown {
-        state.frame_group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("limner frame"),
-            layout: &state.frame_layout,
+        state.frame_group = Some(
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("limner frame"),
+                layout: &state.frame_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: state.frame_uniform.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: state.lights.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: state.instances.buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: state.materials.buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: state.shadow_views.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: wgpu::BindingResource::TextureView(
+                            &state
+                                .shadow_targets
+                                .as_ref()
+                                .expect("made by prepare_shadows")
+                                .array_view,
+                        ),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: wgpu::BindingResource::Sampler(&state.shadow_sampler),
+                    },
+                ],
+            }),
+        );
+        state.shadow_group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("limner shadow pass"),
+            layout: &state.shadow_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: state.frame_uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: state.lights.as_entire_binding(),
-                },
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: state.instances.buffer.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: state.materials.buffer.as_entire_binding(),
+                    binding: 4,
+                    resource: state.shadow_views.as_entire_binding(),
                 },
             ],
         }));
@@ -643,6 +826,10 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("limner frame"),
         });
+    // The shadow maps first: the main pass samples them.
+    if state.viewport.is_some() {
+        shadows::record_passes(&mut encoder, state, &state.shadow_sizes);
+    }
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("limner draw"),
