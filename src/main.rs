@@ -30,6 +30,12 @@ struct SceneArgs {
     /// Animation to play (index in the file's animations).
     #[arg(long, default_value_t = 0)]
     animation: usize,
+    /// Shadows from the file's lights (or the default key light): shadow maps with PCF.
+    #[arg(long)]
+    shadows: bool,
+    /// Shadow map size in texels per side (with --shadows).
+    #[arg(long, default_value_t = 2048)]
+    shadow_size: u32,
 }
 
 #[derive(Subcommand)]
@@ -256,6 +262,8 @@ fn run(cli: Cli) -> limner::Result<()> {
                         scene: scene.clone(),
                         camera,
                         animation: 0,
+                        shadows: false,
+                        shadow_size: 2048,
                     };
                     load(&mut app, path, &args)?;
                     (
@@ -325,6 +333,10 @@ fn load(
         animation: Some(args.animation),
     };
     limner::systems::io::gltf::load(app, file, &options, args.camera)?;
+    if args.shadows {
+        let settings = limner::engine::ShadowSettings::with_map_size(args.shadow_size);
+        limner::systems::io::gltf::cast_shadows(app, settings)?;
+    }
     Ok(())
 }
 

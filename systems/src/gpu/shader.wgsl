@@ -14,6 +14,17 @@ struct Light {
     direction: vec4<f32>, // xyz: directional → towards the light, spot → spot direction; w: range
     radiance: vec4<f32>,  // rgb: color × intensity; w: cos inner
     cone: vec4<f32>,      // x: cos outer
+    shadow: vec4<f32>,        // x: first shadow view (-1: none), y: kind (0 cascades, 1 spot, 2 cube), z: depth bias, w: normal bias
+    shadow_params: vec4<f32>, // x: PCF radius, y: view count
+    splits: vec4<f32>,        // cascade split depths
+};
+
+// One shadow view (`ShadowView`).
+struct ShadowView {
+    view_proj: mat4x4<f32>,
+    params: vec4<f32>,  // x: map size, y: texel size, z: 1 for orthographic
+    forward: vec4<f32>,
+    origin: vec4<f32>,
 };
 
 struct Instance {
@@ -57,6 +68,9 @@ override ALPHA_MODE: u32 = 0u; // 0 opaque, 1 mask, 2 blend
 @group(0) @binding(1) var<uniform> lights: array<Light, 64>;
 @group(0) @binding(2) var<storage, read> instances: array<Instance>;
 @group(0) @binding(3) var<storage, read> materials: array<Material>;
+@group(0) @binding(4) var<uniform> shadow_views: array<ShadowView, 64>;
+@group(0) @binding(5) var shadow_maps: texture_depth_2d_array;
+@group(0) @binding(6) var shadow_sampler: sampler_comparison;
 @group(1) @binding(0) var base_texture: texture_2d<f32>;
 @group(1) @binding(1) var base_sampler: sampler;
 @group(1) @binding(2) var mr_texture: texture_2d<f32>;
@@ -155,6 +169,79 @@ fn incidence(i: u32, p: vec3<f32>) -> Incidence {
     return out;
 }
 
+// The cube face of direction `d` (`shading::shadows::cube_face`).
+fn cube_face(d: vec3<f32>) -> u32 {
+    let a = abs(d);
+    if a.x >= a.y && a.x >= a.z {
+        return select(0u, 1u, d.x < 0.0);
+    }
+    if a.y >= a.z {
+        return select(2u, 3u, d.y < 0.0);
+    }
+    return select(4u, 5u, d.z < 0.0);
+}
+
+// The fraction of light `i` reaching `p` (normal `n`, unit direction to the light `l`):
+// `ShadowLookup::visibility`, the same view choice, biases and PCF taps.
+fn shadow_visibility(i: u32, p: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> f32 {
+    let light = lights[i];
+    if light.shadow.x < 0.0 {
+        return 1.0;
+    }
+    let kind = u32(light.shadow.y);
+    var index = 0u;
+    if kind == 0u {
+        let depth = dot(p - frame.eye.xyz, frame.forward.xyz);
+        let count = u32(light.shadow_params.y);
+        index = count;
+        for (var k = 0u; k < count; k = k + 1u) {
+            if depth <= light.splits[k] {
+                index = k;
+                break;
+            }
+        }
+        if index == count {
+            return 1.0;
+        }
+    } else if kind == 2u {
+        index = cube_face(p - light.position.xyz);
+    }
+    let layer = u32(light.shadow.x) + index;
+    let view = shadow_views[layer];
+    var texel = view.params.y;
+    if view.params.z < 0.5 {
+        texel = texel * max(dot(p - view.origin.xyz, view.forward.xyz), 0.0);
+    }
+    let q = p + n * (light.shadow.w * texel) + l * light.shadow.z;
+    let clip = view.view_proj * vec4<f32>(q, 1.0);
+    if !(clip.w > 0.0) {
+        return 1.0;
+    }
+    let ndc = clip.xyz / clip.w;
+    if !(ndc.z <= 1.0) {
+        return 1.0;
+    }
+    let size = view.params.x;
+    let tx = i32(floor((ndc.x + 1.0) * 0.5 * size));
+    let ty = i32(floor((1.0 - ndc.y) * 0.5 * size));
+    let r = i32(light.shadow_params.x);
+    let side = i32(size);
+    let array_size = vec2<f32>(textureDimensions(shadow_maps));
+    var lit = 0.0;
+    for (var y = ty - r; y <= ty + r; y = y + 1) {
+        for (var x = tx - r; x <= tx + r; x = x + 1) {
+            if x < 0 || y < 0 || x >= side || y >= side {
+                lit = lit + 1.0;
+            } else {
+                let uv = (vec2<f32>(f32(x), f32(y)) + vec2<f32>(0.5)) / array_size;
+                lit = lit + textureSampleCompareLevel(shadow_maps, shadow_sampler, uv, layer, ndc.z);
+            }
+        }
+    }
+    let taps = f32((2 * r + 1) * (2 * r + 1));
+    return lit / taps;
+}
+
 struct Lighting {
     diffuse: vec3<f32>,
     specular: vec3<f32>,
@@ -171,11 +258,11 @@ fn light_point(coeffs: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> L
             continue;
         }
         let l = inc.l;
-        let radiance = inc.radiance;
         let n_dot_l = dot(n, l);
-        if n_dot_l <= 0.0 {
+        if !(n_dot_l > 0.0) {
             continue;
         }
+        let radiance = inc.radiance * shadow_visibility(i, p, n, l);
         out.diffuse = out.diffuse + radiance * (coeffs.y * n_dot_l);
         if coeffs.z > 0.0 {
             var term = 0.0;
@@ -245,9 +332,10 @@ fn shade_pbr(inputs: PbrInputs, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec
         }
         let l = inc.l;
         let n_dot_l = dot(n, l);
-        if n_dot_l <= 0.0 {
+        if !(n_dot_l > 0.0) {
             continue;
         }
+        let radiance = inc.radiance * shadow_visibility(i, p, n, l);
         var h = n;
         let hv = l + v;
         if dot(hv, hv) > 0.0 {
@@ -258,7 +346,7 @@ fn shade_pbr(inputs: PbrInputs, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec
         let vis = visibility_smith_ggx(n_dot_l, n_dot_v, alpha);
         let diffuse = (vec3<f32>(1.0) - fresnel) * c_diff / PI;
         let specular = fresnel * (d * vis);
-        color = color + (diffuse + specular) * inc.radiance * n_dot_l;
+        color = color + (diffuse + specular) * radiance * n_dot_l;
     }
     return color;
 }
@@ -315,6 +403,15 @@ fn vs_main(v: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexO
         out.gouraud_specular = lit.specular;
     }
     return out;
+}
+
+// The depth-only shadow passes: the caster's instance carries its shadow view in
+// `material.z`.
+@vertex
+fn vs_shadow(v: VertexIn, @builtin(instance_index) instance_index: u32) -> @builtin(position) vec4<f32> {
+    let inst = instances[instance_index];
+    let world = inst.model * vec4<f32>(v.position, 1.0);
+    return shadow_views[inst.material.z].view_proj * world;
 }
 
 // Metallic-roughness: the material textures sampled, the normal mapped, the BRDF evaluated

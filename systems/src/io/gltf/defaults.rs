@@ -8,9 +8,9 @@
 //!   metallic-roughness BRDF's `1/π` diffuse term this lights a white surface facing the
 //!   key light to about 1.
 
-use bevy_ecs::prelude::Entity;
 use glam::{Quat, Vec3};
-use limner_engine::{Aabb, AmbientLight, App, Camera, Light, Result, Transform};
+use bevy_ecs::prelude::*;
+use limner_engine::{Aabb, AmbientLight, App, Camera, Light, Result, ShadowSettings, Transform};
 
 /// Vertical field of view of the default camera.
 pub const DEFAULT_FOV_Y: f32 = std::f32::consts::FRAC_PI_4;
@@ -47,15 +47,36 @@ pub fn add_default_lights(app: &mut App, camera: &Transform) -> Vec<Entity> {
         color: Vec3::ONE,
         intensity: 0.2,
     });
-    [(key, 3.0), (fill, 1.0)]
-        .into_iter()
-        .map(|(direction, intensity)| {
-            app.spawn((
-                Light::directional(intensity),
-                Transform::default().looking_to(direction, Vec3::Y),
-            ))
-        })
-        .collect()
+    let key = app.spawn((
+        Light::directional(3.0),
+        Transform::default().looking_to(key, Vec3::Y),
+    ));
+    let fill = app.spawn((
+        Light::directional(1.0),
+        Transform::default().looking_to(fill, Vec3::Y),
+        FillLight,
+    ));
+    vec![key, fill]
+}
+
+/// Marks the default rig's fill light: it only softens the key light's shading, so
+/// [`cast_shadows`] leaves it without shadows (two shadows of every object would look wrong
+/// and cost twice as much).
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct FillLight;
+
+/// Turns shadows on, with `settings`, for every light of the scene except default fill
+/// lights ([`FillLight`]); returns how many lights now cast shadows.
+pub fn cast_shadows(app: &mut App, settings: ShadowSettings) -> Result<usize> {
+    settings.validate()?;
+    let world = app.world_mut();
+    let mut query = world.query_filtered::<&mut Light, Without<FillLight>>();
+    let mut count = 0;
+    for mut light in query.iter_mut(world) {
+        light.shadows = Some(settings);
+        count += 1;
+    }
+    Ok(count)
 }
 
 /// Which camera renders a spawned glTF scene.

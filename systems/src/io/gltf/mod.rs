@@ -12,7 +12,9 @@ mod materials;
 mod meshes;
 mod scene;
 
-pub use defaults::{CameraChoice, add_default_lights, default_camera, set_up_view};
+pub use defaults::{
+    CameraChoice, FillLight, add_default_lights, cast_shadows, default_camera, set_up_view,
+};
 pub use info::{FileInfo, MeshSummary};
 pub use scene::{SceneChoice, SpawnOptions, SpawnedScene};
 
