@@ -66,11 +66,15 @@ pub fn spinning_cube(app: &mut App) -> Result<()> {
     ));
 
     app.spawn((
-        Light::point(9.0, 20.0).with_color(Vec3::new(1.0, 0.85, 0.6)),
+        Light::point(9.0, 20.0)
+            .with_color(Vec3::new(1.0, 0.85, 0.6))
+            .with_shadows(ShadowSettings::with_map_size(1024)),
         Transform::from_xyz(-2.0, 3.5, 2.5),
     ));
     app.spawn((
-        Light::directional(0.6).with_color(Vec3::new(0.6, 0.7, 1.0)),
+        Light::directional(0.6)
+            .with_color(Vec3::new(0.6, 0.7, 1.0))
+            .with_shadows(ShadowSettings::default()),
         Transform::IDENTITY.looking_to(Vec3::new(0.5, -1.0, -0.4), Vec3::Y),
     ));
     app.world_mut().insert_resource(AmbientLight {
