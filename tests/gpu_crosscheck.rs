@@ -14,9 +14,9 @@
 mod common;
 
 use common::gpu::{assert_close, both, dump, gpu_app};
+use limner::LimnerError;
 use limner::engine::{TextureSlot, UvTransform};
 use limner::prelude::*;
-use limner::LimnerError;
 
 /// A deterministic pseudo-random sequence (xorshift), so the scenes are the same every run.
 struct Rng(u64);

@@ -8,8 +8,8 @@
 //!   metallic-roughness BRDF's `1/π` diffuse term this lights a white surface facing the
 //!   key light to about 1.
 
-use glam::{Quat, Vec3};
 use bevy_ecs::prelude::*;
+use glam::{Quat, Vec3};
 use limner_engine::{Aabb, AmbientLight, App, Camera, Light, Result, ShadowSettings, Transform};
 
 /// Vertical field of view of the default camera.
