@@ -17,6 +17,7 @@
 //! # Ok::<(), limner::LimnerError>(())
 //! ```
 
+pub mod farm;
 pub mod scenes;
 
 pub use limner_engine as engine;

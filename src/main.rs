@@ -3,7 +3,9 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use limner::farm::{FarmError, FrameRange, Shard};
+use limner::systems::io::gltf::CameraChoice;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -20,13 +22,14 @@ struct Cli {
 /// Which file, scene, camera and time to render (shared by `render` and `profile`).
 #[derive(clap::Args, Clone)]
 struct SceneArgs {
-    /// Scene of the file: its index or name (default: the file's default scene).
+    /// With a FILE: the file's scene, its index or name (default: the file's default
+    /// scene). Without one: a built-in scene, spinning_cube or spheres.
     #[arg(long)]
     scene: Option<String>,
     /// Camera: the file's camera index, or `auto` for a default camera framing the scene
     /// (default: the file's first camera, else auto).
     #[arg(long, default_value = "file")]
-    camera: limner::systems::io::gltf::CameraChoice,
+    camera: CameraChoice,
     /// Animation to play (index in the file's animations).
     #[arg(long, default_value_t = 0)]
     animation: usize,
@@ -34,12 +37,14 @@ struct SceneArgs {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a glTF 2.0 file (.gltf or .glb) to a PNG; with --frames, an animation to a
-    /// directory of PNGs or a GIF.
+    /// Render a glTF 2.0 file (.gltf or .glb) or a built-in scene to a PNG; with --frames,
+    /// an animation to a GIF or to a directory of PNGs, optionally one shard of it (a farm
+    /// task: see README "Render farms").
     Render {
-        /// The .gltf or .glb file.
-        file: PathBuf,
-        /// Output: a .png for one frame; a directory (PNG per frame) or a .gif with --frames.
+        /// The .gltf or .glb file (without it, --scene names a built-in scene).
+        file: Option<PathBuf>,
+        /// Output: a .png for one frame; a .gif, or a directory (one PNG per frame and a
+        /// manifest per shard), for several.
         #[arg(short, long)]
         output: PathBuf,
         /// Frame size as WIDTHxHEIGHT.
@@ -50,15 +55,60 @@ enum Command {
         /// Renderer: cpu (the software pipeline) or gpu (wgpu: a GPU, or lavapipe).
         #[arg(long, default_value = "cpu")]
         backend: limner::Backend,
-        /// Scene time of the (first) frame in seconds.
+        /// Scene time of frame 0 in seconds.
         #[arg(long, default_value_t = 0.0)]
         time: f32,
-        /// Frames to render (an animation).
-        #[arg(long, default_value_t = 1)]
-        frames: u64,
-        /// Frames per second of the animation.
+        /// Frames to render: N (frames 0..N), A..B (A to B, B excluded) or A..=B.
+        #[arg(long, default_value = "1")]
+        frames: FrameRange,
+        /// Frames per second of the animation (frame k shows time + k/fps).
         #[arg(long, default_value_t = 24.0)]
         fps: f32,
+        /// Render only shard I of N of the frames (contiguous chunks), into a directory.
+        /// Without it: from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT (or _MIN/_MAX),
+        /// or from JOB_COMPLETION_INDEX with --shards N; else all frames.
+        #[arg(long)]
+        shard: Option<Shard>,
+        /// The shard count when the index comes from the environment: with Slurm, the
+        /// array task id is then the shard index itself (to re-submit some shards).
+        #[arg(long)]
+        shards: Option<u32>,
+        /// Keep the frames already in the directory that are complete and match the
+        /// shard's manifest; render only the missing ones.
+        #[arg(long)]
+        resume: bool,
+        /// Triangles of the built-in spheres scene.
+        #[arg(long, default_value_t = 102_400)]
+        triangles: usize,
+        /// Worker threads for the CPU pipeline (default: one per core; frames are the same).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Merge and verify a render directory's shard manifests (missing, duplicate and
+    /// tampered frames); with --check, re-render a sample here and compare the hashes;
+    /// with -o, write the animation as a GIF or a contact sheet as a PNG.
+    Assemble {
+        /// The render directory (`limner render --frames ... -o DIR/`).
+        dir: PathBuf,
+        /// Re-render a sample of the frames here and compare their pixel hashes.
+        #[arg(long)]
+        check: bool,
+        /// How many frames --check re-renders (spread over the range, first and last
+        /// included; more than the frame count means all).
+        #[arg(long, default_value_t = 4)]
+        sample: usize,
+        /// Once verified, write the animation (.gif) or a contact sheet (.png).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Contact sheet: frames per row (default: about square).
+        #[arg(long)]
+        columns: Option<u32>,
+        /// Contact sheet: width of each frame in pixels (at most the frame's width).
+        #[arg(long, default_value_t = 160)]
+        thumb_width: u32,
+        /// Worker threads for the CPU pipeline of --check.
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Describe a glTF file: scenes, node tree, meshes and triangles, materials, textures,
     /// cameras, lights, animations, skins.
@@ -116,7 +166,7 @@ enum Command {
         scene: Option<String>,
         /// With a FILE: camera index or auto.
         #[arg(long, default_value = "file")]
-        camera: limner::systems::io::gltf::CameraChoice,
+        camera: CameraChoice,
         /// Frames to render and record.
         #[arg(long, default_value_t = 120)]
         frames: u64,
@@ -159,7 +209,7 @@ fn median_p95(mut ms: Vec<f64>) -> (f64, f64) {
     (rank(0.5), rank(0.95))
 }
 
-fn run(cli: Cli) -> limner::Result<()> {
+fn run(cli: Cli) -> Result<(), FarmError> {
     match cli.command {
         Command::Bench {
             scene,
@@ -175,7 +225,8 @@ fn run(cli: Cli) -> limner::Result<()> {
                     name: "scene",
                     value: scene,
                     expected: "spheres (the standard benchmark scene)",
-                });
+                }
+                .into());
             }
             let mut app = limner::app(w, h, backend)?;
             if let Some(n) = threads {
@@ -219,13 +270,49 @@ fn run(cli: Cli) -> limner::Result<()> {
         Command::Render {
             file,
             output,
-            size: (w, h),
+            size: (width, height),
             scene,
             backend,
             time,
             frames,
             fps,
-        } => render(&file, &output, (w, h), &scene, backend, time, frames, fps)?,
+            shard,
+            shards,
+            resume,
+            triangles,
+            threads,
+        } => {
+            let settings = limner::farm::scene::Settings {
+                source: source(file.as_deref(), &scene, triangles)?,
+                width,
+                height,
+                backend: backend.to_string(),
+                time,
+                fps,
+                frames,
+            };
+            let sharding = Sharding {
+                shard,
+                shards,
+                resume,
+            };
+            render(&settings, &output, sharding, threads)?
+        }
+        Command::Assemble {
+            dir,
+            check,
+            sample,
+            output,
+            columns,
+            thumb_width,
+            threads,
+        } => assemble(
+            &dir,
+            if check { sample } else { 0 },
+            output.as_deref(),
+            (columns, thumb_width),
+            threads,
+        )?,
         Command::Info { file } => {
             let info = limner::systems::io::gltf::GltfFile::open(&file)?.info();
             println!("{}", file.display());
@@ -328,31 +415,95 @@ fn load(
     Ok(())
 }
 
-/// `limner render`: one PNG, or `frames` frames at `fps` into a directory or a GIF.
-#[allow(clippy::too_many_arguments)]
-fn render(
-    file: &std::path::Path,
-    output: &std::path::Path,
-    (w, h): (u32, u32),
+/// The scene a `render` draws: FILE (with `--scene` as its scene), or `--scene NAME`.
+fn source(
+    file: Option<&Path>,
     args: &SceneArgs,
-    backend: limner::Backend,
-    time: f32,
-    frames: u64,
-    fps: f32,
-) -> limner::Result<()> {
-    if !(fps > 0.0 && fps.is_finite()) {
-        return Err(limner::LimnerError::InvalidParameter {
-            name: "fps",
-            value: fps.to_string(),
-            expected: "finite and > 0",
-        });
+    triangles: usize,
+) -> Result<limner::farm::scene::Source, FarmError> {
+    use limner::farm::scene::Source;
+    let camera = match args.camera {
+        CameraChoice::FileOrAuto => "file".to_owned(),
+        CameraChoice::Auto => "auto".to_owned(),
+        CameraChoice::Index(n) => n.to_string(),
+    };
+    Ok(match (file, &args.scene) {
+        (Some(path), scene) => Source::File {
+            // Absolute, so that `assemble --check` finds it from another directory.
+            path: std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
+            scene: scene.clone(),
+            camera,
+            animation: args.animation,
+        },
+        (None, Some(name)) => {
+            if !limner::scenes::NAMES.contains(&name.as_str()) {
+                return Err(limner::LimnerError::InvalidParameter {
+                    name: "scene",
+                    value: name.clone(),
+                    expected: "with no FILE, a built-in scene: spinning_cube or spheres",
+                }
+                .into());
+            }
+            Source::Builtin {
+                name: name.clone(),
+                triangles,
+            }
+        }
+        (None, None) => {
+            return Err(FarmError::Usage(
+                "render needs a FILE (.gltf or .glb) or --scene NAME (spinning_cube, spheres)"
+                    .into(),
+            ));
+        }
+    })
+}
+
+/// How a directory render is split among farm tasks.
+#[derive(Debug, Clone, Copy)]
+struct Sharding {
+    shard: Option<Shard>,
+    shards: Option<u32>,
+    resume: bool,
+}
+
+fn progress_bar(frames: u64, message: String) -> ProgressBar {
+    let bar = ProgressBar::new(frames).with_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({eta} left)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(message);
+    bar
+}
+
+/// `limner render`: one PNG, a GIF, or (one shard of) the frames into a directory.
+fn render(
+    settings: &limner::farm::scene::Settings,
+    output: &Path,
+    sharding: Sharding,
+    threads: Option<usize>,
+) -> Result<(), FarmError> {
+    settings.validate()?;
+    let gif = output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    let directory = !gif
+        && (settings.frames.len() > 1
+            || output.is_dir()
+            || output.as_os_str().to_string_lossy().ends_with(['/', '\\']));
+    if !directory && (sharding.shard.is_some() || sharding.shards.is_some() || sharding.resume) {
+        return Err(FarmError::Usage(format!(
+            "--shard, --shards and --resume render into a directory, not into {}",
+            output.display()
+        )));
     }
-    let mut app = limner::app(w, h, backend)?;
-    load(&mut app, file, args)?;
-    app.update(time)?;
     let start = std::time::Instant::now();
-    if frames <= 1 {
-        app.render()?.save_png(output)?;
+    if directory {
+        return render_shard(settings, output, sharding, threads);
+    }
+    let (mut app, mut timeline) = settings.build(threads)?;
+    if !gif {
+        let frame = timeline.render(&mut app, settings.frames.start)?;
+        limner::farm::store::write_png(output, frame.width(), frame.height(), frame.color())?;
         println!(
             "wrote {} ({:.0} ms)",
             output.display(),
@@ -360,40 +511,115 @@ fn render(
         );
         return Ok(());
     }
-    let gif = output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
-    let mut writer = if gif {
-        Some(limner::engine::GifWriter::create(output, fps)?)
-    } else {
-        std::fs::create_dir_all(output).map_err(|e| limner::LimnerError::Io {
-            path: output.to_owned(),
-            message: e.to_string(),
-        })?;
-        None
-    };
-    let bar = ProgressBar::new(frames).with_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({eta} left)")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let mut writer = limner::engine::GifWriter::create(output, settings.fps)?;
+    let bar = progress_bar(
+        settings.frames.len(),
+        format!("rendering {}", settings.source),
     );
-    bar.set_message(format!("rendering {}", file.display()));
-    for frame in 0..frames {
-        if frame > 0 {
-            app.update(1.0 / fps)?;
-        }
-        let image = app.render()?;
-        match &mut writer {
-            Some(gif) => gif.add(image)?,
-            None => image.save_png(output.join(format!("frame_{frame:04}.png")))?,
-        }
+    for frame in settings.frames.iter() {
+        writer.add(timeline.render(&mut app, frame)?)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
     println!(
-        "wrote {frames} frames to {} ({:.1} ms per frame)",
+        "wrote {} frames to {} ({:.1} ms per frame)",
+        settings.frames.len(),
         output.display(),
-        start.elapsed().as_secs_f64() * 1e3 / frames as f64
+        start.elapsed().as_secs_f64() * 1e3 / settings.frames.len() as f64
     );
+    Ok(())
+}
+
+/// `limner render ... -o DIR/`: this task's shard of the frames, with its manifest.
+fn render_shard(
+    settings: &limner::farm::scene::Settings,
+    dir: &Path,
+    sharding: Sharding,
+    threads: Option<usize>,
+) -> Result<(), FarmError> {
+    let (shard, from) = limner::farm::frames::resolve(sharding.shard, sharding.shards, |var| {
+        std::env::var(var).ok()
+    })?;
+    let frames = shard.frames(settings.frames);
+    let job = limner::farm::render::ShardJob {
+        settings,
+        shard,
+        dir,
+        resume: sharding.resume,
+        threads,
+    };
+    let bar = progress_bar(
+        frames.len(),
+        format!("shard {shard}: rendering {}", settings.source),
+    );
+    let start = std::time::Instant::now();
+    let result = limner::farm::render::render_shard(&job, |_| bar.inc(1));
+    bar.finish_and_clear();
+    let report = result?;
+    for (frame, why) in &report.replaced {
+        eprintln!("frame {frame}: the file there {why}; rendered again");
+    }
+    let per_frame = if report.rendered.is_empty() {
+        String::new()
+    } else {
+        format!(
+            ", {:.1} ms per rendered frame",
+            start.elapsed().as_secs_f64() * 1e3 / report.rendered.len() as f64
+        )
+    };
+    println!(
+        "shard {shard} (from {from}, contiguous): frames {} of {}: {} rendered, {} reused; \
+         wrote {}{per_frame}",
+        if frames.is_empty() {
+            "none".to_owned()
+        } else {
+            frames.to_string()
+        },
+        settings.frames,
+        report.rendered.len(),
+        report.reused.len(),
+        report.manifest.display()
+    );
+    Ok(())
+}
+
+/// `limner assemble`: verify a render directory, then write its GIF or contact sheet.
+fn assemble(
+    dir: &Path,
+    sample: usize,
+    output: Option<&Path>,
+    (columns, thumb_width): (Option<u32>, u32),
+    threads: Option<usize>,
+) -> Result<(), FarmError> {
+    use limner::farm::sheet::{OutputKind, write_contact_sheet, write_gif};
+    let kind = output.map(OutputKind::of).transpose()?;
+    let report = limner::farm::assemble::assemble(
+        dir,
+        limner::farm::assemble::CheckOptions { sample, threads },
+    )?;
+    println!("{report}");
+    if !report.ok() {
+        return Err(FarmError::Incomplete {
+            dir: dir.to_owned(),
+            summary: report.summary(),
+        });
+    }
+    let frames: Vec<PathBuf> = report.frames.values().cloned().collect();
+    match (output, kind) {
+        (Some(path), Some(OutputKind::Gif)) => {
+            write_gif(path, &frames, report.settings.fps)?;
+            println!("wrote {} ({} frames)", path.display(), frames.len());
+        }
+        (Some(path), Some(OutputKind::ContactSheet)) => {
+            let (w, h) = write_contact_sheet(path, &frames, columns, thumb_width)?;
+            println!(
+                "wrote {} (contact sheet of {} frames, {w}x{h})",
+                path.display(),
+                frames.len()
+            );
+        }
+        _ => {}
+    }
     Ok(())
 }
 

@@ -131,7 +131,7 @@ fn render_frames_writes_a_gif_and_a_directory() {
     use image::AnimationDecoder;
     assert_eq!(decoder.into_frames().count(), 4);
     for i in 0..4 {
-        assert!(dir.join(format!("frame_{i:04}.png")).exists());
+        assert!(dir.join(format!("frame_{i:06}.png")).exists());
     }
 }
 

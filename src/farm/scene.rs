@@ -1,0 +1,185 @@
+//! The render settings a manifest records, and getting a scene to any frame number.
+//!
+//! A farm task renders frames `a..b` of an animation without having rendered `0..a`, and
+//! `assemble --check` re-renders single frames; both must produce exactly the pixels a
+//! single process rendering `0..b` in order produces. [`Timeline`] guarantees it: frame
+//! `k` is defined as what one process gets after `update(time)` and `k` updates of
+//! `1/fps` (the clock's elapsed time is an `f64` sum, exact for these steps whether frames
+//! are rendered in between or not). Scenes animated from the elapsed time (glTF
+//! animations, `Orbit`) or from the frame number (the spheres camera) seek without
+//! rendering; a scene with a `Spin`, which integrates each frame's time step, replays the
+//! frames before (rendered and thrown away), since skipping them would change its
+//! rounding.
+
+use super::{FarmError, FrameRange, Result};
+use crate::engine::{App, Frame};
+use crate::scenes::Animated;
+
+/// What is rendered: a glTF file or a built-in scene.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// A `.gltf` or `.glb` file.
+    File {
+        /// The file (absolute where the task could resolve it, so `assemble` finds it).
+        path: std::path::PathBuf,
+        /// The file's scene: index or name (`None`: the default scene).
+        scene: Option<String>,
+        /// `file`, `auto` or a camera index.
+        camera: String,
+        /// The animation played.
+        animation: usize,
+    },
+    /// One of [`crate::scenes::NAMES`].
+    Builtin {
+        /// The scene's name.
+        name: String,
+        /// Triangles of the `spheres` scene.
+        triangles: usize,
+    },
+}
+
+impl std::fmt::Display for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::File { path, .. } => write!(f, "{}", path.display()),
+            Source::Builtin { name, .. } => write!(f, "scene {name}"),
+        }
+    }
+}
+
+/// Everything that decides a frame's pixels, recorded in every manifest so that
+/// `assemble` can tell whether shards belong together and re-render any frame.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    /// The scene.
+    pub source: Source,
+    /// Frame width in pixels.
+    pub width: u32,
+    /// Frame height in pixels.
+    pub height: u32,
+    /// `cpu` or `gpu`.
+    pub backend: String,
+    /// Scene time of frame 0, seconds.
+    pub time: f32,
+    /// Frames per second.
+    pub fps: f32,
+    /// The whole range the shards split.
+    pub frames: FrameRange,
+}
+
+impl Settings {
+    /// Checks what the engine would only find later (or not at all).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.fps > 0.0 && self.fps.is_finite()) {
+            return Err(crate::LimnerError::InvalidParameter {
+                name: "fps",
+                value: self.fps.to_string(),
+                expected: "finite and > 0",
+            }
+            .into());
+        }
+        if !(self.time >= 0.0 && self.time.is_finite()) {
+            return Err(crate::LimnerError::InvalidParameter {
+                name: "time",
+                value: self.time.to_string(),
+                expected: "finite and >= 0",
+            }
+            .into());
+        }
+        self.backend.parse::<crate::Backend>()?;
+        Ok(())
+    }
+
+    /// Builds the scene into a new app, ready to render any frame through the returned
+    /// [`Timeline`]. `threads` fixes the CPU pipeline's workers (frames do not depend on it).
+    pub fn build(&self, threads: Option<usize>) -> Result<(App, Timeline)> {
+        self.validate()?;
+        let backend: crate::Backend = self.backend.parse()?;
+        let mut app = crate::app(self.width, self.height, backend)?;
+        if let Some(n) = threads {
+            app.set_threads(n)?;
+        }
+        let animated = match &self.source {
+            Source::File {
+                path,
+                scene,
+                camera,
+                animation,
+            } => {
+                use crate::systems::io::gltf::{SceneChoice, SpawnOptions};
+                let scene = match scene {
+                    None => SceneChoice::Default,
+                    Some(s) => match s.parse() {
+                        Ok(i) => SceneChoice::Index(i),
+                        Err(_) => SceneChoice::Name(s.clone()),
+                    },
+                };
+                let options = SpawnOptions {
+                    scene,
+                    animation: Some(*animation),
+                };
+                crate::systems::io::gltf::load(&mut app, path, &options, camera.parse()?)?;
+                Animated::Clock { fps: self.fps }
+            }
+            Source::Builtin { name, triangles } => {
+                match crate::scenes::by_name(name, &mut app, *triangles)? {
+                    Animated::Clock { .. } => Animated::Clock { fps: self.fps },
+                    spheres => spheres,
+                }
+            }
+        };
+        app.update(self.time)?;
+        let world = app.world_mut();
+        let replays = world
+            .query::<&crate::systems::modeling::Spin>()
+            .iter(world)
+            .next()
+            .is_some();
+        Ok((
+            app,
+            Timeline {
+                animated,
+                replays,
+                next: 0,
+            },
+        ))
+    }
+}
+
+/// Moves a built scene from frame to frame, forwards only (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Timeline {
+    animated: Animated,
+    replays: bool,
+    next: u64,
+}
+
+impl Timeline {
+    /// Whether frames before the first one rendered must be rendered too (a `Spin`).
+    pub fn replays(&self) -> bool {
+        self.replays
+    }
+
+    /// Renders frame `frame`, which must not come before a frame already rendered.
+    pub fn render<'a>(&mut self, app: &'a mut App, frame: u64) -> Result<&'a Frame> {
+        if frame < self.next {
+            return Err(FarmError::Usage(format!(
+                "frame {frame} comes before frame {} already rendered by this scene",
+                self.next - 1
+            )));
+        }
+        // `next` moves on with the clock, before rendering: a failed render must not make
+        // the next call advance the same frame twice.
+        while self.next < frame {
+            self.animated.advance(app, self.next)?;
+            self.next += 1;
+            if self.replays {
+                app.render()?;
+            }
+        }
+        self.animated.advance(app, frame)?;
+        self.next = frame + 1;
+        Ok(app.render()?)
+    }
+}
