@@ -1,11 +1,15 @@
 # An Open Job Description job template (AWS Deadline Cloud and other OpenJD schedulers):
 # one task per shard of a frame range, then one task that verifies and assembles them.
 #
+#   pip install openjd-cli
 #   openjd check deploy/openjd/render.template.yaml
-#   openjd run deploy/openjd/render.template.yaml --step Render \
-#       -p SceneFile=scene.glb -p OutputDir=out -p Frames=0..48 -p Shards=4 -p ShardIndices=0-3
-#   openjd run deploy/openjd/render.template.yaml --step Assemble -p SceneFile=scene.glb -p OutputDir=out
+#   openjd run deploy/openjd/render.template.yaml --step Assemble --run-dependencies \
+#       -p SceneFile=$PWD/scene.glb -p OutputDir=$PWD/out -p Frames=0..48 -p Shards=4 -p ShardIndices=0-3
 #
+# (`openjd run` runs the tasks here, one after another: a local rehearsal of what a
+# scheduler runs in parallel. For Deadline Cloud, a job bundle is a directory holding this
+# file as template.yaml: `deadline bundle submit DIR`.) `limner` must be on the workers'
+# PATH, and OutputDir on storage they share.
 # ShardIndices must list 0 .. Shards-1 (OpenJD ranges cannot compute it from Shards).
 specificationVersion: jobtemplate-2023-09
 name: limner render

@@ -147,7 +147,7 @@ impl std::fmt::Display for Report {
         let s = &self.settings;
         writeln!(
             f,
-            "{}: {} at {}x{}, frames {} at {} fps ({}), {} manifests",
+            "{}: {} at {}x{}, frames {} at {} fps ({}), {} manifest{}",
             self.dir.display(),
             s.source,
             s.width,
@@ -155,7 +155,8 @@ impl std::fmt::Display for Report {
             s.frames,
             s.fps,
             s.backend,
-            self.manifests.len()
+            self.manifests.len(),
+            if self.manifests.len() == 1 { "" } else { "s" }
         )?;
         if self.shard_counts.len() > 1 {
             writeln!(

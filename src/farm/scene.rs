@@ -4,7 +4,7 @@
 //! `assemble --check` re-renders single frames; both must produce exactly the pixels a
 //! single process rendering `0..b` in order produces. [`Timeline`] guarantees it: frame
 //! `k` is defined as what one process gets after `update(time)` and `k` updates of
-//! `1/fps` (the clock's elapsed time is an `f64` sum, exact for these steps whether frames
+//! `1/fps` (the clock's elapsed time is the same `f64` sum of the same steps whether frames
 //! are rendered in between or not). Scenes animated from the elapsed time (glTF
 //! animations, `Orbit`) or from the frame number (the spheres camera) seek without
 //! rendering; a scene with a `Spin`, which integrates each frame's time step, replays the
@@ -181,5 +181,78 @@ impl Timeline {
         self.animated.advance(app, frame)?;
         self.next = frame + 1;
         Ok(app.render()?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(name: &str) -> Settings {
+        Settings {
+            source: Source::Builtin {
+                name: name.into(),
+                triangles: 800,
+            },
+            width: 32,
+            height: 24,
+            backend: "cpu".into(),
+            time: 0.5,
+            fps: 10.0,
+            frames: FrameRange { start: 0, end: 8 },
+        }
+    }
+
+    #[test]
+    fn a_frame_is_the_same_reached_directly_or_after_the_frames_before() {
+        for (name, replays) in [("spinning_cube", true), ("spheres", false)] {
+            let s = settings(name);
+            let (mut app, mut sequential) = s.build(Some(2)).unwrap();
+            assert_eq!(sequential.replays(), replays, "{name}");
+            let mut frames = Vec::new();
+            for k in 0..6 {
+                frames.push(sequential.render(&mut app, k).unwrap().color().to_vec());
+            }
+            assert_ne!(frames[1], frames[5], "{name} does not move");
+            let (mut app, mut direct) = s.build(Some(1)).unwrap();
+            assert_eq!(
+                direct.render(&mut app, 3).unwrap().color(),
+                frames[3],
+                "{name}"
+            );
+            assert_eq!(
+                direct.render(&mut app, 5).unwrap().color(),
+                frames[5],
+                "{name}"
+            );
+            let err = direct.render(&mut app, 4).unwrap_err().to_string();
+            assert!(err.contains("frame 4 comes before frame 5"), "{err}");
+        }
+    }
+
+    fn error(s: &Settings) -> String {
+        match s.build(None) {
+            Ok(_) => panic!("{s:?} built"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn settings_out_of_range_are_typed_errors() {
+        let mut s = settings("spinning_cube");
+        s.fps = f32::NAN;
+        assert!(error(&s).contains("fps"));
+        let mut s = settings("spinning_cube");
+        s.time = -1.0;
+        assert!(error(&s).contains("time"));
+        let mut s = settings("spinning_cube");
+        s.backend = "quantum".into();
+        assert!(error(&s).contains("quantum"));
+        let mut s = settings("teapot");
+        s.width = 16;
+        assert!(error(&s).contains("teapot"));
+        let mut s = settings("spheres");
+        s.width = 0;
+        assert!(error(&s).contains("invalid size 0x24"), "{}", error(&s));
     }
 }
