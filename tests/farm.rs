@@ -127,12 +127,18 @@ fn shards_from_options_and_schedulers_are_byte_identical_to_one_process() {
     // replays (its Spin integrates time steps), the glTF animation seeks by elapsed time,
     // the spheres camera by frame number.
     let fox = model("Fox/glTF/Fox.gltf");
-    let scenes: [(&str, Vec<&str>); 3] = [
-        ("cube", vec!["--scene", "spinning_cube"]),
-        ("fox", vec![fox.as_str()]),
-        ("spheres", vec!["--scene", "spheres", "--triangles", "2000"]),
+    // The cube at 640x480: at much smaller sizes, skipping the replay happens to give the
+    // same pixels (at this size 3 of the 13 frames after shard 0 differ without it).
+    let scenes: [(&str, Vec<&str>, &str); 3] = [
+        ("cube", vec!["--scene", "spinning_cube"], "640x480"),
+        ("fox", vec![fox.as_str()], "64x48"),
+        (
+            "spheres",
+            vec!["--scene", "spheres", "--triangles", "2000"],
+            "64x48",
+        ),
     ];
-    for (name, scene) in scenes {
+    for (name, scene, size) in scenes {
         let one = fresh_dir(&format!("ident-{name}-one"));
         let farm = fresh_dir(&format!("ident-{name}-farm"));
         let base = |out: &Path| -> Vec<String> {
@@ -145,7 +151,7 @@ fn shards_from_options_and_schedulers_are_byte_identical_to_one_process() {
                     "--fps",
                     "12",
                     "--size",
-                    "64x48",
+                    size,
                     "-o",
                     s(out),
                 ]
@@ -383,6 +389,51 @@ fn resume_redoes_only_missing_or_broken_frames() {
         !ok && stderr.contains("manifest-0.json") && stderr.contains("other settings"),
         "{stderr}"
     );
+}
+
+#[test]
+fn a_frame_that_cannot_be_written_fails_the_shard_but_not_the_other_frames() {
+    let dir = fresh_dir("failed-frame");
+    // A directory where frame 2's file should go: renaming the frame over it fails.
+    std::fs::create_dir_all(dir.join("frame_000002.png").join("blocked")).unwrap();
+    let (ok, stdout, stderr) = limner(&cube_args("0..4", "32x24", &dir));
+    assert!(!ok, "{stdout}");
+    assert!(
+        stderr.contains("1 of 4 frames failed, the first, frame 2:")
+            && stderr.contains("manifest-0.json"),
+        "{stderr}"
+    );
+    let m = manifest(&dir, 0);
+    assert_eq!(m["complete"], false);
+    let listed: Vec<u64> = m["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["frame"].as_u64().unwrap())
+        .collect();
+    assert_eq!(listed, [0, 1, 3]);
+    assert_eq!(m["failed"][0]["frame"], 2);
+    assert!(
+        m["failed"][0]["error"]
+            .as_str()
+            .unwrap()
+            .contains("frame_000002.png")
+    );
+    let (ok, stdout, _) = limner(&["assemble", s(&dir)]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        stdout.contains("missing frames (1): 2")
+            && stdout.contains("frame 2: failed in manifest-0.json"),
+        "{stdout}"
+    );
+    // Once the obstacle is gone, --resume renders just that frame.
+    std::fs::remove_dir_all(dir.join("frame_000002.png")).unwrap();
+    let (ok, stdout, stderr) = limner(&with(cube_args("0..4", "32x24", &dir), &["--resume"]));
+    assert!(
+        ok && stdout.contains("1 rendered, 3 reused"),
+        "{stdout}{stderr}"
+    );
+    assert_eq!(manifest(&dir, 0)["complete"], true);
 }
 
 #[test]

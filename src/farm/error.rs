@@ -56,12 +56,19 @@ pub enum FarmError {
         message: String,
     },
     /// Some frames of a shard could not be rendered or written (the others were).
-    #[error("{failed} of {total} frames failed (see {})", manifest.display())]
+    #[error(
+        "{failed} of {total} frames failed, the first, frame {first}: {error} (all are listed in {})",
+        manifest.display()
+    )]
     FramesFailed {
         /// Frames that failed.
         failed: usize,
         /// Frames of the shard.
         total: usize,
+        /// The first frame that failed.
+        first: u64,
+        /// Why it failed.
+        error: String,
         /// The manifest listing the failures.
         manifest: PathBuf,
     },

@@ -5,7 +5,7 @@
 
 use super::manifest::{FailedFrame, FrameEntry, Manifest};
 use super::scene::{Settings, Timeline};
-use super::store::{frame_file_name, pixel_sha256, reject_reason, write_png};
+use super::store::{frame_file_name, keepable, pixel_sha256, write_png};
 use super::{FarmError, FrameRange, Result, Shard};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -97,28 +97,24 @@ pub fn render_shard(job: &ShardJob<'_>, mut progress: impl Progress) -> Result<S
         let path = job.dir.join(&file);
         if job.resume && path.exists() {
             let recorded = previous.as_ref().and_then(|m| m.entry(frame));
-            match reject_reason(&path, size, recorded.map(|e| e.sha256.as_str())) {
-                None => {
-                    let entry = match recorded {
-                        Some(entry) => FrameEntry {
-                            reused: true,
-                            ..entry.clone()
-                        },
-                        None => FrameEntry {
+            match keepable(&path, size, recorded.map(|e| e.sha256.as_str())) {
+                Ok(kept) => {
+                    manifest.frames.push(FrameEntry {
+                        reused: true,
+                        ..recorded.cloned().unwrap_or(FrameEntry {
                             frame,
                             file,
-                            sha256: super::store::read_frame(&path)?.sha256,
+                            sha256: kept.sha256,
                             render_ms: None,
                             write_ms: None,
                             reused: true,
-                        },
-                    };
-                    manifest.frames.push(entry);
+                        })
+                    });
                     report.reused.push(frame);
                     progress.frame_done(frame);
                     continue;
                 }
-                Some((why, _)) => report.replaced.push((frame, why)),
+                Err(why) => report.replaced.push((frame, why)),
             }
         }
         // A scene that cannot be built fails every frame alike: that ends the shard.
@@ -145,10 +141,12 @@ pub fn render_shard(job: &ShardJob<'_>, mut progress: impl Progress) -> Result<S
     }
     manifest.complete = manifest.failed.is_empty();
     manifest.write(job.dir)?;
-    if !report.failed.is_empty() {
+    if let Some(first) = report.failed.first() {
         return Err(FarmError::FramesFailed {
             failed: report.failed.len(),
             total: frames.len() as usize,
+            first: first.frame,
+            error: first.error.clone(),
             manifest: manifest_path,
         });
     }

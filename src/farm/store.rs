@@ -104,34 +104,25 @@ pub fn read_frame(path: &Path) -> Result<DecodedFrame> {
     Ok(DecodedFrame { image, sha256 })
 }
 
-/// Why a frame file on disk cannot be kept by `--resume`, or `None` when it can: it must
-/// decode completely, have the expected size, and, where the shard's previous manifest
-/// recorded a hash for it, have exactly those pixels.
-pub fn reject_reason(
+/// The frame file at `path` if `--resume` can keep it, else why not: it must decode
+/// completely, have the expected size, and, where the shard's previous manifest recorded a
+/// hash for it, have exactly those pixels.
+pub fn keepable(
     path: &Path,
     (width, height): (u32, u32),
     recorded: Option<&str>,
-) -> Option<(String, Option<DecodedFrame>)> {
-    let frame = match read_frame(path) {
-        Ok(frame) => frame,
-        Err(e) => return Some((e.to_string(), None)),
-    };
-    if frame.image.dimensions() != (width, height) {
-        let (w, h) = frame.image.dimensions();
-        return Some((
-            format!("is {w}x{h}, expected {width}x{height}"),
-            Some(frame),
-        ));
+) -> std::result::Result<DecodedFrame, String> {
+    let frame = read_frame(path).map_err(|e| e.to_string())?;
+    let (w, h) = frame.image.dimensions();
+    if (w, h) != (width, height) {
+        return Err(format!("is {w}x{h}, expected {width}x{height}"));
     }
     if let Some(hash) = recorded
         && hash != frame.sha256
     {
-        return Some((
-            format!("pixels do not match the manifest's SHA-256 {hash}"),
-            Some(frame),
-        ));
+        return Err(format!("pixels do not match the manifest's SHA-256 {hash}"));
     }
-    None
+    Ok(frame)
 }
 
 #[cfg(test)]
@@ -213,20 +204,21 @@ mod tests {
         let pixels: Vec<u8> = (0..4 * 4 * 3).map(|i| i as u8).collect();
         write_png(&path, 4, 3, &pixels).unwrap();
         let hash = pixel_sha256(4, 3, &pixels);
-        assert!(reject_reason(&path, (4, 3), Some(&hash)).is_none());
-        assert!(reject_reason(&path, (4, 3), None).is_none());
+        assert_eq!(keepable(&path, (4, 3), Some(&hash)).unwrap().sha256, hash);
+        assert_eq!(keepable(&path, (4, 3), None).unwrap().sha256, hash);
         assert_eq!(read_frame(&path).unwrap().sha256, hash);
 
-        let (why, _) = reject_reason(&path, (4, 4), None).unwrap();
+        let why = keepable(&path, (4, 4), None).unwrap_err();
         assert!(why.contains("4x3"), "{why}");
-        let (why, _) = reject_reason(&path, (4, 3), Some(&"0".repeat(64))).unwrap();
+        let why = keepable(&path, (4, 3), Some(&"0".repeat(64))).unwrap_err();
         assert!(why.contains("SHA-256"), "{why}");
 
         // A truncated PNG (what a non-atomic writer leaves behind) does not decode.
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-        assert!(reject_reason(&path, (4, 3), None).is_some());
-        assert!(reject_reason(&dir.join("absent.png"), (4, 3), None).is_some());
+        let why = keepable(&path, (4, 3), None).unwrap_err();
+        assert!(why.contains("not a complete image"), "{why}");
+        assert!(keepable(&dir.join("absent.png"), (4, 3), None).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
