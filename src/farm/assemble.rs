@@ -224,8 +224,8 @@ impl std::fmt::Display for Report {
                 } else {
                     "DIFFERENT"
                 },
-                &c.recorded[..c.recorded.len().min(12)],
-                &c.rendered[..c.rendered.len().min(12)]
+                short(&c.recorded),
+                short(&c.rendered)
             )?;
         }
         write!(
@@ -235,6 +235,11 @@ impl std::fmt::Display for Report {
             self.summary()
         )
     }
+}
+
+/// The first 12 characters of a hash, enough to tell hashes apart in a report.
+fn short(hash: &str) -> String {
+    hash.chars().take(12).collect()
 }
 
 /// Up to `n` frames of `frames` spread evenly, the first and last included.

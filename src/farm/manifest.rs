@@ -102,6 +102,19 @@ impl Manifest {
         if manifest.shard.count == 0 || manifest.shard.index >= manifest.shard.count {
             return Err(bad(format!("invalid shard {}", manifest.shard)));
         }
+        for (i, entry) in manifest.frames.iter().enumerate() {
+            if entry.sha256.len() != 64
+                || !entry
+                    .sha256
+                    .bytes()
+                    .all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'))
+            {
+                return Err(bad(format!(
+                    "frames[{i}].sha256 {:?} is not a SHA-256 in lowercase hex",
+                    entry.sha256
+                )));
+            }
+        }
         if manifest.settings.frames.is_empty()
             || manifest.shard_frames != manifest.shard.frames(manifest.settings.frames)
         {
@@ -191,6 +204,10 @@ mod tests {
         wrong.shard_frames = FrameRange { start: 0, end: 4 };
         let err = write(&serde_json::to_string(&wrong).unwrap());
         assert!(err.contains("cannot be frames 0..4"), "{err}");
+        let mut wrong = m.clone();
+        wrong.frames[0].sha256 = "é".repeat(32);
+        let err = write(&serde_json::to_string(&wrong).unwrap());
+        assert!(err.contains("frames[0].sha256"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
