@@ -25,9 +25,16 @@ fn exclusive() -> std::sync::MutexGuard<'static, ()> {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
+/// The spinning cube at 64 × 48 without its shadows: its shadow maps (1024² and 2048²,
+/// independent of the frame size) would make the tiny frame's stages cost more than the
+/// user systems these tests measure against them.
 fn small_scene() -> App {
     let mut app = limner::cpu_app(64, 48).unwrap();
     limner::scenes::spinning_cube(&mut app).unwrap();
+    let world = app.world_mut();
+    for mut light in world.query::<&mut Light>().iter_mut(world) {
+        light.shadows = None;
+    }
     app
 }
 

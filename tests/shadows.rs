@@ -431,3 +431,64 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
         common::gpu::assert_close(&format!("shadow_{name}"), &cpu, &gpu);
     }
 }
+
+/// The book's planar projected shadow (9.5.2): the shadow entity's mesh is every caster
+/// vertex moved along the ray from the light onto the plane, for a point light and a
+/// directional one, and it covers the pixels the analytic projection says.
+#[test]
+fn planar_shadow_is_the_book_projection_of_the_vertices() {
+    use limner::systems::planar_shadows::spawn_planar_shadow;
+    let (center, side) = (Vec3::new(-0.5, 1.5, -0.3), 1.0);
+    let d = Vec3::new(1.0, -2.0, 0.5).normalize();
+    let point = Vec3::new(0.3, 4.0, 0.2);
+    for source in [Source::Point(point), Source::Directional(d)] {
+        let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+        app.world_mut().insert_resource(AmbientLight {
+            color: Vec3::ONE,
+            intensity: 1.0,
+        });
+        let plane = app.add_mesh(shapes::plane(12.0, 12.0).unwrap());
+        let ground = app.add_material(Material::unlit(GROUND));
+        app.spawn((Mesh3d(plane), MeshMaterial(ground), Transform::IDENTITY));
+        let cube = app.add_mesh(shapes::cube(side).unwrap());
+        let red = app.add_material(Material::unlit(BOX));
+        let caster = app.spawn((
+            Mesh3d(cube),
+            MeshMaterial(red),
+            Transform::from_translation(center),
+        ));
+        let light = match source {
+            Source::Directional(d) => app.spawn((
+                Light::directional(1.0),
+                Transform::IDENTITY.looking_to(d, perpendicular(d)),
+            )),
+            _ => app.spawn((Light::point(1.0, 50.0), Transform::from_translation(point))),
+        };
+        let black = Vec4::new(0.0, 0.0, 0.0, 1.0);
+        let shadow = spawn_planar_shadow(&mut app, caster, light, Vec4::Y * 4.0, black).unwrap();
+        common::top_down_ortho(&mut app, VIEW);
+        let frame = app.render().unwrap().clone();
+
+        let handle = app.world().get::<Mesh3d>(shadow).unwrap().0;
+        let meshes = app.world().resource::<Assets<Mesh>>();
+        let flat = meshes.get(handle).unwrap();
+        let cube_positions = shapes::cube(side).unwrap().positions().to_vec();
+        assert_eq!(flat.positions().len(), cube_positions.len());
+        for (got, local) in flat.positions().iter().zip(&cube_positions) {
+            let p = center + *local;
+            let on_ground = match source {
+                Source::Directional(d) => p - d * (p.y / d.y),
+                _ => point + (p - point) * (point.y / (point.y - p.y)),
+            };
+            let lifted = on_ground + Vec3::Y * 1e-3;
+            assert!(
+                got.distance(lifted) < 1e-4,
+                "{source:?}: vertex {p} → {got}, the book's projection gives {lifted}"
+            );
+        }
+        // Unlit ground is bright, the shadow black.
+        let hull = shadow_corners(source, center, side);
+        let dark = assert_mask(&frame, &hull, BAND, "planar");
+        assert!(dark > 500, "{source:?}: a shadow is drawn ({dark} pixels)");
+    }
+}

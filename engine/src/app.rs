@@ -75,6 +75,7 @@ impl App {
         world.init_resource::<crate::pipeline::ShadowGeometry>();
         world.init_resource::<crate::pipeline::ShadowMaps>();
         world.init_resource::<ProjectedGeometry>();
+        world.init_resource::<crate::pipeline::DrawTable>();
         world.init_resource::<VisibilityBuffer>();
         world.init_resource::<ShadedBuffer>();
         world.init_resource::<ColorBuffer>();

@@ -131,7 +131,7 @@ impl ShadowSettings {
         if !(1..=4).contains(&self.cascades) {
             return bad("shadows.cascades", self.cascades.to_string(), "in 1..=4");
         }
-        if !(self.max_distance > 0.0) {
+        if self.max_distance.is_nan() || self.max_distance <= 0.0 {
             return bad("shadows.max_distance", self.max_distance.to_string(), "> 0");
         }
         Ok(())

@@ -222,6 +222,27 @@ pub struct DrawRecord {
     pub alpha_mode: AlphaMode,
 }
 
+/// One visible draw resolved for the frame: its mesh (present in `Assets<Mesh>`) and a copy
+/// of its material (the default material when it has none) whose texture slots all point at
+/// textures that exist: a slot whose texture handle dangles is emptied here and reported,
+/// once. Parallel to [`ProjectedGeometry::draws`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawEntry {
+    /// The mesh.
+    pub mesh: Handle<Mesh>,
+    /// The material's constants and its resolved texture slots (its alpha mode too).
+    pub material: Material,
+}
+
+/// Output of Projection for every later stage: each visible draw's mesh, material constants,
+/// resolved texture slots and alpha mode, looked up once per frame with its errors
+/// reported once (Rasterization's alpha test, Shading, Texturing and the blend pass read it).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct DrawTable {
+    /// Parallel to [`ProjectedGeometry::draws`].
+    pub draws: Vec<DrawEntry>,
+}
+
 /// Output of Projection: world-space vertices (transformed once per frame) and the
 /// clipped, culled, screen-space triangle stream.
 #[derive(Resource, Debug, Default, Clone)]

@@ -10,13 +10,13 @@
 use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
 use crate::shading::{LightingInputs, ShadeContext, ShadowInputs, TriangleShader};
-use crate::surface::{DrawInputs, resolve_draws, surface_of};
+use crate::surface::{DrawAssets, DrawInputs, surface_of};
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
-use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Texture, WorkerPool};
+use limner_engine::{AlphaMode, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
 
 /// The linear RGBA color of a surface point: shading, then the base texture for the
@@ -55,9 +55,7 @@ pub fn blend_transparent(
     geometry: Res<ProjectedGeometry>,
     lighting: Res<LightingInputs>,
     shadows: ShadowInputs,
-    meshes: Res<Assets<Mesh>>,
-    materials: Res<Assets<Material>>,
-    textures: Res<Assets<Texture>>,
+    assets: DrawAssets,
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
     mut order: Local<Vec<u32>>,
@@ -70,7 +68,7 @@ pub fn blend_transparent(
     {
         return;
     }
-    let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
+    let draws = assets.inputs();
     let mut blended: Vec<usize> = (0..geometry.draws.len())
         .filter(|&i| geometry.draws[i].alpha_mode == AlphaMode::Blend)
         .collect();

@@ -9,6 +9,7 @@ pub mod gpu;
 pub mod io;
 pub mod modeling;
 pub mod output;
+pub mod planar_shadows;
 pub mod projection;
 pub mod raster;
 pub mod sampling;
@@ -39,6 +40,7 @@ pub fn add_scene_stages(app: &mut App) {
         (
             transform::propagate_transforms,
             transform::skin_meshes,
+            planar_shadows::project_planar_shadows,
             transform::update_world_bounds,
         )
             .chained(),

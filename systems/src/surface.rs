@@ -1,14 +1,16 @@
 //! Rebuilding a pixel's surface from the visibility buffer: which draw and mesh triangle it
 //! shows and the barycentric weights over that triangle's vertices, and each draw's mesh,
-//! material and textures resolved once per frame. Shared by the stages that read attributes
+//! material and textures as Projection's `DrawTable` resolved them. Shared by the stages that read attributes
 //! at a pixel (Rasterization's alpha test, Shading, Texturing).
 
 use crate::sampling::sample;
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::{Vec3, Vec4};
-use limner_engine::pipeline::{NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer};
-use limner_engine::{AlphaMode, Assets, LimnerError, Material, Mesh, Texture, TextureSlot};
+use limner_engine::pipeline::{
+    DrawEntry, DrawTable, NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer,
+};
+use limner_engine::{AlphaMode, Assets, Material, Mesh, Texture, TextureSlot};
 use std::sync::LazyLock;
 
 /// The surface seen through one pixel.
@@ -167,59 +169,50 @@ impl DrawInputs<'_> {
 /// The default material, for draws without one.
 pub static DEFAULT_MATERIAL: LazyLock<Material> = LazyLock::new(Material::default);
 
-/// The asset stores a draw's mesh, material and textures are looked up in.
+/// What per-pixel stages read about the frame's draws: Projection's [`DrawTable`] and the
+/// stores its handles point into.
 #[derive(SystemParam)]
 pub struct DrawAssets<'w> {
+    /// Each visible draw's mesh and resolved material.
+    pub table: Res<'w, DrawTable>,
     /// Meshes.
     pub meshes: Res<'w, Assets<Mesh>>,
-    /// Materials.
-    pub materials: Res<'w, Assets<Material>>,
     /// Textures.
     pub textures: Res<'w, Assets<Texture>>,
 }
 
 impl DrawAssets<'_> {
-    /// [`resolve_draws`] over these stores.
-    pub fn resolve(&self, geometry: &ProjectedGeometry) -> (Vec<DrawInputs<'_>>, Vec<LimnerError>) {
-        resolve_draws(geometry, &self.meshes, &self.materials, &self.textures)
+    /// Every draw's inputs, by reference into the table and the stores (no lookup fails:
+    /// Projection resolved and reported everything).
+    pub fn inputs(&self) -> Vec<DrawInputs<'_>> {
+        self.table
+            .draws
+            .iter()
+            .map(|entry| draw_inputs(entry, &self.meshes, &self.textures))
+            .collect()
     }
 }
 
-/// Looks up every draw's mesh, material and textures. A dangling texture handle leaves its
-/// slot empty and is returned as an error (Shading reports them; other stages ignore them).
-pub fn resolve_draws<'a>(
-    geometry: &ProjectedGeometry,
+/// One draw's inputs from its table entry.
+fn draw_inputs<'a>(
+    entry: &'a DrawEntry,
     meshes: &'a Assets<Mesh>,
-    materials: &'a Assets<Material>,
     textures: &'a Assets<Texture>,
-) -> (Vec<DrawInputs<'a>>, Vec<LimnerError>) {
-    let mut errors = Vec::new();
-    let draws = geometry
-        .draws
-        .iter()
-        .map(|d| {
-            let material = d
-                .material
-                .and_then(|h| materials.get(h))
-                .unwrap_or(&DEFAULT_MATERIAL);
-            let mut resolve = |slot: Option<TextureSlot>| {
-                let slot = slot?;
-                textures
-                    .require(slot.texture, "texture", d.entity)
-                    .map_err(|e| errors.push(e))
-                    .ok()
-                    .map(|texture| ResolvedSlot { texture, slot })
-            };
-            DrawInputs {
-                mesh: meshes.get(d.mesh),
-                material,
-                base: resolve(material.base_color_texture),
-                metallic_roughness: resolve(material.metallic_roughness_texture),
-                normal: resolve(material.normal_texture),
-                occlusion: resolve(material.occlusion_texture),
-                emissive: resolve(material.emissive_texture),
-            }
-        })
-        .collect();
-    (draws, errors)
+) -> DrawInputs<'a> {
+    let material = &entry.material;
+    let resolve = |slot: Option<TextureSlot>| {
+        let slot = slot?;
+        textures
+            .get(slot.texture)
+            .map(|texture| ResolvedSlot { texture, slot })
+    };
+    DrawInputs {
+        mesh: meshes.get(entry.mesh),
+        material,
+        base: resolve(material.base_color_texture),
+        metallic_roughness: resolve(material.metallic_roughness_texture),
+        normal: resolve(material.normal_texture),
+        occlusion: resolve(material.occlusion_texture),
+        emissive: resolve(material.emissive_texture),
+    }
 }

@@ -7,13 +7,13 @@
 
 use crate::ROWS_PER_TASK;
 pub use crate::sampling::{SRGB_TO_LINEAR, sample, wrap};
-use crate::surface::{DrawInputs, resolve_draws, surface_at};
+use crate::surface::{DrawAssets, DrawInputs, surface_at};
 use bevy_ecs::prelude::*;
+use limner_engine::WorkerPool;
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, RenderStats, ShadedBuffer,
     VisibilityBuffer,
 };
-use limner_engine::{Assets, Material, Mesh, Texture, WorkerPool};
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
 
@@ -26,17 +26,14 @@ pub fn apply_textures(
     vis: Res<VisibilityBuffer>,
     geometry: Res<ProjectedGeometry>,
     shaded: Res<ShadedBuffer>,
-    meshes: Res<Assets<Mesh>>,
-    materials: Res<Assets<Material>>,
-    textures: Res<Assets<Texture>>,
+    assets: DrawAssets,
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
 ) {
     if view.0.is_none() {
         return;
     }
-    // Missing textures were reported by Shading.
-    let (draws, _) = resolve_draws(&geometry, &meshes, &materials, &textures);
+    let draws = assets.inputs();
     if !draws.iter().any(DrawInputs::textured_in_texturing) {
         return;
     }

@@ -14,10 +14,10 @@ use clip::{ClipPlane, ClipVertex, Polygon};
 use glam::{Mat4, Vec3, Vec4};
 use limner_engine::camera::Viewport;
 use limner_engine::pipeline::{
-    ActiveView, Corners, DrawRecord, FrameErrors, ProjectedGeometry, RenderStats, SUBPIXEL_ONE,
-    ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
+    ActiveView, Corners, DrawEntry, DrawRecord, DrawTable, FrameErrors, ProjectedGeometry,
+    RenderStats, SUBPIXEL_ONE, ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
 };
-use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Topology, WorkerPool};
+use limner_engine::{Assets, Material, Mesh, Profiler, Stage, Texture, Topology, WorkerPool};
 use rayon::prelude::*;
 
 /// How far (in pixels) beyond each side of the viewport triangles may reach before they
@@ -183,13 +183,16 @@ pub fn project_triangles(
     visible: Res<VisibleSet>,
     meshes: Res<Assets<Mesh>>,
     materials: Res<Assets<Material>>,
+    textures: Res<Assets<Texture>>,
     mut out: ResMut<ProjectedGeometry>,
+    mut table: ResMut<DrawTable>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
     mut scratch: Local<ProjectionScratch>,
 ) {
     let out = &mut *out;
     out.draws.clear();
+    table.draws.clear();
     out.clip_weights.clear();
     // The vertex, triangle and source arrays keep last frame's length: the loops below
     // overwrite every entry, so they only grow or shrink by the difference (no serial fill).
@@ -209,20 +212,25 @@ pub fn project_triangles(
         let Some(mesh) = meshes.get(draw.mesh) else {
             continue; // reported by the Transform stage
         };
-        let (double_sided, alpha_mode) = match draw
+        let material = match draw
             .material
             .map(|h| materials.require(h, "material", draw.entity))
         {
-            None => (false, AlphaMode::Opaque),
-            Some(Ok(m)) => (m.double_sided, m.alpha_mode),
+            None => &*crate::surface::DEFAULT_MATERIAL,
+            Some(Ok(m)) => m,
             Some(Err(e)) => {
                 errors.push(e);
                 continue;
             }
         };
+        let (double_sided, alpha_mode) = (material.double_sided, material.alpha_mode);
         if !draw.world.is_finite() {
             continue; // reported by the Transform stage
         }
+        table.draws.push(DrawEntry {
+            mesh: draw.mesh,
+            material: resolved_material(material, &textures, draw.entity, &mut errors),
+        });
         let mirrored = draw.world.matrix3.determinant() < 0.0;
         let draw_index = out.draws.len() as u32;
         out.draws.push(DrawRecord {
@@ -325,6 +333,32 @@ pub fn project_triangles(
             });
     });
     stats.triangles_rasterized += out.triangles.len() as u64;
+}
+
+/// A copy of `material` whose texture slots all hold textures that exist: a dangling slot
+/// is emptied and reported (the draw is then drawn as if it had no such texture).
+fn resolved_material(
+    material: &Material,
+    textures: &Assets<Texture>,
+    entity: Entity,
+    errors: &mut FrameErrors,
+) -> Material {
+    let mut resolved = material.clone();
+    for slot in [
+        &mut resolved.base_color_texture,
+        &mut resolved.metallic_roughness_texture,
+        &mut resolved.normal_texture,
+        &mut resolved.occlusion_texture,
+        &mut resolved.emissive_texture,
+    ] {
+        if let Some(s) = slot
+            && let Err(e) = textures.require(s.texture, "texture", entity)
+        {
+            errors.push(e);
+            *slot = None;
+        }
+    }
+    resolved
 }
 
 /// Transforms one draw's vertices once (world space for shading, clip space for

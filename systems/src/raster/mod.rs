@@ -9,15 +9,13 @@ mod lanes;
 pub mod shadow_maps;
 pub mod triangle;
 
-use crate::surface::{DrawInputs, resolve_draws, surface_of};
+use crate::surface::{DrawAssets, DrawInputs, surface_of};
 use bevy_ecs::prelude::*;
 use limner_engine::pipeline::{
     ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ScreenTriangle,
     VisibilityBuffer,
 };
-use limner_engine::{
-    AlphaMode, Assets, Material, Mesh, Profiler, RenderTarget, Stage, Texture, WorkerPool,
-};
+use limner_engine::{AlphaMode, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
 pub use triangle::{Coverage, PixelRect, bounding_rect, for_each_covered_pixel};
 
@@ -50,9 +48,7 @@ pub fn rasterize(
     profiler: Res<Profiler>,
     view: Res<ActiveView>,
     geometry: Res<ProjectedGeometry>,
-    meshes: Res<Assets<Mesh>>,
-    materials: Res<Assets<Material>>,
-    textures: Res<Assets<Texture>>,
+    assets: DrawAssets,
     mut vis: ResMut<VisibilityBuffer>,
     mut stats: ResMut<RenderStats>,
     mut bins: Local<Bins>,
@@ -79,7 +75,7 @@ pub fn rasterize(
         .iter()
         .any(|d| d.alpha_mode != AlphaMode::Opaque);
     let draws = if any_alpha {
-        resolve_draws(&geometry, &meshes, &materials, &textures).0
+        assets.inputs()
     } else {
         Vec::new()
     };

@@ -170,7 +170,7 @@ pub fn lights_above<'a>(
     lights.iter().filter_map(move |light| {
         let (l, radiance) = light.incidence(p)?;
         let n_dot_l = n.dot(l);
-        if !(n_dot_l > 0.0) {
+        if n_dot_l.is_nan() || n_dot_l <= 0.0 {
             return None;
         }
         match light.shadow {
@@ -416,8 +416,7 @@ pub fn shade_pixels(
             Err(e) => errors.push(e),
         }
     }
-    let (draws, missing) = assets.resolve(&geometry);
-    errors.0.extend(missing);
+    let draws = assets.inputs();
     // Sized only when some pixel may need its parts apart (58 MB at 1080p otherwise
     // written and kept for nothing), and then only resized: the loop below writes every
     // textured pixel.

@@ -136,11 +136,11 @@ pub fn visibility_in(
     };
     let q = p + n * (settings.normal_bias * texel) + to_light * settings.depth_bias;
     let clip = view.view_projection * q.extend(1.0);
-    if !(clip.w > 0.0) {
+    if clip.w.is_nan() || clip.w <= 0.0 {
         return 1.0; // behind the light
     }
     let ndc = clip.truncate() / clip.w;
-    if !(ndc.z <= 1.0) {
+    if ndc.z.is_nan() || ndc.z > 1.0 {
         return 1.0; // beyond the map's far plane: nothing there casts
     }
     let size = map.size as f32;

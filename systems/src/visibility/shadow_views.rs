@@ -281,7 +281,7 @@ fn fit_cascades(
     }
     let start = camera_near.max(scene_near);
     let end = camera_far.min(scene_far).min(settings.max_distance);
-    if !(end > start) {
+    if end.is_nan() || start.is_nan() || end <= start {
         return None;
     }
     let n = settings.cascades.clamp(1, 4) as usize;
