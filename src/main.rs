@@ -160,6 +160,9 @@ enum Command {
         /// Worker threads for the CPU pipeline (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Adds a ground plane and a 2048² shadow map to the light (what shadows cost).
+        #[arg(long)]
+        shadows: bool,
     },
     /// Render a glTF file or a built-in scene for some frames and report the time of every
     /// system and stage.
@@ -225,6 +228,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             warmup,
             backend,
             threads,
+            shadows,
         } => {
             if scene != "spheres" {
                 return Err(limner::LimnerError::InvalidParameter {
@@ -240,6 +244,9 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             }
             app.set_profiling(false);
             let built = limner::scenes::spheres(&mut app, triangles)?;
+            if shadows {
+                limner::scenes::spheres_shadows(&mut app)?;
+            }
             let animated = limner::scenes::Animated::Spheres {
                 camera: built.camera,
             };
@@ -256,8 +263,9 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 }
             }
             let (median, p95) = median_p95(times);
+            let shadows = if shadows { " shadows=2048" } else { "" };
             println!(
-                "backend=limner-{backend} tris={} size={w}x{h} ms_per_frame_median={median:.2} ms_p95={p95:.2}",
+                "backend=limner-{backend} tris={} size={w}x{h}{shadows} ms_per_frame_median={median:.2} ms_p95={p95:.2}",
                 built.triangles
             );
         }
