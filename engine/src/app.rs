@@ -70,6 +70,7 @@ impl App {
         world.init_resource::<RenderStats>();
         world.init_resource::<FrameErrors>();
         world.init_resource::<ActiveView>();
+        world.init_resource::<crate::pipeline::ViewPass>();
         world.init_resource::<VisibleSet>();
         world.init_resource::<crate::pipeline::ShadowViews>();
         world.init_resource::<crate::pipeline::ShadowGeometry>();
@@ -105,6 +106,9 @@ impl App {
         for stage in Stage::ALL {
             schedule.configure_sets(BuiltIn(stage).in_set(stage));
         }
+        // The scene changes once per frame; the view stages run once per view.
+        let first_pass = |pass: Res<crate::pipeline::ViewPass>| pass.is_first();
+        schedule.configure_sets((Stage::Modeling, Stage::Transform).run_if(first_pass));
         Ok(Self {
             world,
             schedule,
@@ -215,8 +219,11 @@ impl App {
         Ok(())
     }
 
-    /// Runs the whole frame schedule once and returns the finished frame, or the first
-    /// error a stage reported.
+    /// Runs the frame schedule and returns the finished frame, or the first error a stage
+    /// reported: Modeling and Transform once, the view stages once per view (every active
+    /// camera with a texture target first, by order, each copied into its texture; then the
+    /// frame's camera). The counters add up over the views; the profiler's system rows show
+    /// the frame's own view.
     pub fn render(&mut self) -> Result<&Frame> {
         self.world.resource_mut::<Time>().begin_frame();
         *self.world.resource_mut::<RenderStats>() = RenderStats::default();
@@ -224,13 +231,53 @@ impl App {
         let profiler = self.world.resource::<Profiler>().clone();
         let frame = self.world.resource::<Time>().frame();
         let start = profiler.begin_frame();
-        let (schedule, world) = (&mut self.schedule, &mut self.world);
-        if self.execution == SystemExecution::Sequential && world.storages().non_sends.is_empty() {
-            let pool = world.resource::<WorkerPool>().clone();
-            pool.run_on_worker(|| schedule.run(world));
-        } else {
-            schedule.run(world);
+        let offscreen = self.offscreen_views();
+        let count = offscreen.len() as u32 + 1;
+        let frame_target = *self.world.resource::<RenderTarget>();
+        for (index, (camera, texture)) in offscreen.into_iter().enumerate() {
+            let size = self
+                .world
+                .resource::<Assets<Texture>>()
+                .get(texture)
+                .map(|t| (t.width(), t.height()));
+            let Some((width, height)) = size else {
+                self.world
+                    .resource_mut::<FrameErrors>()
+                    .push(LimnerError::MissingAsset {
+                        kind: "texture",
+                        index: texture.index(),
+                        entity: format!("{camera} (camera target)"),
+                    });
+                continue;
+            };
+            match RenderTarget::new(width, height) {
+                Ok(target) => self.world.insert_resource(target),
+                Err(e) => {
+                    self.world.resource_mut::<FrameErrors>().push(e);
+                    continue;
+                }
+            }
+            self.world.insert_resource(crate::pipeline::ViewPass {
+                camera: Some(camera),
+                index: index as u32,
+                count,
+            });
+            self.run_schedule();
+            let world = &mut self.world;
+            let pixels = world.resource::<Frame>().color().to_vec();
+            if let Some(t) = world.resource_mut::<Assets<Texture>>().get_mut(texture)
+                && let Err(e) = t.set_rgba8(&pixels)
+            {
+                world.resource_mut::<FrameErrors>().push(e);
+            }
         }
+        self.world.insert_resource(frame_target);
+        self.world.insert_resource(crate::pipeline::ViewPass {
+            camera: None,
+            index: count - 1,
+            count,
+        });
+        self.run_schedule();
         if profiler.enabled() {
             let counters = *self.world.resource::<RenderStats>();
             let profile = profiler.end_frame(frame, start, counters);
@@ -244,6 +291,31 @@ impl App {
             return Err(error);
         }
         Ok(self.world.resource::<Frame>())
+    }
+
+    /// Runs the frame schedule once, on a worker thread when it can.
+    fn run_schedule(&mut self) {
+        let (schedule, world) = (&mut self.schedule, &mut self.world);
+        if self.execution == SystemExecution::Sequential && world.storages().non_sends.is_empty() {
+            let pool = world.resource::<WorkerPool>().clone();
+            pool.run_on_worker(|| schedule.run(world));
+        } else {
+            schedule.run(world);
+        }
+    }
+
+    /// The active cameras with a texture target, in the order they render.
+    fn offscreen_views(&mut self) -> Vec<(Entity, Handle<Texture>)> {
+        let mut query = self.world.query::<(Entity, &crate::Camera)>();
+        let mut views: Vec<_> = query
+            .iter(&self.world)
+            .filter_map(|(entity, camera)| match camera.target {
+                crate::CameraTarget::Texture(t) if camera.active => Some((camera.order, entity, t)),
+                _ => None,
+            })
+            .collect();
+        views.sort_by_key(|&(order, entity, _)| (order, entity));
+        views.into_iter().map(|(_, e, t)| (e, t)).collect()
     }
 
     /// The last rendered frame.

@@ -1,7 +1,9 @@
 //! The camera: projection, viewport and clear color. Its `GlobalTransform` places it; it looks
 //! down its local −Z with +Y up (right-handed, glTF's convention).
 
+use crate::assets::Handle;
 use crate::error::{LimnerError, Result};
+use crate::texture::Texture;
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Vec4};
 
@@ -41,8 +43,21 @@ pub struct Viewport {
     pub height: u32,
 }
 
-/// A camera component. The active camera with the lowest `order` (then the lowest entity)
-/// renders the frame.
+/// Where a camera's picture goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CameraTarget {
+    /// The frame `App::render` returns.
+    #[default]
+    Frame,
+    /// An offscreen texture (its size is the view's size): rendered before the frame, so
+    /// that the frame's draws can sample it (mirrors, monitors, picture in picture). Its
+    /// texels are the camera's sRGB (or linear, as `OutputEncoding` says) RGBA8 picture.
+    Texture(Handle<Texture>),
+}
+
+/// A camera component. Every active camera yields a view: those with a texture target are
+/// rendered first, by `order` (then entity), each into its texture; then the active camera
+/// with a frame target and the lowest `order` (then the lowest entity) renders the frame.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 #[require(crate::Transform)]
 pub struct Camera {
@@ -54,8 +69,11 @@ pub struct Camera {
     pub clear_color: Vec4,
     /// Inactive cameras are ignored.
     pub active: bool,
-    /// Among active cameras the lowest order renders.
+    /// Among active cameras the lowest order renders (frame targets), or renders first
+    /// (texture targets).
     pub order: i32,
+    /// Where the picture goes.
+    pub target: CameraTarget,
     /// A fixed width/height ratio (glTF's `aspectRatio`): the view is then the largest
     /// centered rectangle of that ratio inside the viewport (letterboxed), so the picture
     /// is never stretched. `None` follows the viewport.
@@ -80,6 +98,7 @@ impl Camera {
             clear_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
             active: true,
             order: 0,
+            target: CameraTarget::Frame,
             aspect_ratio: None,
         };
         camera.validate()?;
@@ -89,6 +108,18 @@ impl Camera {
     /// Returns the camera with another clear color (linear RGBA).
     pub fn with_clear_color(mut self, clear_color: Vec4) -> Self {
         self.clear_color = clear_color;
+        self
+    }
+
+    /// Returns the camera rendering into `target`.
+    pub fn with_target(mut self, target: CameraTarget) -> Self {
+        self.target = target;
+        self
+    }
+
+    /// Returns the camera with another order.
+    pub fn with_order(mut self, order: i32) -> Self {
+        self.order = order;
         self
     }
 

@@ -25,7 +25,7 @@ pub use animation::{
 };
 pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
-pub use camera::{Camera, Projection, Viewport};
+pub use camera::{Camera, CameraTarget, Projection, Viewport};
 pub use error::{LimnerError, Result};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
@@ -43,11 +43,11 @@ pub use transform::{GlobalTransform, Transform};
 /// Everything a scene needs, in one import.
 pub mod prelude {
     pub use crate::{
-        AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, ColorSpace,
-        FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material, Mesh,
-        Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget, Sampler,
-        ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt, SystemExecution,
-        Texture, Time, Transform, Viewport, WrapMode,
+        AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, CameraTarget,
+        ColorSpace, FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError,
+        Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget,
+        Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt,
+        SystemExecution, Texture, Time, Transform, Viewport, WrapMode,
     };
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,

@@ -15,6 +15,36 @@ pub const SUBPIXEL_BITS: u32 = 8;
 /// One pixel in fixed point.
 pub const SUBPIXEL_ONE: i32 = 1 << SUBPIXEL_BITS;
 
+/// Which view the schedule's current run renders. `App::render` runs the view stages
+/// (Visibility to Output) once per view: first every active camera with a texture target,
+/// then the frame's camera. Modeling and Transform run in the first pass only.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ViewPass {
+    /// The camera of this pass (`None`: the frame's camera, chosen by Visibility).
+    pub camera: Option<Entity>,
+    /// This pass's number in the frame, from 0.
+    pub index: u32,
+    /// Passes in the frame.
+    pub count: u32,
+}
+
+impl Default for ViewPass {
+    fn default() -> Self {
+        Self {
+            camera: None,
+            index: 0,
+            count: 1,
+        }
+    }
+}
+
+impl ViewPass {
+    /// Whether this is the frame's first pass (the one Modeling and Transform run in).
+    pub fn is_first(&self) -> bool {
+        self.index == 0
+    }
+}
+
 /// The camera's view of this frame, written by Visibility (`None` when no valid camera).
 #[derive(Resource, Debug, Default, Clone, Copy, PartialEq)]
 pub struct ActiveView(pub Option<View>);

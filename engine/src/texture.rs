@@ -122,6 +122,23 @@ impl Texture {
         Self::from_rgba8(rgba.width(), rgba.height(), rgba.as_raw(), ColorSpace::Srgb)
     }
 
+    /// Replaces the texels with tightly packed RGBA8 rows of the same size.
+    pub fn set_rgba8(&mut self, data: &[u8]) -> Result<()> {
+        let expected = self.texels.len() * 4;
+        if data.len() != expected {
+            return Err(LimnerError::TextureDataLength {
+                len: data.len(),
+                expected,
+                width: self.width,
+                height: self.height,
+            });
+        }
+        for (texel, c) in self.texels.iter_mut().zip(data.chunks_exact(4)) {
+            *texel = [c[0], c[1], c[2], c[3]];
+        }
+        Ok(())
+    }
+
     /// Returns this texture with a different sampler.
     pub fn with_sampler(mut self, sampler: Sampler) -> Self {
         self.sampler = sampler;

@@ -208,6 +208,9 @@ pub struct GpuState {
     /// Opaque and masked batches, then blended ones back to front.
     batches: Vec<Batch>,
     targets: Option<Targets>,
+    /// Targets of other sizes kept for the other views of the frame (cameras rendering
+    /// into textures), so that no view remakes its targets every frame.
+    spare_targets: Vec<Targets>,
     viewport: Option<Viewport>,
     clear: wgpu::Color,
     /// Whether the last `draw` submitted work that `read_back` must map.
@@ -311,6 +314,7 @@ impl GpuState {
             material_groups: Vec::new(),
             batches: Vec::new(),
             targets: None,
+            spare_targets: Vec::new(),
             viewport: None,
             clear: wgpu::Color::BLACK,
             pending: false,
@@ -352,6 +356,21 @@ impl GpuState {
             .is_some_and(|t| t.width == width && t.height == height)
         {
             return;
+        }
+        if let Some(old) = self.targets.take() {
+            self.spare_targets.push(old);
+        }
+        if let Some(i) = self
+            .spare_targets
+            .iter()
+            .position(|t| t.width == width && t.height == height)
+        {
+            self.targets = Some(self.spare_targets.swap_remove(i));
+            return;
+        }
+        // A few sizes at most are in use at once: one per view.
+        if self.spare_targets.len() > 4 {
+            self.spare_targets.remove(0);
         }
         let texture = |format, label| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
@@ -481,6 +500,7 @@ pub fn extract(
         state.color_format = format;
         state.pipelines.clear();
         state.targets = None;
+        state.spare_targets.clear();
     }
     state.ensure_targets(&ctx, target.width(), target.height());
     state.batches.clear();

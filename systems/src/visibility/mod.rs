@@ -6,9 +6,12 @@ pub mod shadow_views;
 use bevy_ecs::prelude::*;
 use glam::{Mat4, Vec3, Vec4};
 use limner_engine::camera::Projection;
-use limner_engine::pipeline::{ActiveView, Draw, FrameErrors, RenderStats, View, VisibleSet};
+use limner_engine::pipeline::{
+    ActiveView, Draw, FrameErrors, RenderStats, View, ViewPass, VisibleSet,
+};
 use limner_engine::{
-    Camera, GlobalTransform, LimnerError, Mesh3d, MeshMaterial, RenderTarget, WorldBounds,
+    Camera, CameraTarget, GlobalTransform, LimnerError, Mesh3d, MeshMaterial, RenderTarget,
+    WorldBounds,
 };
 
 /// The six planes of the view frustum, `(a, b, c, d)` with unit normals pointing inwards:
@@ -45,6 +48,7 @@ impl Frustum {
 #[allow(clippy::too_many_arguments)]
 pub fn cull_to_frustum(
     mut active: ResMut<ActiveView>,
+    pass: Res<ViewPass>,
     target: Res<RenderTarget>,
     cameras: Query<(Entity, &Camera, &GlobalTransform)>,
     meshes: Query<(
@@ -59,10 +63,14 @@ pub fn cull_to_frustum(
     mut errors: ResMut<FrameErrors>,
 ) {
     visible.draws.clear();
-    let chosen = cameras
-        .iter()
-        .filter(|(_, camera, _)| camera.active)
-        .min_by_key(|(entity, camera, _)| (camera.order, *entity));
+    // This pass's camera, or the frame's: the active frame camera of the lowest order.
+    let chosen = match pass.camera {
+        Some(entity) => cameras.get(entity).ok(),
+        None => cameras
+            .iter()
+            .filter(|(_, camera, _)| camera.active && camera.target == CameraTarget::Frame)
+            .min_by_key(|(entity, camera, _)| (camera.order, *entity)),
+    };
     let Some((camera_entity, camera, camera_global)) = chosen else {
         errors.push(LimnerError::NoCamera);
         active.0 = None;

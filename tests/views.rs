@@ -1,0 +1,170 @@
+//! Views: a camera with a texture target renders before the frame, into its texture, and
+//! the frame's draws sample that texture. The frame must show exactly the picture the
+//! first camera renders on its own.
+
+mod common;
+
+use limner::prelude::*;
+
+const SIZE: u32 = 64;
+
+/// A few unlit triangles around x = 20 (one behind the other), seen by an orthographic
+/// camera looking down −Z.
+fn inner_scene(app: &mut App) -> Camera {
+    let colors = [
+        Vec4::new(0.9, 0.2, 0.1, 1.0),
+        Vec4::new(0.1, 0.8, 0.3, 1.0),
+        Vec4::new(0.2, 0.3, 0.95, 1.0),
+    ];
+    for (i, color) in colors.into_iter().enumerate() {
+        let k = i as f32;
+        let mesh = Mesh::new(
+            vec![
+                Vec3::new(19.2 + 0.3 * k, -0.8 + 0.5 * k, -k),
+                Vec3::new(20.7, -0.6 + 0.4 * k, -k),
+                Vec3::new(19.9 - 0.2 * k, 0.9 - 0.1 * k, -k),
+            ],
+            vec![0, 1, 2],
+        )
+        .unwrap();
+        let mesh = app.add_mesh(mesh);
+        let material = app.add_material(Material {
+            double_sided: true,
+            ..Material::unlit(color)
+        });
+        app.spawn((Mesh3d(mesh), MeshMaterial(material), Transform::IDENTITY));
+    }
+    Camera::orthographic(2.0, 0.1, 20.0)
+        .unwrap()
+        .with_clear_color(Vec4::new(0.05, 0.05, 0.1, 1.0))
+}
+
+fn inner_camera_transform() -> Transform {
+    Transform::from_xyz(20.0, 0.0, 5.0).looking_at(Vec3::new(20.0, 0.0, 0.0), Vec3::Y)
+}
+
+/// The inner scene rendered into a texture by one camera, and a quad at the origin showing
+/// that texture texel for pixel to the frame's camera.
+fn monitor_scene(app: &mut App) -> Handle<Texture> {
+    let camera = inner_scene(app);
+    let blank = vec![0u8; (SIZE * SIZE * 4) as usize];
+    let screen = Texture::from_rgba8(SIZE, SIZE, &blank, ColorSpace::Srgb)
+        .unwrap()
+        .with_sampler(Sampler {
+            wrap_u: WrapMode::ClampToEdge,
+            wrap_v: WrapMode::ClampToEdge,
+            filter: FilterMode::Nearest,
+        });
+    let screen = app.add_texture(screen);
+    app.spawn((
+        camera.with_target(CameraTarget::Texture(screen)),
+        inner_camera_transform(),
+    ));
+    // The quad covers the frame camera's view exactly, uv (0, 0) at the top left.
+    let quad = Mesh::new(
+        vec![
+            Vec3::new(-1.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(-1.0, -1.0, 0.0),
+        ],
+        vec![0, 2, 1, 0, 3, 2],
+    )
+    .unwrap()
+    .with_uvs(vec![
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(1.0, 1.0),
+        Vec2::new(0.0, 1.0),
+    ])
+    .unwrap();
+    let quad = app.add_mesh(quad);
+    let material = app.add_material(Material {
+        base_color_texture: Some(screen.into()),
+        double_sided: true,
+        ..Material::unlit(Vec4::ONE)
+    });
+    app.spawn((Mesh3d(quad), MeshMaterial(material), Transform::IDENTITY));
+    app.spawn((
+        Camera::orthographic(2.0, 0.1, 20.0).unwrap(),
+        Transform::from_xyz(0.0, 0.0, 5.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    screen
+}
+
+#[test]
+fn a_texture_target_shows_the_first_cameras_picture_in_the_frame() {
+    let mut alone = limner::cpu_app(SIZE, SIZE).unwrap();
+    let camera = inner_scene(&mut alone);
+    alone.spawn((camera, inner_camera_transform()));
+    let reference = alone.render().unwrap().clone();
+
+    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+    let screen = monitor_scene(&mut app);
+    let frame = app.render().unwrap().clone();
+    let texture = app
+        .world()
+        .resource::<Assets<Texture>>()
+        .get(screen)
+        .unwrap();
+    let texels: Vec<u8> = texture.texels().iter().flatten().copied().collect();
+    assert!(
+        texels == reference.color(),
+        "the texture holds the first camera's picture"
+    );
+    let differing = reference
+        .color()
+        .chunks(4)
+        .zip(frame.color().chunks(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(
+        differing, 0,
+        "pixels of the frame that differ from the first camera's"
+    );
+    // Both views were rendered: their counters add up.
+    assert_eq!(app.stats().triangles_rasterized, 3 + 2);
+}
+
+#[test]
+fn a_missing_target_texture_is_a_typed_error() {
+    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+    let camera = inner_scene(&mut app);
+    let dangling = Handle::<Texture>::from_index(99);
+    app.spawn((
+        camera.with_target(CameraTarget::Texture(dangling)),
+        inner_camera_transform(),
+    ));
+    app.spawn((
+        Camera::orthographic(2.0, 0.1, 20.0).unwrap(),
+        Transform::from_xyz(0.0, 0.0, 5.0),
+    ));
+    let err = app.render().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LimnerError::MissingAsset {
+                kind: "texture",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[cfg(feature = "gpu")]
+#[test]
+fn cpu_and_gpu_agree_on_a_texture_target() {
+    let Some((cpu, gpu)) = common::gpu::both(SIZE, SIZE, |app| {
+        monitor_scene(app);
+    }) else {
+        return;
+    };
+    common::gpu::assert_close("texture_target", &cpu, &gpu);
+    // The GPU frame shows the inner scene, not the blank texture.
+    let lit = gpu
+        .color()
+        .chunks(4)
+        .filter(|p| p[0] > 100 || p[1] > 100 || p[2] > 100);
+    assert!(lit.count() > 100, "the GPU frame shows the inner scene");
+}
