@@ -470,6 +470,26 @@ fn clip_planes((gx, gy): (f32, f32)) -> [ClipPlane; 6] {
     ]
 }
 
+/// A triangle clipped (Sutherland–Hodgman) against each of `planes` that a vertex is
+/// outside of; each vertex keeps its weights over the three corners.
+fn clip_triangle(corners: [Vec4; 3], planes: &[ClipPlane; 6]) -> Polygon {
+    let identity = [Vec3::X, Vec3::Y, Vec3::Z];
+    let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
+        position: corners[i],
+        weights: identity[i],
+    }));
+    for &plane in planes {
+        if polygon
+            .vertices()
+            .iter()
+            .any(|v| plane.distance(v.position) < 0.0)
+        {
+            polygon = polygon.clip(plane);
+        }
+    }
+    polygon
+}
+
 fn project_one(
     corners: [Vec4; 3],
     key: TriangleKey,
@@ -484,26 +504,13 @@ fn project_one(
     if codes[0] & codes[1] & codes[2] != 0 {
         return Fate::Outside; // all three beyond the same plane
     }
-    let identity = [Vec3::X, Vec3::Y, Vec3::Z];
     let planes = clip_planes((gx, gy));
     let needs = |plane: ClipPlane| corners.iter().any(|&c| plane.distance(c) < 0.0);
     if !planes.iter().any(|&p| needs(p)) {
         let screen = corners.map(|c| to_screen(c, viewport));
         return emit(screen, None, key, stream, false);
     }
-    let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
-        position: corners[i],
-        weights: identity[i],
-    }));
-    for plane in planes {
-        if polygon
-            .vertices()
-            .iter()
-            .any(|v| plane.distance(v.position) < 0.0)
-        {
-            polygon = polygon.clip(plane);
-        }
-    }
+    let polygon = clip_triangle(corners, &planes);
     let vs = polygon.vertices();
     if vs.len() < 3 {
         return Fate::Outside;

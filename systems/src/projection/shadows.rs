@@ -5,10 +5,9 @@
 //! faces cast the same shadow, and a single-sided plane must cast one from either side);
 //! lines and points cast none, and neither do alpha-blended materials.
 
-use super::clip::{ClipVertex, Polygon};
-use super::{clip_planes, guard_band, outcode, signed_area2, to_screen};
+use super::{clip_planes, clip_triangle, guard_band, outcode, signed_area2, to_screen};
 use bevy_ecs::prelude::*;
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec4};
 use limner_engine::camera::Viewport;
 use limner_engine::pipeline::{RenderStats, ScreenTriangle, ShadowGeometry, ShadowViews};
 use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Topology, WorkerPool};
@@ -148,19 +147,7 @@ fn shadow_triangle(
         push(corners);
         return;
     }
-    let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
-        position: corners[i],
-        weights: [Vec3::X, Vec3::Y, Vec3::Z][i],
-    }));
-    for plane in planes {
-        if polygon
-            .vertices()
-            .iter()
-            .any(|v| plane.distance(v.position) < 0.0)
-        {
-            polygon = polygon.clip(plane);
-        }
-    }
+    let polygon = clip_triangle(corners, &planes);
     let vs = polygon.vertices();
     for i in 1..vs.len().saturating_sub(1) {
         push([vs[0].position, vs[i].position, vs[i + 1].position]);

@@ -43,6 +43,16 @@ impl Frustum {
     }
 }
 
+/// What Visibility reads of each mesh instance: its mesh, material, world matrix and
+/// bounds.
+pub type MeshInstance = (
+    Entity,
+    &'static Mesh3d,
+    Option<&'static MeshMaterial>,
+    &'static GlobalTransform,
+    &'static WorldBounds,
+);
+
 /// Picks the camera, builds the [`View`] and collects the draws whose world bounding sphere
 /// meets the frustum, in entity order.
 #[allow(clippy::too_many_arguments)]
@@ -51,13 +61,7 @@ pub fn cull_to_frustum(
     pass: Res<ViewPass>,
     target: Res<RenderTarget>,
     cameras: Query<(Entity, &Camera, &GlobalTransform)>,
-    meshes: Query<(
-        Entity,
-        &Mesh3d,
-        Option<&MeshMaterial>,
-        &GlobalTransform,
-        &WorldBounds,
-    )>,
+    meshes: Query<MeshInstance>,
     mut visible: ResMut<VisibleSet>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,

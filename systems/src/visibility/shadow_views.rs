@@ -18,11 +18,9 @@ use glam::{Mat4, Vec3};
 use limner_engine::pipeline::{
     ActiveView, Draw, LightShadow, LightShadowKind, RenderStats, ShadowView, ShadowViews, View,
 };
-use limner_engine::{
-    GlobalTransform, Light, LightKind, Mesh3d, MeshMaterial, ShadowSettings, WorldBounds,
-};
+use limner_engine::{GlobalTransform, Light, LightKind, ShadowSettings};
 
-use super::Frustum;
+use super::{Frustum, MeshInstance};
 
 /// Weight of the logarithmic split against the uniform one (the practical split scheme).
 const SPLIT_LAMBDA: f32 = 0.5;
@@ -50,13 +48,7 @@ type Caster = (Draw, Vec3, f32);
 pub fn fit_shadow_views(
     active: Res<ActiveView>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
-    meshes: Query<(
-        Entity,
-        &Mesh3d,
-        Option<&MeshMaterial>,
-        &GlobalTransform,
-        &WorldBounds,
-    )>,
+    meshes: Query<MeshInstance>,
     mut shadows: ResMut<ShadowViews>,
     mut stats: ResMut<RenderStats>,
 ) {
