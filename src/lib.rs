@@ -82,6 +82,15 @@ pub fn cpu_app(width: u32, height: u32) -> Result<engine::App> {
     app(width, height, Backend::Cpu)
 }
 
+/// The mesh generators: cube, sphere, ..., and the Utah teapot (`limner::shapes::teapot`).
+pub use limner_systems::modeling::shapes;
+
+/// The book's shape descriptions: curves, surfaces, L-systems, noise (see
+/// [`limner_systems::modeling`]), as library code and as Modeling-stage components.
+pub mod modeling {
+    pub use limner_systems::modeling::*;
+}
+
 /// Everything a scene needs, in one import.
 pub mod prelude {
     pub use limner_engine::prelude::*;

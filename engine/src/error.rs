@@ -171,6 +171,64 @@ pub enum LimnerError {
         /// What the image codec said.
         message: String,
     },
+    /// A curve or surface given fewer control points than its degree needs.
+    #[error("{shape} needs at least {min} control points, got {got}")]
+    TooFewControlPoints {
+        /// The kind of curve or surface.
+        shape: &'static str,
+        /// Control points given (along one direction for surfaces).
+        got: usize,
+        /// The least it accepts.
+        min: usize,
+    },
+    /// A control point holding NaN or an infinity.
+    #[error("{shape} control point {index} is not finite ({value})")]
+    NonFiniteControlPoint {
+        /// The kind of curve or surface.
+        shape: &'static str,
+        /// Its index in the control net (row-major for surfaces).
+        index: usize,
+        /// The offending point, printed.
+        value: String,
+    },
+    /// A rational weight that is not finite and > 0 (a weight ≤ 0 can put a pole on the curve).
+    #[error("{shape} weight {index} = {value} must be finite and > 0")]
+    InvalidWeight {
+        /// The kind of curve or surface.
+        shape: &'static str,
+        /// Its index.
+        index: usize,
+        /// The weight given.
+        value: f32,
+    },
+    /// A curve degree outside what the shape accepts (degree 0 describes no curve).
+    #[error("{shape} degree {degree} is invalid: {expected}")]
+    InvalidDegree {
+        /// The kind of curve or surface.
+        shape: &'static str,
+        /// The degree given.
+        degree: usize,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// A knot vector that is not finite and non-decreasing, or whose length does not match.
+    #[error("{shape} knot vector is invalid: {message}")]
+    InvalidKnotVector {
+        /// The kind of curve or surface.
+        shape: &'static str,
+        /// What is wrong, with the offending index and values.
+        message: String,
+    },
+    /// An L-system symbol that has neither a rule nor a turtle meaning (strict mode).
+    #[error("L-system symbol {symbol:?} at {position} in {place} is unknown (strict mode)")]
+    UnknownSymbol {
+        /// The symbol.
+        symbol: char,
+        /// Its position (in chars) in the axiom or rule body.
+        position: usize,
+        /// `axiom` or `rule for 'X'`.
+        place: String,
+    },
 }
 
 /// `Result` with [`LimnerError`].

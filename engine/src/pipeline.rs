@@ -360,6 +360,9 @@ pub struct RenderStats {
     pub pixels_shaded: u64,
     /// Texture lookups by Texturing (one per filtered sample).
     pub texture_samples: u64,
+    /// Meshes (re)built by the Modeling stage from changed curve, surface, L-system,
+    /// terrain and wireframe components (0 in a frame where none changed).
+    pub meshes_tessellated: u64,
 }
 
 impl RenderStats {

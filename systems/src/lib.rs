@@ -32,7 +32,12 @@ pub struct CpuPipeline;
 pub fn add_scene_stages(app: &mut App) {
     app.add_builtin_systems(
         Stage::Modeling,
-        (modeling::spin, modeling::orbit, modeling::play_animations),
+        (
+            modeling::spin,
+            modeling::orbit,
+            modeling::play_animations,
+            (modeling::build_models, modeling::live::draw_wireframes).chained(),
+        ),
     )
     .add_builtin_systems(
         Stage::Transform,

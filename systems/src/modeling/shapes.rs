@@ -288,3 +288,10 @@ pub fn regular_polygon(n: u32, radius: f32) -> Result<Mesh> {
     }
     m.build()
 }
+
+/// The Utah teapot (Newell's 32 bicubic Bézier patches), each patch a `resolution ×
+/// resolution` grid of quads, two triangles each, those collapsed at the lid's and the
+/// bottom's poles dropped; normals from the patch derivatives. See [`super::teapot`].
+pub fn teapot(resolution: u32) -> Result<Mesh> {
+    super::teapot::teapot(resolution)
+}
