@@ -1,5 +1,6 @@
 //! Mesh generators, animation components and the transform hierarchy.
 
+use limner::engine::Topology;
 use limner::engine::geometry::face_normal;
 use limner::prelude::*;
 use std::f32::consts::PI;
@@ -265,4 +266,165 @@ fn generated_tangents_follow_increasing_u_with_the_handedness_of_v() {
     for t in mirrored.tangents().unwrap() {
         assert!((t.truncate() - Vec3::NEG_X).length() < 1e-5, "{t}");
     }
+}
+
+/// A scene with a camera looking at the origin from +Z.
+fn modeling_app() -> limner::engine::App {
+    let mut app = limner::cpu_app(64, 64).unwrap();
+    app.spawn((
+        Camera::perspective(0.9, 0.1, 100.0).unwrap(),
+        Transform::from_xyz(0.0, 0.0, 6.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    app
+}
+
+#[test]
+fn modeling_components_are_tessellated_only_when_they_change() {
+    use limner::modeling::{BezierCurve, CurveStyle, LSystemModel, Patches, Terrain, Turtle};
+    let mut app = modeling_app();
+    let white = app.add_material(Material::unlit(Vec4::ONE));
+    let curve = app.spawn((
+        BezierCurve::new(vec![
+            Vec3::new(-2.0, -1.0, 0.0),
+            Vec3::new(0.0, 3.0, 0.0),
+            Vec3::new(2.0, -1.0, 0.0),
+        ])
+        .unwrap(),
+        CurveStyle {
+            segments: 32,
+            color: Vec4::ONE,
+        },
+        MeshMaterial(white),
+    ));
+    app.spawn((
+        Patches::teapot().unwrap(),
+        Transform::from_xyz(10.0, 0.0, 0.0),
+    ));
+    app.spawn((
+        LSystemModel {
+            system: limner::modeling::LSystem::koch_curve(),
+            iterations: 2,
+            turtle: Turtle::new(0.1, 60.0),
+            tube_sides: None,
+        },
+        Transform::from_xyz(-10.0, 0.0, 0.0),
+    ));
+    app.spawn((
+        Terrain {
+            resolution: 8,
+            ..Terrain::default()
+        },
+        Transform::from_xyz(0.0, -20.0, 0.0),
+    ));
+    app.render().unwrap();
+    // All four built in the first frame, and already drawn: the curve covers pixels.
+    assert_eq!(app.stats().meshes_tessellated, 4);
+    let mesh = app.world().get::<Mesh3d>(curve).unwrap().0;
+    let built = app
+        .world()
+        .resource::<Assets<Mesh>>()
+        .get(mesh)
+        .unwrap()
+        .clone();
+    assert_eq!(built.topology(), Topology::Lines);
+    assert_eq!(built.triangle_count(), 32);
+    assert!(app.stats().fragments_passed > 0);
+    for _ in 0..3 {
+        app.update(1.0 / 30.0).unwrap();
+        app.render().unwrap();
+        assert_eq!(app.stats().meshes_tessellated, 0, "nothing changed");
+    }
+    // Moving a control point rebuilds that curve only, into the same mesh handle.
+    app.world_mut()
+        .get_mut::<BezierCurve>(curve)
+        .unwrap()
+        .set_control_point(1, Vec3::new(0.0, -3.0, 0.0))
+        .unwrap();
+    app.render().unwrap();
+    assert_eq!(app.stats().meshes_tessellated, 1);
+    assert_eq!(app.world().get::<Mesh3d>(curve).unwrap().0, mesh);
+    let moved = app.world().resource::<Assets<Mesh>>().get(mesh).unwrap();
+    assert_ne!(moved.positions(), built.positions());
+    assert!(moved.positions()[16].y < 0.0);
+    app.render().unwrap();
+    assert_eq!(app.stats().meshes_tessellated, 0);
+    // A new style is a change too.
+    app.world_mut()
+        .get_mut::<CurveStyle>(curve)
+        .unwrap()
+        .segments = 8;
+    app.render().unwrap();
+    assert_eq!(app.stats().meshes_tessellated, 1);
+}
+
+#[test]
+fn a_scene_without_modeling_components_tessellates_nothing() {
+    let mut app = limner::cpu_app(32, 32).unwrap();
+    limner::scenes::spinning_cube(&mut app).unwrap();
+    for _ in 0..3 {
+        app.update(1.0 / 30.0).unwrap();
+        app.render().unwrap();
+        assert_eq!(app.stats().meshes_tessellated, 0);
+    }
+}
+
+#[test]
+fn bad_modeling_components_fail_the_frame_with_their_error() {
+    use limner::modeling::{LSystemModel, Turtle};
+    let mut app = modeling_app();
+    app.spawn(LSystemModel {
+        system: limner::modeling::LSystem::koch_curve(),
+        iterations: 1,
+        turtle: Turtle {
+            step: -1.0,
+            ..Turtle::default()
+        },
+        tube_sides: None,
+    });
+    assert!(matches!(
+        app.render(),
+        Err(LimnerError::InvalidParameter { name: "step", .. })
+    ));
+}
+
+#[test]
+fn wireframes_follow_their_mesh() {
+    use limner::modeling::live::{Resolution, WireframeState};
+    use limner::modeling::{NurbsSurface, SurfaceStyle, Wireframe};
+    let mut app = modeling_app();
+    let grid: Vec<Vec3> = (0..9)
+        .map(|i| Vec3::new((i % 3) as f32 - 1.0, (i / 3) as f32 - 1.0, 0.0))
+        .collect();
+    let k = vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+    let surface = NurbsSurface::bspline(2, 2, 3, 3, &grid, k.clone(), k).unwrap();
+    let e = app.spawn((
+        surface,
+        SurfaceStyle {
+            resolution: Resolution::Fixed(2, 3),
+        },
+        Wireframe::default(),
+    ));
+    app.render().unwrap();
+    // The surface and its wireframe: 3 × 4 vertices have 3·3 + 2·4 edges along the grid and
+    // one diagonal per quad.
+    assert_eq!(app.stats().meshes_tessellated, 2);
+    let state = *app.world().get::<WireframeState>(e).unwrap();
+    let edges = app
+        .world()
+        .resource::<Assets<Mesh>>()
+        .get(state.mesh)
+        .unwrap();
+    assert_eq!(edges.topology(), Topology::Lines);
+    assert_eq!(edges.triangle_count(), 3 * 3 + 2 * 4 + 6);
+    assert_eq!(app.world().get::<ChildOf>(state.child).unwrap().parent(), e);
+    app.render().unwrap();
+    assert_eq!(app.stats().meshes_tessellated, 0);
+    // A control point moves: surface and wireframe are rebuilt.
+    app.world_mut()
+        .get_mut::<NurbsSurface>(e)
+        .unwrap()
+        .set_control_point(1, 1, Vec3::new(0.0, 0.0, 1.0))
+        .unwrap();
+    app.render().unwrap();
+    assert_eq!(app.stats().meshes_tessellated, 2);
 }

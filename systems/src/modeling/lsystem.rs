@@ -228,7 +228,7 @@ impl LSystem {
     }
 
     /// The fractal plant of ABOP Fig. 1.24 (f): axiom `X`, `X → F+[[X]-X]-F[-X]+X`,
-    /// `F → FF`, 25°. After `n` steps: `6·4ⁿ − 2ⁿ − 4` symbols.
+    /// `F → FF`, 25°. After `n` steps: `(17·4ⁿ − 3·2ⁿ − 11) / 3` symbols.
     pub fn fractal_plant() -> LSystem {
         Self::new("X", &[('X', "F+[[X]-X]-F[-X]+X"), ('F', "FF")])
             .expect("a valid built-in L-system")

@@ -8,8 +8,10 @@
 //! `S_u × S_v`, the surface's own, not averaged face normals.
 
 use super::curves::bezier::{de_casteljau, de_casteljau_grid};
-use super::curves::bspline::{Spline, check_knots};
-use super::curves::{Curve, MAX_DEGREE, NurbsCurve, check_degree, check_points, check_weights};
+use super::curves::bspline::{check_knots, de_boor_window, find_span, value_and_slope};
+use super::curves::{
+    Curve, MAX_DEGREE, NurbsCurve, check_degree, check_points, check_weights, clamp_param,
+};
 use bevy_ecs::prelude::*;
 use glam::{DVec3, DVec4, Vec3};
 use limner_engine::error::{LimnerError, Result};
@@ -339,33 +341,25 @@ impl NurbsSurface {
         Ok(())
     }
 
-    /// `H(u, v)`, `H_u`, `H_v` in homogeneous coordinates.
+    /// `H(u, v)`, `H_u`, `H_v` in homogeneous coordinates: de Boor along v on the `p + 1`
+    /// rows of u's knot span, then along u on the results.
     fn homogeneous(&self, u: f64, v: f64) -> (DVec4, DVec4, DVec4) {
         let [p, q] = self.degree;
-        let mut at_v = Vec::with_capacity(self.rows);
-        let mut dv = Vec::with_capacity(self.rows);
-        for i in 0..self.rows {
-            let row = Spline {
-                degree: q,
-                points: self.points[i * self.cols..(i + 1) * self.cols].to_vec(),
-                knots: self.knots[1].clone(),
-            };
-            let (h, d) = row.eval_with_derivative(v);
+        let [(u0, u1), (v0, v1)] = self.domain();
+        let (u, v) = (clamp_param(u, (u0, u1)), clamp_param(v, (v0, v1)));
+        let (ku, kv) = (&self.knots[0], &self.knots[1]);
+        let su = find_span(ku, p, self.rows, u);
+        let sv = find_span(kv, q, self.cols, v);
+        let mut at_v = Vec::with_capacity(p + 1);
+        let mut dv = Vec::with_capacity(p + 1);
+        for i in su - p..=su {
+            let row = &self.points[i * self.cols + sv - q..=i * self.cols + sv];
+            let (h, d) = value_and_slope(q, row, kv, sv, v);
             at_v.push(h);
             dv.push(d);
         }
-        let column = Spline {
-            degree: p,
-            points: at_v,
-            knots: self.knots[0].clone(),
-        };
-        let (h, hu) = column.eval_with_derivative(u);
-        let hv = Spline {
-            degree: p,
-            points: dv,
-            knots: self.knots[0].clone(),
-        }
-        .eval(u);
+        let (h, hu) = value_and_slope(p, &at_v, ku, su, u);
+        let hv = de_boor_window(p, &dv, ku, su, u);
         (h, hu, hv)
     }
 }

@@ -42,12 +42,20 @@ impl MeshBuilder {
     pub fn append_grid(&mut self, surface: &(impl Surface + ?Sized), nu: u32, nv: u32) -> u32 {
         let first = self.positions.len() as u32;
         let [du, dv] = surface.domain();
+        let (cols, rows) = (nv as usize + 1, nu as usize + 1);
+        let mut grid: Vec<DVec3> = Vec::with_capacity(rows * cols);
+        for i in 0..=nu {
+            for j in 0..=nv {
+                grid.push(surface.grid_point(i, nu, j, nv));
+            }
+        }
+        snap_collapsed_lines(&mut grid, rows, cols);
         for i in 0..=nu {
             let u = grid_param(du, i, nu);
             for j in 0..=nv {
                 let v = grid_param(dv, j, nv);
                 self.positions
-                    .push(surface.grid_point(i, nu, j, nv).as_vec3());
+                    .push(grid[i as usize * cols + j as usize].as_vec3());
                 self.normals.push(normal_at(surface, u, v).as_vec3());
                 self.uvs
                     .push(Vec2::new(i as f32 / nu as f32, j as f32 / nv as f32));
@@ -73,6 +81,28 @@ impl MeshBuilder {
             return;
         }
         self.indices.extend_from_slice(&[a, b, c]);
+    }
+}
+
+/// Makes the points of a grid row (or column) that collapsed to a pole exactly equal: a
+/// rational or de Casteljau evaluation of one repeated control point can differ from it in
+/// the last bit, and the pole's triangles are only recognised (and dropped) as degenerate
+/// when their corners coincide exactly.
+fn snap_collapsed_lines(grid: &mut [DVec3], rows: usize, cols: usize) {
+    let (lo, hi) = grid.iter().fold((DVec3::MAX, DVec3::MIN), |(lo, hi), p| {
+        (lo.min(*p), hi.max(*p))
+    });
+    let eps = 1e-9 * (hi - lo).length().max(f64::MIN_POSITIVE);
+    let lines = (0..rows)
+        .map(|i| (0..cols).map(|j| i * cols + j).collect::<Vec<_>>())
+        .chain((0..cols).map(|j| (0..rows).map(|i| i * cols + j).collect()));
+    for line in lines.collect::<Vec<_>>() {
+        let p0 = grid[line[0]];
+        if line.iter().all(|&k| grid[k].distance(p0) <= eps) {
+            for &k in &line {
+                grid[k] = p0;
+            }
+        }
     }
 }
 

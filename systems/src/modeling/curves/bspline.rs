@@ -68,20 +68,7 @@ impl<P: Point> Spline<P> {
     /// continued, which is how one-sided limits at a knot are taken).
     pub fn eval_in_span(&self, span: usize, t: f64) -> P {
         let p = self.degree;
-        let mut d: Vec<P> = (0..=p).map(|j| self.points[j + span - p]).collect();
-        for r in 1..=p {
-            for j in (r..=p).rev() {
-                let i = j + span - p;
-                let denom = self.knots[i + p + 1 - r] - self.knots[i];
-                let alpha = if denom > 0.0 {
-                    (t - self.knots[i]) / denom
-                } else {
-                    0.0
-                };
-                d[j] = mix(d[j - 1], d[j], alpha);
-            }
-        }
-        d[p]
+        de_boor_window(p, &self.points[span - p..=span], &self.knots, span, t)
     }
 
     /// The point at `t` (clamped to the domain).
@@ -96,7 +83,7 @@ impl<P: Point> Spline<P> {
     pub fn derivative(&self) -> Spline<P> {
         let p = self.degree;
         if p == 0 {
-            let zero = self.points[0] - self.points[0];
+            let zero = self.points[0] * 0.0;
             return Spline {
                 degree: 0,
                 points: vec![zero; self.points.len()],
@@ -121,15 +108,72 @@ impl<P: Point> Spline<P> {
     pub fn eval_with_derivative(&self, t: f64) -> (P, P) {
         let t = clamp_param(t, self.domain());
         let span = self.span(t);
-        let value = self.eval_in_span(span, t);
-        let d = self.derivative();
-        let slope = if self.degree == 0 {
-            d.points[0]
-        } else {
-            d.eval_in_span(span - 1, t)
-        };
-        (value, slope)
+        let p = self.degree;
+        value_and_slope(p, &self.points[span - p..=span], &self.knots, span, t)
     }
+}
+
+/// De Boor's algorithm on the `degree + 1` control points `window = P[span − p ..= span]`
+/// of knot span `span` (The NURBS Book A3.1 in the triangular form), without allocating
+/// for degrees up to 7.
+pub fn de_boor_window<P: Point>(p: usize, window: &[P], knots: &[f64], span: usize, t: f64) -> P {
+    let mut small = [window[0]; 8];
+    let mut large;
+    let d: &mut [P] = if p < 8 {
+        small[..=p].copy_from_slice(window);
+        &mut small[..=p]
+    } else {
+        large = window.to_vec();
+        &mut large
+    };
+    for r in 1..=p {
+        for j in (r..=p).rev() {
+            let i = j + span - p;
+            let denom = knots[i + p + 1 - r] - knots[i];
+            let alpha = if denom > 0.0 {
+                (t - knots[i]) / denom
+            } else {
+                0.0
+            };
+            d[j] = mix(d[j - 1], d[j], alpha);
+        }
+    }
+    d[p]
+}
+
+/// The point and the first derivative on the window of span `span`: the derivative's
+/// `p` control points `p (P_{i+1} − P_i) / (u_{i+p+1} − u_{i+1})` are de Boor points of
+/// degree `p − 1` over the knots without the first one (so its span is `span − 1`).
+pub fn value_and_slope<P: Point>(
+    p: usize,
+    window: &[P],
+    knots: &[f64],
+    span: usize,
+    t: f64,
+) -> (P, P) {
+    let value = de_boor_window(p, window, knots, span, t);
+    if p == 0 {
+        return (value, window[0] * 0.0);
+    }
+    let mut small = [window[0]; 8];
+    let mut large;
+    let d: &mut [P] = if p <= 8 {
+        &mut small[..p]
+    } else {
+        large = window[..p].to_vec();
+        &mut large
+    };
+    for j in 0..p {
+        let i = span - p + j;
+        let h = knots[i + p + 1] - knots[i + 1];
+        let diff = window[j + 1] - window[j];
+        d[j] = if h > 0.0 {
+            diff * (p as f64 / h)
+        } else {
+            diff * 0.0
+        };
+    }
+    (value, de_boor_window(p - 1, d, &knots[1..], span - 1, t))
 }
 
 /// Checks a knot vector for `count` control points of degree `degree`: length
@@ -215,12 +259,14 @@ pub fn basis_function(knots: &[f64], degree: usize, i: usize, t: f64) -> f64 {
     let last = find_span(knots, degree, count, knots[count]);
     fn rec(k: &[f64], i: usize, p: usize, t: f64, last: usize, end: f64) -> f64 {
         if p == 0 {
-            let inside = k[i] <= t && t < k[i + 1];
-            return if inside || (t == end && i == last) {
-                1.0
+            // At the domain's end only the last span counts (an unclamped knot vector
+            // has half-open intervals beyond it that would count too).
+            let inside = if t == end {
+                i == last
             } else {
-                0.0
+                k[i] <= t && t < k[i + 1]
             };
+            return if inside { 1.0 } else { 0.0 };
         }
         let mut sum = 0.0;
         let d1 = k[i + p] - k[i];
