@@ -74,6 +74,7 @@ pub struct Mesh {
     indices: Vec<u32>,
     topology: Topology,
     bounds: Option<Aabb>,
+    line_width: f32,
 }
 
 fn check_finite<const N: usize>(
@@ -133,6 +134,7 @@ impl Mesh {
             indices,
             topology: Topology::Triangles,
             bounds,
+            line_width: 1.0,
         };
         mesh.normals = mesh.face_normals_per_vertex();
         Ok(mesh)
@@ -187,6 +189,7 @@ impl Mesh {
             indices: (0..order.len() as u32).collect(),
             topology: self.topology,
             bounds: self.bounds,
+            line_width: self.line_width,
             positions,
         }
     }
@@ -305,6 +308,26 @@ impl Mesh {
         check_finite("colors", colors.iter().map(|c| c.to_array()))?;
         self.colors = Some(colors);
         Ok(self)
+    }
+
+    /// Sets the width of a line mesh's segments in pixels (finite, in `1..=64`): width 1 is
+    /// rasterized with Bresenham's algorithm (one pixel per step of the major axis), wider
+    /// lines as screen-space quads of that width.
+    pub fn with_line_width(mut self, width: f32) -> Result<Self> {
+        if !(width.is_finite() && (1.0..=64.0).contains(&width)) {
+            return Err(LimnerError::InvalidParameter {
+                name: "line width",
+                value: width.to_string(),
+                expected: "finite, in 1..=64 pixels",
+            });
+        }
+        self.line_width = width;
+        Ok(self)
+    }
+
+    /// The width of line segments in pixels (1 unless set).
+    pub fn line_width(&self) -> f32 {
+        self.line_width
     }
 
     /// Vertex positions in model space.

@@ -46,7 +46,7 @@ const UNUSED_SOURCE: TriangleSource = TriangleSource {
 };
 
 /// A vertex on screen: 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
-type ScreenVertex = ([i32; 2], f32, f32);
+pub(crate) type ScreenVertex = ([i32; 2], f32, f32);
 
 /// Clip-space position to 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
 fn to_screen(p: Vec4, viewport: &Viewport) -> ScreenVertex {
@@ -244,6 +244,7 @@ pub fn project_triangles(
                 double_sided,
                 mirrored,
                 faceless: mesh.topology() != Topology::Triangles,
+                line_width: mesh.line_width(),
             },
         });
     }
@@ -421,6 +422,8 @@ struct TriangleKey {
     /// Lines and points: their screen rectangles have no front or back (never culled,
     /// normals never flipped).
     faceless: bool,
+    /// Lines: width in pixels (1: Bresenham's pixels, wider: a rectangle).
+    line_width: f32,
 }
 
 /// The planes triangles are clipped against: near, far and the guard band.

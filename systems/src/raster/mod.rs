@@ -6,6 +6,7 @@
 //! base color's alpha against the cutoff); blended materials are left to the blend pass.
 
 mod lanes;
+pub mod lines;
 pub mod triangle;
 
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
