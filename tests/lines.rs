@@ -290,6 +290,8 @@ fn tie_alternates([x0, y0, x1, y1]: [i32; 4]) -> Vec<(i32, i32)> {
 /// order), and where the exact line passes through the corner between two candidate pixels
 /// (a tie, which Bresenham breaks towards the larger coordinate) it covers both. So the
 /// GPU's pixels must be exactly the CPU's, minus one endpoint, plus those tie alternates.
+/// Other devices may rasterize non-strict lines differently; they are held to: every pixel
+/// of either set within one pixel of the other's, and ≥ 80 % of the CPU's pixels shared.
 #[cfg(feature = "gpu")]
 #[test]
 fn cpu_and_gpu_agree_on_line_pixels() {
@@ -304,6 +306,14 @@ fn cpu_and_gpu_agree_on_line_pixels() {
         }
         Err(e) => panic!("{e}"),
     };
+    // The exact rule is lavapipe's (llvmpipe); other devices may draw non-strict lines as
+    // parallelograms, held to the one-pixel tolerance only.
+    let adapter = gpu
+        .world()
+        .resource::<limner::systems::gpu::context::GpuContext>()
+        .adapter_name();
+    let software = adapter.contains("llvmpipe");
+    eprintln!("adapter {adapter}: exact rule {software}");
     drop(gpu);
     let near = |a: (i32, i32), set: &BTreeSet<(i32, i32)>| {
         (-1..=1).any(|dx| (-1..=1).any(|dy| set.contains(&(a.0 + dx, a.1 + dy))))
@@ -329,13 +339,27 @@ fn cpu_and_gpu_agree_on_line_pixels() {
             e.extend(ties.iter().copied().filter(|&t| t != p));
             e
         };
+        if software {
+            assert!(
+                g == expect((x0, y0)) || g == expect((x1, y1)),
+                "{lines:?}: GPU {g:?}, CPU {c:?}, ties {ties:?}"
+            );
+        }
+        // Any device: every pixel of either within one pixel of the other's.
         assert!(
-            g == expect((x0, y0)) || g == expect((x1, y1)),
-            "{lines:?}: GPU {g:?}, CPU {c:?}, ties {ties:?}"
+            c.iter().all(|p| near(*p, &g)),
+            "{lines:?}: GPU {g:?}, CPU {c:?}"
         );
         assert!(g.iter().all(|p| near(*p, &c)));
         shared += c.intersection(&g).count();
         total += c.len();
     }
-    assert_eq!(shared + segs.len(), total);
+    if software {
+        assert_eq!(shared + segs.len(), total);
+    } else {
+        assert!(
+            shared * 10 >= total * 8,
+            "{shared} of {total} CPU line pixels on the GPU"
+        );
+    }
 }
