@@ -39,6 +39,7 @@ fn clip_segment(a: Vec4, b: Vec4, planes: &[ClipPlane]) -> Option<(f32, f32)> {
 /// barycentric weights over the mesh "triangle" `[a, b, b]`.
 pub(super) fn project_segment(
     [a, b]: [Vec4; 2],
+    line_width: f32,
     key: TriangleKey,
     viewport: &Viewport,
     planes: &[ClipPlane],
@@ -54,14 +55,14 @@ pub(super) fn project_segment(
     let (pa, pb) = (a.lerp(b, t0), a.lerp(b, t1));
     let (wa, wb) = (Vec3::X.lerp(Vec3::Y, t0), Vec3::X.lerp(Vec3::Y, t1));
     let (sa, sb) = (to_screen(pa, viewport), to_screen(pb, viewport));
-    if key.line_width <= 1.0 {
+    if line_width <= 1.0 {
         return bresenham_segment([sa, sb], [wa, wb], key, viewport, stream, clipped);
     }
     let d = glam::Vec2::new((sb.0[0] - sa.0[0]) as f32, (sb.0[1] - sa.0[1]) as f32);
     let Some(dir) = d.try_normalize() else {
         return Fate::Degenerate;
     };
-    let n = glam::Vec2::new(-dir.y, dir.x) * (SUBPIXEL_ONE as f32 * 0.5 * key.line_width);
+    let n = glam::Vec2::new(-dir.y, dir.x) * (SUBPIXEL_ONE as f32 * 0.5 * line_width);
     let offset = |s: ([i32; 2], f32, f32), k: f32| {
         (
             [

@@ -244,7 +244,6 @@ pub fn project_triangles(
                 double_sided,
                 mirrored,
                 faceless: mesh.topology() != Topology::Triangles,
-                line_width: mesh.line_width(),
             },
         });
     }
@@ -379,7 +378,8 @@ fn project_draw(
             _ => {
                 let clip = &output.clip;
                 let corners = [clip[i0], clip[i1], clip[i2]];
-                project_corners(topology, corners, key, viewport, guard, &planes, stream)
+                let kind = (topology, mesh.line_width());
+                project_corners(kind, corners, key, viewport, guard, &planes, stream)
             }
         };
         match fate {
@@ -391,9 +391,10 @@ fn project_draw(
     }
 }
 
-/// Projects one primitive of a mesh from its clip-space corners.
+/// Projects one primitive of a mesh (of this topology and line width) from its clip-space
+/// corners.
 fn project_corners(
-    topology: Topology,
+    (topology, line_width): (Topology, f32),
     corners: [Vec4; 3],
     key: TriangleKey,
     viewport: &Viewport,
@@ -404,7 +405,8 @@ fn project_corners(
     match topology {
         Topology::Triangles => project_one(corners, key, viewport, guard, stream),
         Topology::Lines => {
-            lines::project_segment([corners[0], corners[1]], key, viewport, planes, stream)
+            let segment = [corners[0], corners[1]];
+            lines::project_segment(segment, line_width, key, viewport, planes, stream)
         }
         Topology::Points => lines::project_point(corners[0], key, viewport, planes, stream),
     }
@@ -422,8 +424,6 @@ struct TriangleKey {
     /// Lines and points: their screen rectangles have no front or back (never culled,
     /// normals never flipped).
     faceless: bool,
-    /// Lines: width in pixels (1: Bresenham's pixels, wider: a rectangle).
-    line_width: f32,
 }
 
 /// The planes triangles are clipped against: near, far and the guard band.
