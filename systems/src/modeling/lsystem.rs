@@ -285,3 +285,31 @@ impl SplitMix64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix64_matches_its_reference_sequence() {
+        // The reference implementation (Vigna) from seed 0.
+        let mut r = SplitMix64(0);
+        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+        assert_eq!(r.next_u64(), 0x06C4_5D18_8009_454F);
+    }
+
+    #[test]
+    fn symbols_without_rules_are_copied() {
+        let l = LSystem::new("A+B", &[('A', "AA")]).unwrap();
+        assert_eq!(l.expand(2), "AAAA+B");
+        assert!(matches!(
+            l.clone().strict(),
+            Err(LimnerError::UnknownSymbol {
+                symbol: 'B',
+                position: 2,
+                ..
+            })
+        ));
+    }
+}

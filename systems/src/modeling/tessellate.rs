@@ -237,3 +237,58 @@ pub fn tessellate_to_tolerance(surface: &(impl Surface + ?Sized), tolerance: f32
     let (nu, nv) = resolution_for_tolerance(surface, tolerance)?;
     tessellate(surface, nu, nv)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::modeling::surfaces::{BezierPatch, Surface};
+
+    /// A cone-like patch: row 0 collapsed to the apex (0, 1, 0), the other rows circles.
+    fn apex_patch() -> BezierPatch {
+        let mut pts = Vec::new();
+        for i in 0..4 {
+            let r = i as f32 / 3.0;
+            for j in 0..4 {
+                let a = j as f32 / 3.0 * std::f32::consts::FRAC_PI_2;
+                pts.push(Vec3::new(r * a.cos(), 1.0 - r, r * a.sin()));
+            }
+        }
+        BezierPatch::new(4, 4, &pts).unwrap()
+    }
+
+    #[test]
+    fn poles_are_snapped_dropped_and_get_the_limit_normal() {
+        let patch = apex_patch();
+        let (su, sv) = patch.partials(0.0, 0.5);
+        assert!(su.length() > 0.5 && sv.length() == 0.0);
+        let mesh = tessellate(&patch, 5, 5).unwrap();
+        // Row 0 is one point six times; its five quads lose their first triangle.
+        let apex = mesh.positions()[0];
+        assert!(mesh.positions()[..6].iter().all(|&p| p == apex));
+        assert_eq!(mesh.triangle_count(), 2 * 25 - 5);
+        // The apex normals are the limits along each column (where the cross product of the
+        // partials is zero): what it is a hair's breadth inside.
+        for (j, n) in mesh.normals()[..6].iter().enumerate() {
+            let v = j as f64 / 5.0;
+            let (su, sv) = patch.partials(1e-7, v);
+            let inside = su.cross(sv).normalize().as_vec3();
+            assert!(n.dot(inside) > 1.0 - 1e-5, "column {j}: {n} vs {inside}");
+            // And perpendicular to the slant line through the apex.
+            let slant = patch.partials(0.0, v).0.normalize().as_vec3();
+            assert!(n.dot(slant).abs() < 1e-4, "{n} · {slant}");
+        }
+    }
+
+    #[test]
+    fn snapping_leaves_ordinary_rows_alone() {
+        let mut grid = vec![
+            DVec3::ZERO,
+            DVec3::new(1e-12, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+        ];
+        snap_collapsed_lines(&mut grid, 2, 2);
+        assert_eq!(grid[1], DVec3::ZERO);
+        assert_eq!(grid[3], DVec3::new(1.0, 1.0, 0.0));
+    }
+}

@@ -87,3 +87,28 @@ impl ExactSizeIterator for Bresenham {}
 pub fn pixel_of(fixed: i32) -> i32 {
     fixed >> limner_engine::pipeline::SUBPIXEL_BITS
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixels_of_fixed_point_positions_are_floors() {
+        assert_eq!(pixel_of(0), 0);
+        assert_eq!(pixel_of(255), 0);
+        assert_eq!(pixel_of(256), 1);
+        assert_eq!(pixel_of(-1), -1);
+        assert_eq!(pixel_of(-256), -1);
+        assert_eq!(pixel_of(-257), -2);
+    }
+
+    #[test]
+    fn a_single_pixel_and_long_lines() {
+        assert_eq!(bresenham(3, 4, 3, 4).collect::<Vec<_>>(), [(3, 4)]);
+        let long = bresenham(-5000, 7, 5000, -3);
+        assert_eq!(long.len(), 10001);
+        let px: Vec<_> = long.collect();
+        assert_eq!(px[0], (-5000, 7));
+        assert_eq!(px[10000], (5000, -3));
+    }
+}

@@ -303,3 +303,52 @@ impl Curve for RationalBezierCurve {
         (d.truncate() - c * d.w) / h.w
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::Rng;
+
+    #[test]
+    fn grid_evaluation_is_symmetric_under_reversal_bit_for_bit() {
+        let mut rng = Rng(99);
+        for degree in 1..=6 {
+            let p: Vec<DVec3> = (0..=degree).map(|_| rng.vec3(10.0).as_dvec3()).collect();
+            let r: Vec<DVec3> = p.iter().rev().copied().collect();
+            for n in [1u32, 2, 7, 8, 33] {
+                for k in 0..=n {
+                    assert_eq!(
+                        de_casteljau_grid(&p, k, n).to_array().map(f64::to_bits),
+                        de_casteljau_grid(&r, n - k, n).to_array().map(f64::to_bits),
+                        "degree {degree} k {k}/{n}"
+                    );
+                }
+                assert_eq!(de_casteljau_grid(&p, 0, n), p[0]);
+                assert_eq!(de_casteljau_grid(&p, n, n), p[degree]);
+            }
+        }
+    }
+
+    #[test]
+    fn the_hodograph_is_the_derivative() {
+        let c = BezierCurve::new(vec![
+            Vec3::ZERO,
+            Vec3::new(1.0, 2.0, 0.0),
+            Vec3::new(3.0, 0.0, 1.0),
+            Vec3::X,
+        ])
+        .unwrap();
+        for k in 1..10 {
+            let t = k as f64 / 10.0;
+            let h = 1e-6;
+            let numeric = (c.point_f64(t + h) - c.point_f64(t - h)) / (2.0 * h);
+            assert!((numeric - c.derivative_f64(t)).length() < 1e-6);
+        }
+        assert!(
+            BezierCurve::new(vec![Vec3::ZERO, Vec3::X])
+                .unwrap()
+                .hodograph()
+                .is_none()
+        );
+    }
+}
