@@ -87,6 +87,30 @@ pub use limner_systems::modeling::shapes;
 
 /// The book's shape descriptions: curves, surfaces, L-systems, noise (see
 /// [`limner_systems::modeling`]), as library code and as Modeling-stage components.
+///
+/// ```
+/// use limner::modeling::{BezierCurve, LSystem, NurbsCurve, perlin3};
+/// use limner::prelude::*;
+///
+/// let c = BezierCurve::new(vec![Vec3::ZERO, Vec3::new(1.0, 2.0, 0.0), Vec3::new(2.0, 0.0, 0.0)])?;
+/// assert_eq!(c.point(0.0), Vec3::ZERO);
+/// let (left, right) = c.split(0.5);
+/// assert!((left.point(1.0) - c.point(0.5)).length() < 1e-6);
+/// assert!((right.point(0.5) - c.point(0.75)).length() < 1e-6);
+/// assert_eq!(c.elevated().degree(), 3);
+///
+/// let circle = NurbsCurve::circle(1.0)?;
+/// let (t0, t1) = circle.domain();
+/// assert!((circle.point(0.5 * (t0 + t1)) - Vec3::NEG_X).length() < 1e-6);
+///
+/// let koch = LSystem::new("F", &[('F', "F+F--F+F")])?;
+/// assert_eq!(koch.expand(2).len(), 36);
+/// assert_eq!(perlin3(Vec3::new(1.0, 2.0, 3.0), 7), 0.0);
+///
+/// let teapot = limner::shapes::teapot(4)?;
+/// assert_eq!(teapot.triangle_count(), 32 * 2 * 16 - 8 * 4);
+/// # Ok::<(), limner::LimnerError>(())
+/// ```
 pub mod modeling {
     pub use limner_systems::modeling::*;
 }

@@ -850,7 +850,7 @@ fn alpha_blend_agrees() {
 
 #[test]
 fn gpu_points_and_lines_are_one_pixel_wide() {
-    // GPU only (the CPU side of lines and points is not in yet): an orthographic camera mapping
+    // GPU only (tests/lines.rs compares line pixels with the CPU): an orthographic camera mapping
     // 1 world unit to 1 pixel; points at pixel centers and a horizontal segment along a row
     // of pixel centers.
     let Some(mut gpu) = gpu_app(64, 32) else {
