@@ -213,9 +213,8 @@ impl LSystem {
         current.into_iter().collect()
     }
 
-    /// The quadratic Koch curve of ABOP Fig. 1.9 is `F → F+F−F−FF+F+F−F`; this is the
-    /// classic von Koch snowflake edge: axiom `F`, `F → F+F--F+F`, 60°. After `n` steps it
-    /// has `(7·4ⁿ − 4) / 3` symbols.
+    /// Von Koch's curve (the snowflake's edge): axiom `F`, `F → F+F--F+F`, 60°. After `n`
+    /// steps it has `4ⁿ` segments and `(7·4ⁿ − 4) / 3` symbols.
     pub fn koch_curve() -> LSystem {
         Self::new("F", &[('F', "F+F--F+F")]).expect("a valid built-in L-system")
     }
