@@ -286,3 +286,15 @@ fn terrain_and_procedural_textures() {
     }
     assert!(procedural_texture(Procedural::Wood, 0, 4, 1).is_err());
 }
+
+#[test]
+fn expansion_stops_growing_past_its_limit() {
+    let doubling = LSystem::new("F", &[('F', "FF")]).unwrap();
+    assert_eq!(doubling.expand(10).len(), 1024);
+    // 2^40 symbols are not built: the step after passing the limit is not taken.
+    let capped = doubling.expand(40).len();
+    assert!(
+        capped > limner::modeling::lsystem::MAX_LENGTH
+            && capped <= 2 * limner::modeling::lsystem::MAX_LENGTH
+    );
+}

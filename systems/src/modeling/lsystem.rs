@@ -13,8 +13,10 @@ use limner_engine::error::{LimnerError, Result};
 /// The symbols the turtle interprets (see [`super::turtle::Turtle`]).
 pub const TURTLE_SYMBOLS: &str = "FfG+-&^\\/|[]!'";
 
-/// The longest string `expand` builds (characters); the rewriting stops growing beyond it.
-pub const MAX_LENGTH: usize = 1 << 26;
+/// The longest string `expand` builds (characters): once a step has produced more, the
+/// rewriting stops, so a component asking for too many iterations costs memory in the tens
+/// of megabytes, not gigabytes.
+pub const MAX_LENGTH: usize = 1 << 24;
 
 /// One production: replaces its symbol by `body`, chosen with probability proportional to
 /// `weight` among the symbol's rules.

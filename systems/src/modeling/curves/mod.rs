@@ -83,10 +83,11 @@ pub trait Curve {
         self.arc_length_between(t0, t1) as f32
     }
 
-    /// `segments + 1` points at equal parameter steps over the domain (ends included).
+    /// `segments + 1` points at equal parameter steps over the domain (ends included);
+    /// `segments` is clamped to `1..=2^20`.
     fn polyline(&self, segments: u32) -> Vec<Vec3> {
         let (t0, t1) = self.domain_f64();
-        let n = segments.max(1);
+        let n = segments.clamp(1, 1 << 20);
         (0..=n)
             .map(|i| {
                 let t = if i == n {
