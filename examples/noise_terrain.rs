@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (w, h, frames, resolution) = if fast {
         (160, 90, 4, 32)
     } else {
-        (480, 270, 36, 160)
+        (320, 180, 16, 128)
     };
     let mut app = limner::cpu_app(w, h)?;
     let ground = app.add_material(Material {
@@ -65,14 +65,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ));
     let dir = std::env::current_dir()?;
     let gif_path = dir.join("noise_terrain.gif");
-    let mut gif = GifWriter::create(&gif_path, 12.0)?;
+    let mut gif = GifWriter::create(&gif_path, 8.0)?;
     for i in 0..frames {
         // Circle the objects at a height that keeps the camera above the hills.
         let a = i as f32 / frames as f32 * std::f32::consts::TAU;
         let eye = Vec3::new(8.0 * a.sin(), 6.0, 8.0 * a.cos());
         *app.world_mut().get_mut::<Transform>(camera).unwrap() =
             Transform::from_translation(eye).looking_at(Vec3::new(0.0, 2.0, 0.0), Vec3::Y);
-        app.update(1.0 / 12.0)?;
+        app.update(1.0 / 8.0)?;
         let frame = app.render()?;
         if i == 0 {
             frame.save_png(dir.join("noise_terrain.png"))?;
