@@ -1,14 +1,16 @@
 //! Curves from control points, each drawn by the Modeling stage from its component: a
 //! cubic Bézier curve, a uniform cubic B-spline and the exact NURBS circle, with their
-//! control polygons. Writes `curves.png` into the current directory
-//! (`LIMNER_EXAMPLE_FAST=1`: a small image). Run with `cargo run --release --example curves`.
+//! control polygons. Writes `curves.png` into the current directory (`--fast` or
+//! `LIMNER_EXAMPLE_FAST=1`: a small image). Run with `cargo run --release --example curves`.
 
 use limner::modeling::live::polyline_mesh;
 use limner::modeling::{BSplineCurve, BezierCurve, CurveStyle, NurbsCurve};
 use limner::prelude::*;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let fast = std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
+    // `--fast` (what CI passes every example) or LIMNER_EXAMPLE_FAST: a small, quick render.
+    let fast = std::env::args().any(|a| a == "--fast")
+        || std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
     let (w, h) = if fast { (192, 108) } else { (960, 540) };
     let mut app = limner::cpu_app(w, h)?;
     let unlit = app.add_material(Material::unlit(Vec4::ONE));

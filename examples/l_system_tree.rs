@@ -1,14 +1,16 @@
 //! A fractal plant grown by an L-system (`X → F+[[X]-X]-F[-X]+X`, `F → FF`, 25°) and drawn
 //! by the 3D turtle as tubes, next to a seeded stochastic bush as lines. Both are
 //! `LSystemModel` components the Modeling stage turns into meshes. Writes
-//! `l_system_tree.png` into the current directory (`LIMNER_EXAMPLE_FAST=1`: fewer
+//! `l_system_tree.png` into the current directory (`--fast` or `LIMNER_EXAMPLE_FAST=1`: fewer
 //! iterations, a small image). Run with `cargo run --release --example l_system_tree`.
 
 use limner::modeling::{LSystem, LSystemModel, Turtle};
 use limner::prelude::*;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let fast = std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
+    // `--fast` (what CI passes every example) or LIMNER_EXAMPLE_FAST: a small, quick render.
+    let fast = std::env::args().any(|a| a == "--fast")
+        || std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
     let (w, h, plant_steps, bush_steps) = if fast {
         (160, 120, 3, 2)
     } else {

@@ -1,7 +1,7 @@
 //! A fly-over of a Perlin-noise heightfield (`Terrain`, fBm of improved noise, colored by
 //! altitude) with a marble sphere and a wood block textured procedurally. Writes
 //! `noise_terrain.gif` (and its first frame as `noise_terrain.png`) into the current
-//! directory (`LIMNER_EXAMPLE_FAST=1`: 4 small frames). Run with
+//! directory (`--fast` or `LIMNER_EXAMPLE_FAST=1`: 4 small frames). Run with
 //! `cargo run --release --example noise_terrain`.
 
 use limner::engine::GifWriter;
@@ -9,7 +9,9 @@ use limner::modeling::{Procedural, Terrain, procedural_texture};
 use limner::prelude::*;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let fast = std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
+    // `--fast` (what CI passes every example) or LIMNER_EXAMPLE_FAST: a small, quick render.
+    let fast = std::env::args().any(|a| a == "--fast")
+        || std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
     let (w, h, frames, resolution) = if fast {
         (160, 90, 4, 32)
     } else {

@@ -1,14 +1,16 @@
 //! The Utah teapot from Newell's 32 bicubic Bézier patches, tessellated by the Modeling
 //! stage from a `Patches` component, with its control net drawn as a wireframe.
-//! Writes `teapot.png` into the current directory. `LIMNER_EXAMPLE_FAST=1` renders a small
-//! image (what CI runs). Run with `cargo run --release --example teapot`.
+//! Writes `teapot.png` into the current directory; `--fast` (or `LIMNER_EXAMPLE_FAST=1`)
+//! renders a small image (what CI runs). Run with `cargo run --release --example teapot`.
 
 use limner::modeling::live::Resolution;
 use limner::modeling::{Patches, SurfaceStyle};
 use limner::prelude::*;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let fast = std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
+    // `--fast` (what CI passes every example) or LIMNER_EXAMPLE_FAST: a small, quick render.
+    let fast = std::env::args().any(|a| a == "--fast")
+        || std::env::var_os("LIMNER_EXAMPLE_FAST").is_some();
     let (w, h) = if fast { (160, 120) } else { (640, 480) };
     let mut app = limner::cpu_app(w, h)?;
 

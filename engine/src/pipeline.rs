@@ -336,6 +336,9 @@ impl ColorBuffer {
 /// Per-frame counters the stages record (reset at the start of every frame).
 #[derive(Resource, Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct RenderStats {
+    /// Meshes (re)built by the Modeling stage from changed curve, surface, L-system,
+    /// terrain and wireframe components (0 in a frame where none changed).
+    pub meshes_tessellated: u64,
     /// Mesh entities considered by Visibility.
     pub entities_submitted: u64,
     /// Of those, culled by the frustum test.
@@ -360,9 +363,6 @@ pub struct RenderStats {
     pub pixels_shaded: u64,
     /// Texture lookups by Texturing (one per filtered sample).
     pub texture_samples: u64,
-    /// Meshes (re)built by the Modeling stage from changed curve, surface, L-system,
-    /// terrain and wireframe components (0 in a frame where none changed).
-    pub meshes_tessellated: u64,
 }
 
 impl RenderStats {

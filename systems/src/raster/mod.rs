@@ -6,8 +6,10 @@
 //! base color's alpha against the cutoff); blended materials are left to the blend pass.
 
 mod lanes;
-pub mod lines;
 pub mod triangle;
+
+/// Bresenham's algorithm for the pixels of one-pixel-wide lines (walked by Projection).
+pub mod lines;
 
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
