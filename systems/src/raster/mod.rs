@@ -5,11 +5,11 @@
 //! thread count. Triangles of alpha-masked materials are alpha-tested per fragment (the
 //! base color's alpha against the cutoff); blended materials are left to the blend pass.
 
-mod lanes;
-pub mod triangle;
-
 /// Bresenham's algorithm for the pixels of one-pixel-wide lines (walked by Projection).
 pub mod lines;
+
+mod lanes;
+pub mod triangle;
 
 use crate::surface::{DrawInputs, resolve_draws, surface_of};
 use bevy_ecs::prelude::*;
