@@ -312,7 +312,8 @@ impl Mesh {
 
     /// Sets the width of a line mesh's segments in pixels (finite, in `1..=64`): width 1 is
     /// rasterized with Bresenham's algorithm (one pixel per step of the major axis), wider
-    /// lines as screen-space quads of that width.
+    /// lines as screen-space quads of that width (by the CPU pipeline; the GPU backend
+    /// draws every line one pixel wide so far).
     pub fn with_line_width(mut self, width: f32) -> Result<Self> {
         if !(width.is_finite() && (1.0..=64.0).contains(&width)) {
             return Err(LimnerError::InvalidParameter {
