@@ -47,7 +47,7 @@ const UNUSED_SOURCE: TriangleSource = TriangleSource {
 };
 
 /// A vertex on screen: 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
-type ScreenVertex = ([i32; 2], f32, f32);
+pub(crate) type ScreenVertex = ([i32; 2], f32, f32);
 
 /// Clip-space position to 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
 fn to_screen(p: Vec4, viewport: &Viewport) -> ScreenVertex {
@@ -413,7 +413,8 @@ fn project_draw(
             _ => {
                 let clip = &output.clip;
                 let corners = [clip[i0], clip[i1], clip[i2]];
-                project_corners(topology, corners, key, viewport, guard, &planes, stream)
+                let kind = (topology, mesh.line_width());
+                project_corners(kind, corners, key, viewport, guard, &planes, stream)
             }
         };
         match fate {
@@ -425,9 +426,10 @@ fn project_draw(
     }
 }
 
-/// Projects one primitive of a mesh from its clip-space corners.
+/// Projects one primitive of a mesh (of this topology and line width) from its clip-space
+/// corners.
 fn project_corners(
-    topology: Topology,
+    (topology, line_width): (Topology, f32),
     corners: [Vec4; 3],
     key: TriangleKey,
     viewport: &Viewport,
@@ -438,7 +440,8 @@ fn project_corners(
     match topology {
         Topology::Triangles => project_one(corners, key, viewport, guard, stream),
         Topology::Lines => {
-            lines::project_segment([corners[0], corners[1]], key, viewport, planes, stream)
+            let segment = [corners[0], corners[1]];
+            lines::project_segment(segment, line_width, key, viewport, planes, stream)
         }
         Topology::Points => lines::project_point(corners[0], key, viewport, planes, stream),
     }

@@ -5,6 +5,9 @@
 //! thread count. Triangles of alpha-masked materials are alpha-tested per fragment (the
 //! base color's alpha against the cutoff); blended materials are left to the blend pass.
 
+/// Bresenham's algorithm for the pixels of one-pixel-wide lines (walked by Projection).
+pub mod lines;
+
 mod lanes;
 pub mod shadow_maps;
 pub mod triangle;
