@@ -329,7 +329,7 @@ fn shadowed_frames_are_identical_for_one_and_two_threads() {
         one.color() == two.color(),
         "color differs between 1 and 2 threads"
     );
-    let stats_frame = {
+    let (stats_frame, maps) = {
         let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
         scene(
             &mut app,
@@ -339,13 +339,24 @@ fn shadowed_frames_are_identical_for_one_and_two_threads() {
             settings(2),
         );
         app.render().unwrap();
-        app.stats()
+        let maps = &app
+            .world()
+            .resource::<limner::engine::pipeline::ShadowMaps>()
+            .maps;
+        (app.stats(), maps.clone())
     };
     assert_eq!(
         stats_frame.shadow_views, 6,
         "a point light renders six faces"
     );
     assert!(stats_frame.shadow_triangles > 0 && stats_frame.shadow_fragments > 0);
+    // The box and the ground sit below the light: the −Y face sees both, the +Y face
+    // nothing; each map counts its own triangles and texels.
+    assert_eq!(maps.len(), 6);
+    assert!(maps[3].triangles > 0 && maps[3].fragments > 0, "−Y face");
+    assert_eq!(maps[2].fragments, 0, "+Y face");
+    let sum: u64 = maps.iter().map(|m| m.fragments).sum();
+    assert_eq!(sum, stats_frame.shadow_fragments);
 }
 
 #[test]

@@ -122,7 +122,14 @@ fn a_texture_target_shows_the_first_cameras_picture_in_the_frame() {
         differing, 0,
         "pixels of the frame that differ from the first camera's"
     );
-    // Both views were rendered: their counters add up.
+    // Both views were rendered, the texture's first: their counters add up.
+    let views = app.view_stats();
+    assert_eq!(views.len(), 2);
+    assert_eq!(views[0].target, CameraTarget::Texture(screen));
+    assert_eq!(views[1].target, CameraTarget::Frame);
+    assert_eq!(views[0].stats.triangles_rasterized, 3);
+    assert_eq!(views[1].stats.triangles_rasterized, 2);
+    assert!(views.iter().all(|v| v.camera.is_some() && v.time_ns > 0));
     assert_eq!(app.stats().triangles_rasterized, 3 + 2);
 }
 

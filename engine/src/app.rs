@@ -71,6 +71,7 @@ impl App {
         world.init_resource::<FrameErrors>();
         world.init_resource::<ActiveView>();
         world.init_resource::<crate::pipeline::ViewPass>();
+        world.init_resource::<crate::pipeline::FrameViews>();
         world.init_resource::<VisibleSet>();
         world.init_resource::<crate::pipeline::ShadowViews>();
         world.init_resource::<crate::pipeline::ShadowGeometry>();
@@ -232,6 +233,7 @@ impl App {
         let frame = self.world.resource::<Time>().frame();
         let start = profiler.begin_frame();
         let offscreen = self.offscreen_views();
+        let mut views = Vec::with_capacity(offscreen.len() + 1);
         let count = offscreen.len() as u32 + 1;
         let frame_target = *self.world.resource::<RenderTarget>();
         for (index, (camera, texture)) in offscreen.into_iter().enumerate() {
@@ -262,7 +264,7 @@ impl App {
                 index: index as u32,
                 count,
             });
-            self.run_schedule();
+            self.run_view(crate::CameraTarget::Texture(texture), &mut views);
             let world = &mut self.world;
             let pixels = world.resource::<Frame>().color().to_vec();
             if let Some(t) = world.resource_mut::<Assets<Texture>>().get_mut(texture)
@@ -277,7 +279,13 @@ impl App {
             index: count - 1,
             count,
         });
-        self.run_schedule();
+        self.run_view(crate::CameraTarget::Frame, &mut views);
+        let mut total = RenderStats::default();
+        for view in &views {
+            total += view.stats;
+        }
+        *self.world.resource_mut::<RenderStats>() = total;
+        self.world.resource_mut::<crate::pipeline::FrameViews>().0 = views;
         if profiler.enabled() {
             let counters = *self.world.resource::<RenderStats>();
             let profile = profiler.end_frame(frame, start, counters);
@@ -291,6 +299,23 @@ impl App {
             return Err(error);
         }
         Ok(self.world.resource::<Frame>())
+    }
+
+    /// Runs one view's pass and records its counters and time.
+    fn run_view(
+        &mut self,
+        target: crate::CameraTarget,
+        views: &mut Vec<crate::pipeline::ViewStats>,
+    ) {
+        *self.world.resource_mut::<RenderStats>() = RenderStats::default();
+        let start = std::time::Instant::now();
+        self.run_schedule();
+        views.push(crate::pipeline::ViewStats {
+            camera: self.world.resource::<ActiveView>().0.map(|v| v.camera),
+            target,
+            stats: *self.world.resource::<RenderStats>(),
+            time_ns: start.elapsed().as_nanos() as u64,
+        });
     }
 
     /// Runs the frame schedule once, on a worker thread when it can.
@@ -341,7 +366,13 @@ impl App {
             .insert_resource(ProfileHistory::with_capacity(frames));
     }
 
-    /// The counters of the last rendered frame.
+    /// The views of the last rendered frame (each camera's pass: its counters and time),
+    /// in the order they rendered; their counters add up to [`App::stats`].
+    pub fn view_stats(&self) -> &[crate::pipeline::ViewStats] {
+        &self.world.resource::<crate::pipeline::FrameViews>().0
+    }
+
+    /// The counters of the last rendered frame, over all its views.
     pub fn stats(&self) -> RenderStats {
         *self.world.resource::<RenderStats>()
     }

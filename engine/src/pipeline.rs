@@ -182,6 +182,10 @@ pub struct ShadowMap {
     pub size: u32,
     /// Row-major depth, y down like the screen.
     pub depth: Vec<f32>,
+    /// Triangles rasterized into it this frame.
+    pub triangles: u64,
+    /// Texels inside a triangle that reached the depth test.
+    pub fragments: u64,
 }
 
 /// Output of Rasterization for the shadow views: one depth map per view.
@@ -521,6 +525,63 @@ pub struct RenderStats {
     /// Shadow-map texels inside a caster triangle that reached the depth test.
     pub shadow_fragments: u64,
 }
+
+impl std::ops::AddAssign for RenderStats {
+    /// Adds another view's counters (every field).
+    fn add_assign(&mut self, other: RenderStats) {
+        let RenderStats {
+            meshes_tessellated: _,
+            entities_submitted: _,
+            entities_culled: _,
+            triangles_in: _,
+            triangles_clipped: _,
+            triangles_outside: _,
+            triangles_backface_culled: _,
+            triangles_degenerate: _,
+            triangles_rasterized: _,
+            fragments_tested: _,
+            fragments_passed: _,
+            pixels_shaded: _,
+            texture_samples: _,
+            shadow_views: _,
+            shadow_triangles: _,
+            shadow_fragments: _,
+        } = other; // a new field must be added here too
+        self.meshes_tessellated += other.meshes_tessellated;
+        self.entities_submitted += other.entities_submitted;
+        self.entities_culled += other.entities_culled;
+        self.triangles_in += other.triangles_in;
+        self.triangles_clipped += other.triangles_clipped;
+        self.triangles_outside += other.triangles_outside;
+        self.triangles_backface_culled += other.triangles_backface_culled;
+        self.triangles_degenerate += other.triangles_degenerate;
+        self.triangles_rasterized += other.triangles_rasterized;
+        self.fragments_tested += other.fragments_tested;
+        self.fragments_passed += other.fragments_passed;
+        self.pixels_shaded += other.pixels_shaded;
+        self.texture_samples += other.texture_samples;
+        self.shadow_views += other.shadow_views;
+        self.shadow_triangles += other.shadow_triangles;
+        self.shadow_fragments += other.shadow_fragments;
+    }
+}
+
+/// One view of a frame: which camera, where its picture went, its counters and time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewStats {
+    /// The camera (`None`: no valid camera this pass).
+    pub camera: Option<Entity>,
+    /// Where its picture went.
+    pub target: crate::camera::CameraTarget,
+    /// The pass's counters (the frame's first pass also counts Modeling and Transform's).
+    pub stats: RenderStats,
+    /// Wall time of the pass, in nanoseconds.
+    pub time_ns: u64,
+}
+
+/// The views of the last frame, in the order they rendered (texture targets first).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct FrameViews(pub Vec<ViewStats>);
 
 impl RenderStats {
     /// Average depth-tested fragments per shaded pixel (1.0: every covered pixel drawn once).

@@ -41,7 +41,8 @@ pub fn rasterize_shadow_maps(
             y1: size,
         };
         let band_len = (BAND_ROWS * size) as usize;
-        tested += pool.install(|| {
+        map.triangles = triangles.len() as u64;
+        map.fragments = pool.install(|| {
             bins.sort(triangles, whole, size.div_ceil(BAND_ROWS) as usize);
             let bins = &*bins;
             map.depth
@@ -63,6 +64,7 @@ pub fn rasterize_shadow_maps(
                 })
                 .sum::<u64>()
         });
+        tested += map.fragments;
     }
     stats.shadow_fragments += tested;
 }
