@@ -304,6 +304,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 time,
                 fps,
                 frames,
+                shadows: scene.shadows.then_some(scene.shadow_size),
             };
             let sharding = Sharding {
                 shard,

@@ -202,3 +202,53 @@ fn render_picks_the_camera() {
     let (ok, _, stderr) = run(args("7"));
     assert!(!ok && stderr.contains("camera"), "{stderr}");
 }
+
+/// `render --shadows` turns shadows on for the file's lights (here the Box sample has none:
+/// the default key light casts them), darkening part of the picture; a bad map size is a
+/// typed error naming the setting.
+#[test]
+fn render_with_shadows_darkens_the_picture_and_checks_the_map_size() {
+    let dir = std::env::temp_dir().join(format!("limner-cli-shadows-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/assets/gltf/Fox/glTF/Fox.gltf"
+    );
+    let plain = dir.join("plain.png");
+    let shadowed = dir.join("shadowed.png");
+    for (out, extra) in [
+        (&plain, &[][..]),
+        (&shadowed, &["--shadows", "--shadow-size", "512"][..]),
+    ] {
+        let mut args = vec![
+            "render",
+            file,
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "160x120",
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, stderr) = limner(&args);
+        assert!(ok, "{stderr}");
+    }
+    let luma = |path: &std::path::Path| -> u64 {
+        let img = image::open(path).unwrap().to_rgba8();
+        img.pixels()
+            .map(|p| u64::from(p[0]) + u64::from(p[1]) + u64::from(p[2]))
+            .sum()
+    };
+    let (a, b) = (luma(&plain), luma(&shadowed));
+    assert!(b < a, "the fox shadows itself: {b} < {a}");
+    let (ok, _, stderr) = limner(&[
+        "render",
+        file,
+        "-o",
+        shadowed.to_str().unwrap(),
+        "--shadows",
+        "--shadow-size",
+        "8",
+    ]);
+    assert!(!ok && stderr.contains("shadows.map_size"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}

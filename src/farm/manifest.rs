@@ -161,6 +161,7 @@ mod tests {
             time: 0.25,
             fps: 24.0,
             frames: FrameRange { start: 0, end: 10 },
+            shadows: None,
         }
     }
 

@@ -66,6 +66,10 @@ pub struct Settings {
     pub fps: f32,
     /// The whole range the shards split.
     pub frames: FrameRange,
+    /// Shadow maps of this many texels per side for the scene's lights (`render
+    /// --shadows`); `None`: the scene's own shadow settings.
+    #[serde(default)]
+    pub shadows: Option<u32>,
 }
 
 impl Settings {
@@ -129,6 +133,10 @@ impl Settings {
                 }
             }
         };
+        if let Some(size) = self.shadows {
+            let settings = crate::engine::ShadowSettings::with_map_size(size);
+            crate::systems::io::gltf::cast_shadows(&mut app, settings)?;
+        }
         app.update(self.time)?;
         let world = app.world_mut();
         let replays = world
@@ -200,6 +208,7 @@ mod tests {
             time: 0.5,
             fps: 10.0,
             frames: FrameRange { start: 0, end: 8 },
+            shadows: None,
         }
     }
 
