@@ -503,3 +503,119 @@ fn planar_shadow_is_the_book_projection_of_the_vertices() {
         assert!(dark > 500, "{source:?}: a shadow is drawn ({dark} pixels)");
     }
 }
+
+/// Cascades under a perspective camera: boxes near and far on a large ground, three
+/// cascades. Every ground pixel's point is the camera ray's hit on y = 0 (computed here
+/// from the camera's matrices); it must be shadowed exactly when it lies in some box's
+/// analytic shadow, except within a pixel's footprint (and a cascade texel) of a boundary.
+#[test]
+fn cascaded_shadows_match_the_analytic_shadows_near_and_far() {
+    let (width, height) = (240u32, 160u32);
+    let d = Vec3::new(0.8, -0.5, 0.35).normalize();
+    let boxes = [
+        Vec3::new(-1.5, 2.2, 8.0),
+        Vec3::new(2.0, 1.0, 0.0),
+        Vec3::new(-3.0, 2.5, -12.0),
+        Vec3::new(4.0, 1.0, -30.0),
+    ];
+    let mut app = limner::cpu_app(width, height).unwrap();
+    app.world_mut().insert_resource(AmbientLight {
+        color: Vec3::ONE,
+        intensity: 0.0,
+    });
+    let matte = |c: Vec4| Material {
+        specular: 0.0,
+        ..Material::from_color(c)
+    };
+    let plane = app.add_mesh(shapes::plane(120.0, 120.0).unwrap());
+    let ground = app.add_material(matte(GROUND));
+    app.spawn((Mesh3d(plane), MeshMaterial(ground), Transform::IDENTITY));
+    let cube = app.add_mesh(shapes::cube(2.0).unwrap());
+    let red = app.add_material(matte(BOX));
+    for center in boxes {
+        app.spawn((
+            Mesh3d(cube),
+            MeshMaterial(red),
+            Transform::from_translation(center),
+        ));
+    }
+    let shadows = ShadowSettings {
+        cascades: 3,
+        max_distance: 60.0,
+        ..settings(0)
+    };
+    app.spawn((
+        Light::directional(1.0).with_shadows(shadows),
+        Transform::IDENTITY.looking_to(d, Vec3::Y),
+    ));
+    let (fov, eye, target) = (
+        50f32.to_radians(),
+        Vec3::new(0.0, 6.0, 14.0),
+        Vec3::new(0.0, 0.0, -10.0),
+    );
+    app.spawn((
+        Camera::perspective(fov, 0.1, 100.0).unwrap(),
+        Transform::from_translation(eye).looking_at(target, Vec3::Y),
+    ));
+    let frame = app.render().unwrap().clone();
+    let views = app
+        .world()
+        .resource::<limner::engine::pipeline::ShadowViews>();
+    assert_eq!(views.views.len(), 3, "three cascades");
+
+    let view = glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y);
+    let proj =
+        glam::camera::rh::proj::directx::perspective(fov, width as f32 / height as f32, 0.1, 100.0);
+    let inverse = (proj * view).inverse();
+    let hit = |x: f32, y: f32| -> Option<Vec3> {
+        let ndc = Vec2::new(x / width as f32 * 2.0 - 1.0, 1.0 - y / height as f32 * 2.0);
+        let near = inverse.project_point3(ndc.extend(0.0));
+        let far = inverse.project_point3(ndc.extend(1.0));
+        let dir = far - near;
+        (dir.y < 0.0).then(|| near + dir * (-near.y / dir.y))
+    };
+    let hulls: Vec<Vec<Vec2>> = boxes
+        .iter()
+        .map(|&c| shadow_corners(Source::Directional(d), c, 2.0))
+        .collect();
+    let (mut checked, mut dark, mut bad) = (0, 0, Vec::new());
+    for y in 0..height {
+        for x in 0..width {
+            let Some(p) = hit(x as f32 + 0.5, y as f32 + 0.5) else {
+                continue;
+            };
+            // A box (its faces away from the light are black too) is nearer than the
+            // ground: the frame's depth tells them apart.
+            let ground_depth = (proj * view).project_point3(p).z;
+            let [_, g, _, _] = frame.pixel(x, y).unwrap();
+            if frame.depth_at(x, y).unwrap() < ground_depth - 1e-5 || p.length() > 55.0 {
+                continue; // a box, or ground beyond the shadow distance
+            }
+            let q = Vec2::new(p.x, p.z);
+            let footprint = [(1.0, 0.0), (0.0, 1.0)]
+                .iter()
+                .filter_map(|(dx, dy)| hit(x as f32 + 0.5 + dx, y as f32 + 0.5 + dy))
+                .map(|n| n.distance(p))
+                .fold(0.0f32, f32::max);
+            let band = 1.5 * footprint + 0.06;
+            let inside = hulls.iter().any(|h| inside(h, q));
+            let near_edge = hulls.iter().any(|h| distance_to_boundary(h, q) <= band);
+            let is_dark = g < 10;
+            checked += 1;
+            dark += usize::from(is_dark);
+            if is_dark != inside && !near_edge {
+                bad.push((x, y, is_dark, p));
+            }
+        }
+    }
+    assert!(
+        checked > 20_000 && dark > 300,
+        "{checked} ground pixels, {dark} shadowed"
+    );
+    assert!(
+        bad.is_empty(),
+        "{} ground pixels disagree with the analytic shadows, e.g. {:?}",
+        bad.len(),
+        &bad[..bad.len().min(6)]
+    );
+}
