@@ -433,6 +433,9 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
             },
         ),
     ];
+    if let Some((cpu, gpu)) = common::gpu::both(240, 160, cascade_scene) {
+        common::gpu::assert_close("shadow_cascades_perspective", &cpu, &gpu);
+    }
     for (name, source, center, half, shadows) in scenes {
         let Some((cpu, gpu)) = common::gpu::both(SIZE, SIZE, |app| {
             scene_with_box(app, source, center, half, shadows)
@@ -508,17 +511,28 @@ fn planar_shadow_is_the_book_projection_of_the_vertices() {
 /// cascades. Every ground pixel's point is the camera ray's hit on y = 0 (computed here
 /// from the camera's matrices); it must be shadowed exactly when it lies in some box's
 /// analytic shadow, except within a pixel's footprint (and a cascade texel) of a boundary.
-#[test]
-fn cascaded_shadows_match_the_analytic_shadows_near_and_far() {
-    let (width, height) = (240u32, 160u32);
-    let d = Vec3::new(0.8, -0.5, 0.35).normalize();
-    let boxes = [
-        Vec3::new(-1.5, 2.2, 8.0),
-        Vec3::new(2.0, 1.0, 0.0),
-        Vec3::new(-3.0, 2.5, -12.0),
-        Vec3::new(4.0, 1.0, -30.0),
-    ];
-    let mut app = limner::cpu_app(width, height).unwrap();
+/// The cascade scene ([`cascade_scene`]): a large ground, boxes near and far, a low
+/// directional light with three cascades, a perspective camera.
+const CASCADE_LIGHT: Vec3 = Vec3::new(0.8, -0.5, 0.35);
+const CASCADE_BOXES: [Vec3; 4] = [
+    Vec3::new(-1.5, 2.2, 8.0),
+    Vec3::new(2.0, 1.0, 0.0),
+    Vec3::new(-3.0, 2.5, -12.0),
+    Vec3::new(4.0, 1.0, -30.0),
+];
+const CASCADE_EYE: Vec3 = Vec3::new(0.0, 6.0, 14.0);
+const CASCADE_TARGET: Vec3 = Vec3::new(0.0, 0.0, -10.0);
+const CASCADE_FOV_DEGREES: f32 = 50.0;
+
+/// Builds the cascade scene.
+fn cascade_scene(app: &mut App) {
+    let d = CASCADE_LIGHT.normalize();
+    let boxes = CASCADE_BOXES;
+    let (fov, eye, target) = (
+        CASCADE_FOV_DEGREES.to_radians(),
+        CASCADE_EYE,
+        CASCADE_TARGET,
+    );
     app.world_mut().insert_resource(AmbientLight {
         color: Vec3::ONE,
         intensity: 0.0,
@@ -548,15 +562,24 @@ fn cascaded_shadows_match_the_analytic_shadows_near_and_far() {
         Light::directional(1.0).with_shadows(shadows),
         Transform::IDENTITY.looking_to(d, Vec3::Y),
     ));
-    let (fov, eye, target) = (
-        50f32.to_radians(),
-        Vec3::new(0.0, 6.0, 14.0),
-        Vec3::new(0.0, 0.0, -10.0),
-    );
     app.spawn((
         Camera::perspective(fov, 0.1, 100.0).unwrap(),
         Transform::from_translation(eye).looking_at(target, Vec3::Y),
     ));
+}
+
+#[test]
+fn cascaded_shadows_match_the_analytic_shadows_near_and_far() {
+    let (width, height) = (240u32, 160u32);
+    let d = CASCADE_LIGHT.normalize();
+    let boxes = CASCADE_BOXES;
+    let (fov, eye, target) = (
+        CASCADE_FOV_DEGREES.to_radians(),
+        CASCADE_EYE,
+        CASCADE_TARGET,
+    );
+    let mut app = limner::cpu_app(width, height).unwrap();
+    cascade_scene(&mut app);
     let frame = app.render().unwrap().clone();
     let views = app
         .world()
