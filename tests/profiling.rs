@@ -132,7 +132,7 @@ fn a_slow_user_system_shows_in_its_own_row() {
         "project_triangles",
         "rasterize",
         "shade_pixels",
-        "apply_textures",
+        "blend_transparent",
         "encode_frame",
         "busy_wait_5ms",
         "frame",

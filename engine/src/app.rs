@@ -8,8 +8,8 @@ use crate::light::AmbientLight;
 use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::pipeline::{
-    ActiveView, ColorBuffer, FrameErrors, ProjectedGeometry, RenderStats, ShadedBuffer,
-    VisibilityBuffer, VisibleSet,
+    ActiveView, ColorBuffer, FrameErrors, ProjectedGeometry, RenderStats, VisibilityBuffer,
+    VisibleSet,
 };
 use crate::profiler::{FrameStats, ProfileHistory, ProfileSummary, Profiler, StageSystems};
 use crate::stage::{BuiltIn, FrameSchedule, Stage};
@@ -79,7 +79,6 @@ impl App {
         world.init_resource::<ProjectedGeometry>();
         world.init_resource::<crate::pipeline::DrawTable>();
         world.init_resource::<VisibilityBuffer>();
-        world.init_resource::<ShadedBuffer>();
         world.init_resource::<ColorBuffer>();
         world.init_resource::<Frame>();
         world.init_resource::<OutputEncoding>();

@@ -437,26 +437,10 @@ impl VisibilityBuffer {
     }
 }
 
-/// Output of Shading for the pixels Texturing textures (classic shading models with a
-/// base-color texture): the light that scales the surface color (`diffuse`, already
-/// multiplied by base and vertex color) and the light added on top (`specular`), linear.
-/// Texturing multiplies `diffuse` by the texture, so the result equals a forward renderer's.
-/// Like a G-buffer, it is only meaningful at those pixels: others are not written (they keep
-/// whatever an earlier frame left); their lit color is in the [`ColorBuffer`] already. In a
-/// frame without such draws both vectors are empty.
-#[derive(Resource, Debug, Default, Clone)]
-pub struct ShadedBuffer {
-    /// Base color × (ambient + diffuse light), or the base color for unlit materials;
-    /// alpha is the base color's.
-    pub diffuse: Vec<Vec4>,
-    /// Specular light.
-    pub specular: Vec<Vec3>,
-}
-
-/// Linear RGBA per pixel (clear color where nothing was drawn): Shading writes the lit color
-/// of every pixel (`diffuse + specular`, or the final color of metallic-roughness surfaces),
-/// Texturing applies base-color textures where a draw has one and composes blended draws
-/// over it, so that after Texturing it is the final color. Outside each row's
+/// Linear RGBA per pixel (clear color where nothing was drawn): Shading writes the final
+/// color of every opaque or alpha-tested surface (its textures applied), and Texturing's
+/// blend pass composes the blended draws over it, so that after Texturing it is the frame's
+/// final color. Outside each row's
 /// [`spans`](Self::spans) entry every pixel is [`clear`](Self::clear), so Output encodes that
 /// part once per frame instead of per pixel.
 #[derive(Resource, Debug, Default, Clone)]

@@ -9,41 +9,14 @@
 
 use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
-use crate::shading::{LightingInputs, ShadeContext, ShadowInputs, TriangleShader};
-use crate::surface::{DrawAssets, DrawInputs, surface_of};
+use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
+use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
-use glam::Vec4;
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
 use limner_engine::{AlphaMode, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
-
-/// The linear RGBA color of a surface point: shading, then the base texture for the
-/// classic models (metallic-roughness surfaces are textured while shaded). Also returns
-/// the texel reads made.
-#[inline]
-pub fn surface_color(
-    ctx: &ShadeContext,
-    draws: &[DrawInputs],
-    shader: &TriangleShader,
-    bary: [f32; 2],
-    surface: &crate::surface::Surface,
-) -> (Vec4, u64) {
-    let shaded = ctx.shade_triangle(shader, bary);
-    let inputs = &draws[surface.draw];
-    let specular = shaded.specular.extend(0.0);
-    match inputs.texturing_slot() {
-        Some((slot, mesh)) => {
-            let (texel, reads) = slot.sample(mesh, surface);
-            (
-                shaded.diffuse * texel + specular,
-                shaded.texture_samples + reads,
-            )
-        }
-        None => (shaded.diffuse + specular, shaded.texture_samples),
-    }
-}
 
 /// Draws the blended triangles over the [`ColorBuffer`].
 #[allow(clippy::too_many_arguments)]
@@ -132,12 +105,12 @@ pub fn blend_transparent(
                         let Some(surface) = surface_of(geometry, &draws, t, b) else {
                             return;
                         };
-                        let (src, reads) = surface_color(&ctx, &draws, &shader, b, &surface);
+                        let (src, reads) = ctx.surface_color(&shader, b, &surface);
                         let a = src.w.clamp(0.0, 1.0);
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
                         *dst = rgb.extend(a + dst.w * (1.0 - a));
-                        // The pixel may lie outside what Texturing drew in this row.
+                        // The pixel may lie outside what Shading drew in this row.
                         let span = &mut spans[(y - y0) as usize];
                         *span = span.union(RowSpan {
                             start: x,

@@ -81,10 +81,7 @@ impl Plugin for CpuPipeline {
                 .chained(),
         )
         .add_builtin_systems(Stage::Shading, shading::shade_pixels)
-        .add_builtin_systems(
-            Stage::Texturing,
-            (texturing::apply_textures, blending::blend_transparent).chained(),
-        )
+        .add_builtin_systems(Stage::Texturing, blending::blend_transparent)
         .add_builtin_systems(Stage::Output, output::encode_frame);
     }
 }

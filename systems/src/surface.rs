@@ -118,11 +118,11 @@ pub struct DrawInputs<'a> {
 }
 
 impl DrawInputs<'_> {
-    /// The base-color texture that Texturing (or the blend pass) applies to this draw's
-    /// lit color, with the mesh it is sampled on: a base texture on a classic shading model
-    /// (metallic-roughness surfaces are textured while shaded).
+    /// The base-color texture applied to this draw's lit color (`diffuse · texture +
+    /// specular`), with the mesh it is sampled on: a base texture on a classic shading model
+    /// (metallic-roughness surfaces sample theirs inside the BRDF).
     #[inline]
-    pub fn texturing_slot(&self) -> Option<(&ResolvedSlot<'_>, &Mesh)> {
+    pub fn applied_texture(&self) -> Option<(&ResolvedSlot<'_>, &Mesh)> {
         match (&self.base, self.mesh) {
             (Some(slot), Some(mesh))
                 if self.material.shading != limner_engine::ShadingModel::MetallicRoughness =>
@@ -131,13 +131,6 @@ impl DrawInputs<'_> {
             }
             _ => None,
         }
-    }
-
-    /// Whether Texturing applies a base-color texture to this draw's pixels
-    /// ([`Self::texturing_slot`]).
-    #[inline]
-    pub fn textured_in_texturing(&self) -> bool {
-        self.texturing_slot().is_some()
     }
 
     /// Base color × vertex color × base texture at a surface point, and the texel reads.

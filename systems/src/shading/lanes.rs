@@ -691,7 +691,6 @@ pub struct PhongBatch {
     n: [Vec4; BATCH_LANES],
     base: [Vec4; BATCH_LANES],
     index: [usize; BATCH_LANES],
-    textured: [bool; BATCH_LANES],
 }
 
 impl Default for PhongBatch {
@@ -704,7 +703,6 @@ impl Default for PhongBatch {
             n: [Vec4::ZERO; BATCH_LANES],
             base: [Vec4::ZERO; BATCH_LANES],
             index: [0; BATCH_LANES],
-            textured: [false; BATCH_LANES],
         }
     }
 }
@@ -764,19 +762,19 @@ impl PhongBatch {
         }
     }
 
-    /// Adds pixel `index` of `out` (world position, unnormalized normal, base color; whether
-    /// Texturing textures it); lights the batch when it is full.
+    /// Adds pixel `index` of `out` (world position, unnormalized normal, base color); lights
+    /// the batch when it is full.
     #[inline]
     pub fn push(
         &mut self,
         scene: &PhongScene,
         (p, n, base): (Vec4, Vec4, Vec4),
-        (index, textured): (usize, bool),
+        index: usize,
         out: &mut ShadedPixels,
     ) {
         let k = self.len;
         (self.p[k], self.n[k], self.base[k]) = (p, n, base);
-        (self.index[k], self.textured[k]) = (index, textured);
+        self.index[k] = index;
         self.len += 1;
         if self.len == BATCH_LANES {
             self.flush(scene, out);
@@ -817,9 +815,9 @@ impl PhongBatch {
             batch_rows_to_lanes::<O>(&self.p),
             batch_rows_to_lanes::<O>(&self.n),
         );
-        let (index, textured) = (&self.index, &self.textured);
+        let index = &self.index;
         put_results(&self.base[..self.len], light, |k, d, s| {
-            out.put(index[k], d, s, textured[k]);
+            out.put(index[k], d, s);
         });
         self.len = 0;
         // Stale lanes keep finite values: no NaN work on the next partial batch.
@@ -849,7 +847,7 @@ pub fn shade_blocks(
     params: &PhongParams,
     corners: &PhongCorners,
     bary: &[[f32; 2]],
-    at: (usize, bool),
+    at: usize,
     out: &mut ShadedPixels,
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
@@ -871,7 +869,7 @@ unsafe fn shade_blocks_avx(
     params: &PhongParams,
     corners: &PhongCorners,
     bary: &[[f32; 2]],
-    at: (usize, bool),
+    at: usize,
     out: &mut ShadedPixels,
 ) -> usize {
     blocks::<Pair<avx::Avx8>, avx::Avx8>(scene, params, corners, bary, at, out)
@@ -885,22 +883,22 @@ fn blocks<D: Lane, W: Lane>(
     params: &PhongParams,
     corners: &PhongCorners,
     bary: &[[f32; 2]],
-    (first, textured): (usize, bool),
+    first: usize,
     out: &mut ShadedPixels,
 ) -> usize {
     let mut done = 0;
     while bary.len() - done >= D::WIDTH {
-        let at = (first + done, textured);
+        let at = first + done;
         shade_block::<D>(scene, params, corners, &bary[done..], at, out);
         done += D::WIDTH;
     }
     while bary.len() - done >= W::WIDTH {
-        let at = (first + done, textured);
+        let at = first + done;
         shade_block::<W>(scene, params, corners, &bary[done..], at, out);
         done += W::WIDTH;
     }
     if bary.len() - done >= BLOCK_LANES {
-        let at = (first + done, textured);
+        let at = first + done;
         shade_block::<f32x4>(scene, params, corners, &bary[done..], at, out);
         done += BLOCK_LANES;
     }
@@ -916,7 +914,7 @@ fn shade_block<L: Lane>(
     params: &PhongParams,
     corners: &PhongCorners,
     bary: &[[f32; 2]],
-    (at, textured): (usize, bool),
+    at: usize,
     out: &mut ShadedPixels,
 ) {
     let (bary, width) = (&bary[..L::WIDTH], L::WIDTH);
@@ -926,7 +924,7 @@ fn shade_block<L: Lane>(
         interpolate(corners.n, b1, b2),
     );
     let light = light_lanes(scene, params, p, n);
-    if let (BaseColor::Uniform(c), false) = (corners.base, textured) {
+    if let BaseColor::Uniform(c) = corners.base {
         // Only the lit color is written: combined in lanes, one transpose.
         let (diffuse, specular) = light;
         let lit = V3 {
@@ -942,7 +940,7 @@ fn shade_block<L: Lane>(
         *base = corners.base.at(*b);
     }
     put_results(&base[..width], light, |k, d, s| {
-        out.put(at + k, d, s, textured);
+        out.put(at + k, d, s);
     });
 }
 
@@ -1267,64 +1265,35 @@ mod tests {
                 ..material.clone()
             };
             let material_of = |k: usize| if k % 3 == 2 { &other } else { &material };
-            // Every other pixel is textured: only those get their parts written apart.
-            let textured = |k: usize| k.is_multiple_of(2);
-            let (mut color, mut diffuse, mut specular) = (
-                vec![Vec4::NAN; count],
-                vec![Vec4::NAN; count],
-                vec![Vec3::NAN; count],
-            );
-            let mut out = ShadedPixels {
-                color: &mut color,
-                diffuse: &mut diffuse,
-                specular: &mut specular,
-            };
+            let mut color = vec![Vec4::NAN; count];
+            let mut out = ShadedPixels { color: &mut color };
             let mut batch = PhongBatch::default();
             for (k, &b) in bary.iter().enumerate() {
                 let point = (p.at(b), n.at(b), base.at(b));
                 let params = PhongParams::of(material_of(k));
                 batch.use_params(&scene, params, &mut out);
-                batch.push(&scene, point, (k, textured(k)), &mut out);
+                batch.push(&scene, point, k, &mut out);
             }
             batch.flush(&scene, &mut out);
             let bits = |v: Vec4| v.to_array().map(f32::to_bits);
-            let bits3 = |v: Vec3| bits(v.extend(0.0));
-            // Whole blocks of one triangle's pixels (of 8, then of 4), lit without the batch:
-            // textured (the parts written too) and not (the lit color only).
-            for textured in [true, false] {
-                let (mut c, mut d, mut s) = (
-                    vec![Vec4::NAN; count],
-                    vec![Vec4::NAN; count],
-                    vec![Vec3::NAN; count],
-                );
-                let mut block = ShadedPixels {
-                    color: &mut c,
-                    diffuse: &mut d,
-                    specular: &mut s,
-                };
-                let params = PhongParams::of(&material);
-                let done =
-                    shade_blocks(&scene, &params, &corners, &bary, (0, textured), &mut block);
-                // Blocks of 16, 8 and 4 leave what no block of 4 takes.
-                let expected = count / DOUBLE_BLOCK_LANES * DOUBLE_BLOCK_LANES;
-                let expected = expected + (count - expected) / WIDE_BLOCK_LANES * WIDE_BLOCK_LANES;
-                let expected = expected + (count - expected) / BLOCK_LANES * BLOCK_LANES;
-                assert_eq!(done, expected, "case {case}");
-                for k in 0..count {
-                    if k >= done {
-                        assert!(c[k].is_nan() && d[k].is_nan(), "case {case} pixel {k}");
-                        continue;
-                    }
-                    let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
-                    let color = lit_color(want_d, want_s);
-                    assert_eq!(bits(c[k]), bits(color), "case {case} block pixel {k}");
-                    if textured {
-                        assert_eq!(bits(d[k]), bits(want_d), "case {case} block pixel {k}");
-                        assert_eq!(bits3(s[k]), bits3(want_s));
-                    } else {
-                        assert!(d[k].is_nan() && s[k].is_nan(), "case {case}");
-                    }
+            // Whole blocks of one triangle's pixels (of 16, 8, then 4), lit without the batch.
+            let mut c = vec![Vec4::NAN; count];
+            let mut block = ShadedPixels { color: &mut c };
+            let params = PhongParams::of(&material);
+            let done = shade_blocks(&scene, &params, &corners, &bary, 0, &mut block);
+            // Blocks of 16, 8 and 4 leave what no block of 4 takes.
+            let expected = count / DOUBLE_BLOCK_LANES * DOUBLE_BLOCK_LANES;
+            let expected = expected + (count - expected) / WIDE_BLOCK_LANES * WIDE_BLOCK_LANES;
+            let expected = expected + (count - expected) / BLOCK_LANES * BLOCK_LANES;
+            assert_eq!(done, expected, "case {case}");
+            for k in 0..count {
+                if k >= done {
+                    assert!(c[k].is_nan(), "case {case} pixel {k}");
+                    continue;
                 }
+                let (want_d, want_s) = scalar(&scene, &material, &corners, bary[k]);
+                let color = lit_color(want_d, want_s);
+                assert_eq!(bits(c[k]), bits(color), "case {case} block pixel {k}");
             }
             for k in 0..count {
                 let (d, s) = scalar(&scene, material_of(k), &corners, bary[k]);
@@ -1333,12 +1302,6 @@ mod tests {
                     bits(lit_color(d, s)),
                     "case {case} pixel {k}"
                 );
-                if textured(k) {
-                    assert_eq!(bits(diffuse[k]), bits(d), "case {case} pixel {k}");
-                    assert_eq!(bits3(specular[k]), bits3(s), "case {case}");
-                } else {
-                    assert!(diffuse[k].is_nan() && specular[k].is_nan(), "case {case}");
-                }
             }
         }
     }

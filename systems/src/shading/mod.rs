@@ -15,14 +15,13 @@ use bevy_ecs::prelude::*;
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, Corners, FrameErrors, NO_TRIANGLE, ProjectedGeometry, RenderStats,
-    RowSpan, ShadedBuffer, View, VisibilityBuffer,
+    RowSpan, View, VisibilityBuffer,
 };
 use limner_engine::{
     AmbientLight, GlobalTransform, Light, LightKind, Material, Mesh, ShadingModel, SpecularModel,
     Topology, WorkerPool,
 };
 use limner_engine::{Profiler, Stage};
-use rayon::iter::Either;
 use rayon::prelude::*;
 pub use shadows::{ShadowInputs, ShadowLookup};
 use wide::{CmpEq, i32x4};
@@ -341,31 +340,22 @@ pub fn lit_color(diffuse: Vec4, specular: Vec3) -> Vec4 {
     (diffuse + specular.extend(0.0)).truncate().extend(1.0)
 }
 
-/// Where one worker's shaded pixels go (the same rows of each buffer): the lit color of
-/// every pixel, and for the pixels Texturing will texture their diffuse and specular parts.
+/// Where one worker's shaded pixels go: its rows of the [`ColorBuffer`].
 pub struct ShadedPixels<'a> {
     /// [`ColorBuffer::color`] rows.
     pub color: &'a mut [Vec4],
-    /// [`ShadedBuffer::diffuse`] rows.
-    pub diffuse: &'a mut [Vec4],
-    /// [`ShadedBuffer::specular`] rows.
-    pub specular: &'a mut [Vec3],
 }
 
 impl ShadedPixels<'_> {
-    /// Writes pixel `i`: its lit color, and its parts as well if it is `textured`.
+    /// Writes pixel `i`'s lit color.
     #[inline(always)]
-    pub fn put(&mut self, i: usize, diffuse: Vec4, specular: Vec3, textured: bool) {
+    pub fn put(&mut self, i: usize, diffuse: Vec4, specular: Vec3) {
         self.color[i] = lit_color(diffuse, specular);
-        if textured {
-            (self.diffuse[i], self.specular[i]) = (diffuse, specular);
-        }
     }
 }
 
-/// Shades every pixel of the visibility buffer: the lit color into the [`ColorBuffer`] (the
-/// clear color where nothing was drawn), and the diffuse and specular parts of pixels with a
-/// base-color texture into the [`ShadedBuffer`] for Texturing.
+/// Shades every pixel of the visibility buffer into the [`ColorBuffer`]: the surface's
+/// final color, its material's textures applied (the clear color where nothing was drawn).
 #[allow(clippy::too_many_arguments)]
 pub fn shade_pixels(
     pool: Res<WorkerPool>,
@@ -377,15 +367,12 @@ pub fn shade_pixels(
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_maps: ShadowInputs,
-    mut shaded: ResMut<ShadedBuffer>,
     mut color: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
     mut scratch: ResMut<LightingInputs>,
     mut cache: Local<PreparedCache>,
 ) {
-    let n = vis.depth.len();
-    let shaded = &mut *shaded;
     let out = &mut *color;
     let clear = view
         .0
@@ -417,17 +404,6 @@ pub fn shade_pixels(
         }
     }
     let draws = assets.inputs();
-    // Sized only when some pixel may need its parts apart (58 MB at 1080p otherwise
-    // written and kept for nothing), and then only resized: the loop below writes every
-    // textured pixel.
-    let any_textured = draws.iter().any(DrawInputs::textured_in_texturing);
-    if any_textured {
-        shaded.diffuse.resize(n, Vec4::ZERO);
-        shaded.specular.resize(n, Vec3::ZERO);
-    } else {
-        shaded.diffuse.clear();
-        shaded.specular.clear();
-    }
     let ambient = ambient.color * ambient.intensity;
     scratch.ambient = ambient;
     let shadows = shadow_maps.lookup(&view);
@@ -484,24 +460,11 @@ pub fn shade_pixels(
     }
     let cache = &*cache;
     let (count, samples): (u64, u64) = pool.install(|| {
-        // Without textured draws, every worker gets empty parts (never written).
-        let parts = if any_textured {
-            Either::Left(
-                shaded
-                    .diffuse
-                    .par_chunks_mut(chunk)
-                    .zip(shaded.specular.par_chunks_mut(chunk)),
-            )
-        } else {
-            let tasks = out.color.len().div_ceil(chunk);
-            Either::Right((0..tasks).into_par_iter().map(|_| Default::default()))
-        };
         out.color
             .par_chunks_mut(chunk)
             .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
-            .zip(parts)
             .enumerate()
-            .map(|(task, ((color, spans), (diffuse, specular)))| {
+            .map(|(task, (color, spans))| {
                 let _timing = profiler.task(Stage::Shading);
                 // Prepared triangles are kept per worker thread: a triangle spans
                 // several rows, and often several tasks.
@@ -517,11 +480,7 @@ pub fn shade_pixels(
                 let barys = &vis.barycentrics[first..first + color.len()];
                 let scene = ctx.phong_scene();
                 let mut batch = lanes::PhongBatch::default();
-                let mut out = ShadedPixels {
-                    color,
-                    diffuse,
-                    specular,
-                };
+                let mut out = ShadedPixels { color };
                 // Only the columns of each row that Rasterization drew.
                 let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
                 for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
@@ -613,9 +572,9 @@ fn view_vector(view: &View, p: Vec3) -> Vec3 {
 /// One shaded surface point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShadedPoint {
-    /// Base color × diffuse light (what [`ShadedBuffer::diffuse`] holds for textured
-    /// pixels), or for metallic-roughness materials the final color (their textures are
-    /// already applied).
+    /// Base color × diffuse light (without the base texture, which
+    /// [`ShadeContext::surface_color`] applies), or for metallic-roughness materials the
+    /// final color (their textures are already applied).
     pub diffuse: Vec4,
     /// Light added on top.
     pub specular: Vec3,
@@ -654,7 +613,7 @@ pub struct TriangleShader {
     /// The screen triangle ([`NO_TRIANGLE`] while unused).
     pub id: u32,
     draw: u32,
-    /// Texturing applies a base-color texture to its pixels.
+    /// A base-color texture scales its diffuse light ([`DrawInputs::applied_texture`]).
     textured: bool,
     base: BaseColor,
     kind: ShaderKind,
@@ -799,7 +758,7 @@ impl ShadeContext<'_> {
         let record = &self.geometry.draws[d];
         shader.id = id;
         shader.draw = source.draw;
-        shader.textured = inputs.textured_in_texturing();
+        shader.textured = inputs.applied_texture().is_some();
         shader.base = BaseColor::Uniform(material.base_color);
         let Some(mesh) = inputs.mesh else {
             shader.kind = ShaderKind::Missing;
@@ -895,6 +854,7 @@ impl ShadeContext<'_> {
         // one below (the same operations).
         if let ShaderKind::Phong { p, n, params } = &t.kind
             && !self.shadows.any()
+            && !t.textured
         {
             let corners = lanes::PhongCorners {
                 p,
@@ -906,7 +866,7 @@ impl ShadeContext<'_> {
             // waits in the batch for pixels of the next runs.
             // Most runs of small triangles are shorter than a block.
             let done = if bary.len() >= lanes::BLOCK_LANES {
-                lanes::shade_blocks(scene, params, &corners, bary, (first, t.textured), out)
+                lanes::shade_blocks(scene, params, &corners, bary, first, out)
             } else {
                 0
             };
@@ -917,17 +877,53 @@ impl ShadeContext<'_> {
             let at = first + bary.len() - tail.len();
             for (k, &b) in tail.iter().enumerate() {
                 let point = (p.at(b), n.at(b), t.base.at(b));
-                batch.push(scene, point, (at + k, t.textured), out);
+                batch.push(scene, point, at + k, out);
             }
             return 0;
         }
         let mut samples = 0;
-        for (k, b) in bary.iter().enumerate() {
-            let shaded = self.shade_triangle(t, *b);
-            out.put(first + k, shaded.diffuse, shaded.specular, t.textured);
+        for (k, &b) in bary.iter().enumerate() {
+            if t.textured {
+                let Some(surface) = surface_of(self.geometry, self.draws, t.id, b) else {
+                    continue;
+                };
+                let (color, reads) = self.surface_color(t, b, &surface);
+                // Opaque and alpha-tested surfaces cover the pixel fully; blended ones are
+                // composed over this by the blend pass.
+                out.color[first + k] = color.truncate().extend(1.0);
+                samples += reads;
+                continue;
+            }
+            let shaded = self.shade_triangle(t, b);
+            out.put(first + k, shaded.diffuse, shaded.specular);
             samples += shaded.texture_samples;
         }
         samples
+    }
+
+    /// The linear RGBA color of a surface point of a prepared triangle: its lighting, then
+    /// for the classic models its base-color texture (`diffuse · texture + specular`, what a
+    /// forward renderer computes; metallic-roughness surfaces are textured while shaded).
+    /// Also returns the texel reads made.
+    #[inline]
+    pub fn surface_color(
+        &self,
+        t: &TriangleShader,
+        bary: [f32; 2],
+        surface: &Surface,
+    ) -> (Vec4, u64) {
+        let shaded = self.shade_triangle(t, bary);
+        let specular = shaded.specular.extend(0.0);
+        match self.draws[surface.draw].applied_texture() {
+            Some((slot, mesh)) => {
+                let (texel, reads) = slot.sample(mesh, surface);
+                (
+                    shaded.diffuse * texel + specular,
+                    shaded.texture_samples + reads,
+                )
+            }
+            None => (shaded.diffuse + specular, shaded.texture_samples),
+        }
     }
 
     /// Shades the point of a prepared triangle at perspective-correct barycentrics
