@@ -160,7 +160,11 @@ enum Command {
         /// Worker threads for the CPU pipeline (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
-        /// Adds a ground plane and a 2048² shadow map to the light (what shadows cost).
+        /// Adds a ground plane under the spheres (the scene shadows are measured on).
+        #[arg(long)]
+        ground: bool,
+        /// Adds the ground plane and a 2048² shadow map to the light (what shadows cost,
+        /// against --ground).
         #[arg(long)]
         shadows: bool,
     },
@@ -228,6 +232,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             warmup,
             backend,
             threads,
+            ground,
             shadows,
         } => {
             if scene != "spheres" {
@@ -244,8 +249,11 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             }
             app.set_profiling(false);
             let built = limner::scenes::spheres(&mut app, triangles)?;
+            if ground || shadows {
+                limner::scenes::spheres_ground(&mut app)?;
+            }
             if shadows {
-                limner::scenes::spheres_shadows(&mut app)?;
+                limner::scenes::spheres_shadows(&mut app);
             }
             let animated = limner::scenes::Animated::Spheres {
                 camera: built.camera,
@@ -263,7 +271,11 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 }
             }
             let (median, p95) = median_p95(times);
-            let shadows = if shadows { " shadows=2048" } else { "" };
+            let shadows = match (ground, shadows) {
+                (_, true) => " ground shadows=2048",
+                (true, false) => " ground",
+                _ => "",
+            };
             println!(
                 "backend=limner-{backend} tris={} size={w}x{h}{shadows} ms_per_frame_median={median:.2} ms_p95={p95:.2}",
                 built.triangles

@@ -166,17 +166,21 @@ pub fn spheres_camera(frame: u64) -> Transform {
     Transform::from_xyz(11.0 * a.cos(), 6.5, 11.0 * a.sin()).looking_at(Vec3::ZERO, Vec3::Y)
 }
 
-/// What shadows cost on the [`spheres`] scene: a ground plane under the spheres (which
-/// touch it) and a 2048² shadow map with the default settings for its directional light.
-pub fn spheres_shadows(app: &mut App) -> Result<()> {
+/// A ground plane under the [`spheres`] scene (the spheres touch it): the scene whose
+/// shadows `limner bench --shadows` measures.
+pub fn spheres_ground(app: &mut App) -> Result<()> {
     let ground = app.add_mesh(shapes::plane(14.0, 14.0)?);
     let gray = app.add_material(Material::from_color(Vec4::new(0.5, 0.5, 0.5, 1.0)));
     app.spawn((Mesh3d(ground), MeshMaterial(gray), Transform::IDENTITY));
+    Ok(())
+}
+
+/// Shadows for the [`spheres`] scene: a 2048² map with the default settings for every light.
+pub fn spheres_shadows(app: &mut App) {
     let world = app.world_mut();
     for mut light in world.query::<&mut Light>().iter_mut(world) {
         light.shadows = Some(ShadowSettings::default());
     }
-    Ok(())
 }
 
 /// The names [`by_name`] knows.

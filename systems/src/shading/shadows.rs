@@ -145,21 +145,40 @@ pub fn visibility_in(
     }
     let size = map.size as f32;
     let (fx, fy) = ((ndc.x + 1.0) * 0.5 * size, (1.0 - ndc.y) * 0.5 * size);
-    if !(fx.is_finite() && fy.is_finite()) {
+    // Far outside the map (or not finite): no caster there.
+    if !(fx.abs() < 1e9 && fy.abs() < 1e9) {
         return 1.0;
     }
-    let (tx, ty) = (fx.floor() as i64, fy.floor() as i64);
+    let (tx, ty) = (floor_to_i64(fx), floor_to_i64(fy));
     let r = i64::from(settings.pcf_radius);
     let side = i64::from(map.size);
+    let taps = (2 * r + 1) * (2 * r + 1);
     let mut lit = 0u32;
-    for y in ty - r..=ty + r {
-        for x in tx - r..=tx + r {
-            let inside = (0..side).contains(&x) && (0..side).contains(&y);
-            if !inside || ndc.z <= map.depth[(y * side + x) as usize] {
-                lit += 1;
+    if tx - r >= 0 && ty - r >= 0 && tx + r < side && ty + r < side {
+        // The whole kernel is inside the map: a row slice per kernel row.
+        let width = (2 * r + 1) as usize;
+        for y in ty - r..=ty + r {
+            let start = (y * side + tx - r) as usize;
+            let row = &map.depth[start..start + width];
+            lit += row.iter().map(|&d| u32::from(ndc.z <= d)).sum::<u32>();
+        }
+    } else {
+        for y in ty - r..=ty + r {
+            for x in tx - r..=tx + r {
+                let inside = (0..side).contains(&x) && (0..side).contains(&y);
+                if !inside || ndc.z <= map.depth[(y * side + x) as usize] {
+                    lit += 1;
+                }
             }
         }
     }
-    let taps = (2 * r + 1) * (2 * r + 1);
     lit as f32 / taps as f32
+}
+
+/// `v.floor() as i64` for `|v| < 1e9` without libm's `floorf` (a call per lookup on the
+/// baseline x86-64 target).
+#[inline]
+fn floor_to_i64(v: f32) -> i64 {
+    let t = v as i64; // toward zero
+    t - i64::from(v < t as f32)
 }
