@@ -429,15 +429,8 @@ fn load(
     args: &SceneArgs,
 ) -> limner::Result<()> {
     use limner::systems::io::gltf::{SceneChoice, SpawnOptions};
-    let scene = match &args.scene {
-        None => SceneChoice::Default,
-        Some(s) => match s.parse() {
-            Ok(i) => SceneChoice::Index(i),
-            Err(_) => SceneChoice::Name(s.clone()),
-        },
-    };
     let options = SpawnOptions {
-        scene,
+        scene: SceneChoice::from_arg(args.scene.as_deref()),
         animation: Some(args.animation),
     };
     limner::systems::io::gltf::load(app, file, &options, args.camera)?;

@@ -210,24 +210,25 @@ fn render(source: Source, center: Vec3, side: f32, shadows: ShadowSettings) -> F
     app.render().unwrap().clone()
 }
 
+/// Renders a cube's shadow from `source` with a hard (1-tap) lookup and compares it with
+/// the analytic one.
+fn assert_box_shadow(source: Source, center: Vec3, side: f32) {
+    let frame = render(source, center, side, settings(0));
+    let hull = shadow_corners(source, center, side);
+    let n = assert_mask(&frame, &hull, BAND, &format!("{source:?}"));
+    assert!(n > 500, "{source:?}: a shadow is drawn ({n} pixels)");
+}
+
 #[test]
 fn directional_shadow_of_a_box_matches_its_projection() {
     let d = Vec3::new(1.0, -2.0, 0.5).normalize();
-    let (center, side) = (Vec3::new(-0.5, 1.5, -0.3), 1.0);
-    let frame = render(Source::Directional(d), center, side, settings(0));
-    let hull = shadow_corners(Source::Directional(d), center, side);
-    let n = assert_mask(&frame, &hull, BAND, "directional");
-    assert!(n > 500, "a shadow is drawn ({n} pixels)");
+    assert_box_shadow(Source::Directional(d), Vec3::new(-0.5, 1.5, -0.3), 1.0);
 }
 
 #[test]
 fn spot_shadow_of_a_box_matches_its_projection() {
     let light = Vec3::new(0.3, 4.0, 0.2);
-    let (center, side) = (Vec3::new(0.0, 1.0, 0.0), 1.0);
-    let frame = render(Source::Spot(light), center, side, settings(0));
-    let hull = shadow_corners(Source::Spot(light), center, side);
-    let n = assert_mask(&frame, &hull, BAND, "spot");
-    assert!(n > 500, "a shadow is drawn ({n} pixels)");
+    assert_box_shadow(Source::Spot(light), Vec3::new(0.0, 1.0, 0.0), 1.0);
 }
 
 #[test]

@@ -112,15 +112,8 @@ impl Settings {
                 animation,
             } => {
                 use crate::systems::io::gltf::{SceneChoice, SpawnOptions};
-                let scene = match scene {
-                    None => SceneChoice::Default,
-                    Some(s) => match s.parse() {
-                        Ok(i) => SceneChoice::Index(i),
-                        Err(_) => SceneChoice::Name(s.clone()),
-                    },
-                };
                 let options = SpawnOptions {
-                    scene,
+                    scene: SceneChoice::from_arg(scene.as_deref()),
                     animation: Some(*animation),
                 };
                 crate::systems::io::gltf::load(&mut app, path, &options, camera.parse()?)?;

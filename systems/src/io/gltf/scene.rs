@@ -27,6 +27,19 @@ pub enum SceneChoice {
     Name(String),
 }
 
+impl SceneChoice {
+    /// A command line's scene argument: none is the default scene, a number an index,
+    /// anything else a name.
+    pub fn from_arg(arg: Option<&str>) -> Self {
+        match arg {
+            None => SceneChoice::Default,
+            Some(s) => s
+                .parse()
+                .map_or_else(|_| SceneChoice::Name(s.to_owned()), SceneChoice::Index),
+        }
+    }
+}
+
 /// What [`GltfFile::spawn`] builds.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SpawnOptions {
