@@ -606,6 +606,9 @@ pub struct PhongScene<'a> {
     view: &'a View,
     ambient: Vec3,
     lights: &'a [LightSample],
+    /// The shadow maps the lights' shadows are looked up in (per lane, by the scalar
+    /// lookup: it has no lanes of its own).
+    shadows: super::ShadowLookup<'a>,
     /// The ambient light and every light's radiance have one value in all three channels
     /// (the same bits): then the light is summed in one channel, whose bits every channel's
     /// sum would have.
@@ -623,9 +626,15 @@ impl<'a> PhongScene<'a> {
             view,
             ambient,
             lights,
+            shadows: super::ShadowLookup::NONE,
             gray: gray(ambient) && lights.iter().all(|l| gray(l.radiance)),
             avx: has_avx(),
         }
+    }
+
+    /// The same scene with its lights' shadows looked up in `shadows`.
+    pub fn with_shadows(self, shadows: super::ShadowLookup<'a>) -> Self {
+        Self { shadows, ..self }
     }
 
     /// The same scene with the blocks on AVX registers where the processor has AVX (the
@@ -996,7 +1005,10 @@ fn light_channels<L: Lane, C: Channels<L>>(
     let mut diffuse = C::splat(scene.ambient * material.ambient);
     let mut specular = C::splat(Vec3::ZERO);
     for light in scene.lights {
-        let (l, radiance, reaches) = incidence_lanes::<L, C>(light, p);
+        let (l, mut radiance, reaches) = incidence_lanes::<L, C>(light, p);
+        if let Some(shadow) = light.shadow {
+            radiance = radiance.scale(shadow_lanes(&scene.shadows, shadow, p, n, l));
+        }
         let n_dot_l = n.dot(l);
         let above = reaches & n_dot_l.cmp_gt(L::ZERO);
         diffuse.add_light_where(above, radiance, L::splat(material.diffuse) * n_dot_l);
@@ -1018,6 +1030,30 @@ fn light_channels<L: Lane, C: Channels<L>>(
         }
     }
     (diffuse, specular)
+}
+
+/// The fraction of a shadowed light reaching each lane's point: the scalar lookup
+/// ([`super::ShadowLookup::visibility`]) lane by lane, on the lanes' own position, unit
+/// normal and light direction, so each lane gets the bits the scalar path computes (where
+/// the light is below the surface the lanes mask its light out, as the scalar path skips it).
+#[inline(always)]
+fn shadow_lanes<L: Lane>(
+    shadows: &super::ShadowLookup,
+    shadow: u32,
+    p: V3<L>,
+    n: V3<L>,
+    l: V3<L>,
+) -> L {
+    let mut rows = [[Vec4::ZERO; MAX_LANES]; 3];
+    for (rows, v) in rows.iter_mut().zip([p, n, l]) {
+        L::to_rows(v, 0.0, &mut rows[..L::WIDTH]);
+    }
+    let mut visible = [[0.0f32; 2]; MAX_LANES];
+    for (k, v) in visible.iter_mut().enumerate().take(L::WIDTH) {
+        let [p, n, l] = [rows[0][k], rows[1][k], rows[2][k]].map(Vec4::truncate);
+        v[0] = shadows.visibility(shadow, p, n, l);
+    }
+    L::from_pairs(&visible[..L::WIDTH]).0
 }
 
 /// [`LightSample::incidence`] per lane: direction to the light, radiance arriving, and
@@ -1149,6 +1185,53 @@ mod tests {
         ]
     }
 
+    /// One shadow view looking down −Z over the test scenes' points (±3 units, depth ±5), its
+    /// 32² map of random depths, and the light casting through it (a 3 × 3 PCF kernel).
+    fn shadow_maps(
+        rng: &mut Rng,
+    ) -> (
+        limner_engine::pipeline::ShadowViews,
+        limner_engine::pipeline::ShadowMaps,
+    ) {
+        use limner_engine::pipeline::{
+            LightShadow, LightShadowKind, ShadowMap, ShadowMaps, ShadowView, ShadowViews,
+        };
+        let size = 32;
+        let settings = limner_engine::ShadowSettings {
+            pcf_radius: 1,
+            ..limner_engine::ShadowSettings::with_map_size(size)
+        };
+        let views = ShadowViews {
+            lights: vec![LightShadow {
+                light: bevy_ecs::entity::Entity::PLACEHOLDER,
+                settings,
+                kind: LightShadowKind::Spot,
+                first_view: 0,
+                view_count: 1,
+            }],
+            views: vec![ShadowView {
+                view_projection: glam::camera::rh::proj::directx::orthographic(
+                    -3.0, 3.0, -3.0, 3.0, -5.0, 5.0,
+                ),
+                size,
+                texel: 6.0 / size as f32,
+                orthographic: true,
+                forward: Vec3::NEG_Z,
+                origin: Vec3::ZERO,
+                casters: Vec::new(),
+            }],
+        };
+        let maps = ShadowMaps {
+            maps: vec![ShadowMap {
+                size,
+                depth: (0..size * size).map(|_| rng.unit()).collect(),
+                triangles: 0,
+                fragments: 0,
+            }],
+        };
+        (views, maps)
+    }
+
     /// What `ShadeContext::shade_triangle` computes for a Phong pixel, one pixel at a time.
     fn scalar(
         scene: &PhongScene,
@@ -1163,7 +1246,7 @@ mod tests {
             material,
             scene.ambient,
             scene.lights,
-            &crate::shading::ShadowLookup::NONE,
+            &scene.shadows,
             p,
             n,
             v,
@@ -1179,6 +1262,7 @@ mod tests {
     #[test]
     fn lanes_are_bit_identical_to_the_scalar_lighting() {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (shadow_views, shadow_maps) = shadow_maps(&mut rng);
         for case in 0..400 {
             let corner_p = [0, 1, 2].map(|_| rng.vec3(2.0).extend(0.0));
             let p = Interpolant::of(corner_p);
@@ -1217,7 +1301,15 @@ mod tests {
             };
             // Half the scenes on SSE registers only, the others on AVX where it exists.
             let avx = (case / 5) % 2 == 0;
-            let scene = PhongScene::new(&view, ambient, &scene_lights).with_avx(avx);
+            // Every third scene's first light casts a shadow (a random depth map over the
+            // scene): its visibility is looked up per lane, between 0 and 1.
+            if case % 3 == 1 {
+                scene_lights[0].shadow = Some(0);
+            }
+            let shadows = crate::shading::ShadowLookup::new(&shadow_views, &shadow_maps, &view);
+            let scene = PhongScene::new(&view, ambient, &scene_lights)
+                .with_avx(avx)
+                .with_shadows(shadows);
             assert_eq!(scene.avx, avx && has_avx(), "case {case}");
             let gray = gray_lights && case % 8 != 7;
             assert_eq!(scene.is_gray(), gray, "case {case}");

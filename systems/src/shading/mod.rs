@@ -832,6 +832,7 @@ impl ShadeContext<'_> {
     /// The frame's lights and camera, as the [`lanes`] kernel takes them.
     pub fn phong_scene(&self) -> lanes::PhongScene<'_> {
         lanes::PhongScene::new(self.view, self.lighting.ambient, &self.lighting.lights)
+            .with_shadows(self.shadows)
     }
 
     /// Shades a run of pixels of one prepared triangle: pixels `first..` of `out`, at
@@ -850,10 +851,8 @@ impl ShadeContext<'_> {
         batch: &mut lanes::PhongBatch,
         out: &mut ShadedPixels,
     ) -> u64 {
-        // The lanes kernel has no shadow lookups: with shadows, Phong pixels are lit one by
-        // one below (the same operations).
+        // Textured pixels are lit one by one below (the texture applied per pixel).
         if let ShaderKind::Phong { p, n, params } = &t.kind
-            && !self.shadows.any()
             && !t.textured
         {
             let corners = lanes::PhongCorners {
