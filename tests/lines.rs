@@ -2,6 +2,8 @@
 //! rules, and line meshes through the CPU pipeline (exactly Bresenham's pixels, clipped,
 //! depth-tested, per-vertex color, wide lines as quads), and against the GPU backend.
 
+mod common;
+
 use limner::engine::{Frame, Topology};
 use limner::prelude::*;
 use limner::systems::raster::lines::bresenham;
@@ -362,4 +364,30 @@ fn cpu_and_gpu_agree_on_line_pixels() {
             "{shared} of {total} CPU line pixels on the GPU"
         );
     }
+}
+
+/// Lines wider than a pixel on both backends: the GPU's vertex shader expands each segment
+/// into the CPU's quad (half the width to either side in screen space), so the covered
+/// pixels agree except where a quad's edge passes within the sub-pixel rounding of a
+/// pixel centre.
+#[cfg(feature = "gpu")]
+#[test]
+fn cpu_and_gpu_agree_on_wide_lines() {
+    let segments = [
+        [10, 20, 50, 20],
+        [12, 5, 40, 40],
+        [60, 45, 20, 30],
+        [55, 5, 55, 40],
+    ];
+    let Some((cpu, gpu)) = common::gpu::both(W, H, |app| line_scene(app, &segments, 5.0)) else {
+        return;
+    };
+    let (c, g) = (covered(&cpu), covered(&gpu));
+    assert!(c.len() > 600, "the lines cover {} pixels", c.len());
+    let differ = c.symmetric_difference(&g).count();
+    assert!(
+        differ * 100 <= c.len(),
+        "{differ} of {} covered pixels differ between CPU and GPU",
+        c.len()
+    );
 }

@@ -126,6 +126,9 @@ pub(super) fn mesh_data(mesh: &Mesh, flat: bool) -> (Vec<GpuVertex>, Vec<u32>) {
         tangent: tangents.map_or(Vec4::ZERO, |t| t[i]).to_array(),
         centroid: centroid.to_array(),
     };
+    if mesh.topology() == Topology::Lines && mesh.line_width() > 1.0 {
+        return wide_line_data(mesh, &vertex);
+    }
     if !flat || mesh.topology() != Topology::Triangles {
         let vertices = (0..mesh.positions().len())
             .map(|i| vertex(i, mesh.normals()[i], mesh.positions()[i]))
@@ -141,6 +144,36 @@ pub(super) fn mesh_data(mesh: &Mesh, flat: bool) -> (Vec<GpuVertex>, Vec<u32>) {
         vertices.extend([a, b, c].map(|i| vertex(i, normal, centroid)));
     }
     let indices = (0..vertices.len() as u32).collect();
+    (vertices, indices)
+}
+
+/// Lines wider than a pixel: per segment `a → b` a quad of four vertices, the endpoints
+/// twice each, that the vertex shader (`WIDE_LINES`) pushes half the width to either side
+/// in screen space, as the CPU's quads (`projection/lines.rs`): each vertex's `tangent`
+/// holds the segment's other endpoint and, in `w`, half the width signed by its side
+/// (measured towards the other endpoint).
+fn wide_line_data(
+    mesh: &Mesh,
+    vertex: &impl Fn(usize, Vec3, Vec3) -> GpuVertex,
+) -> (Vec<GpuVertex>, Vec<u32>) {
+    let half = 0.5 * mesh.line_width();
+    let p = mesh.positions();
+    let mut vertices = Vec::new();
+    let mut indices = Vec::new();
+    for t in mesh.indices().chunks_exact(3) {
+        let (a, b) = (t[0] as usize, t[1] as usize);
+        let first = vertices.len() as u32;
+        // Seen from b the segment runs the other way: its sides swap.
+        for (this, other, facing) in [(a, b, 1.0), (b, a, -1.0)] {
+            for side in [1.0, -1.0] {
+                let mut v = vertex(this, mesh.normals()[this], p[this]);
+                v.tangent = p[other].extend(facing * side * half).to_array();
+                vertices.push(v);
+            }
+        }
+        // a₊ a₋ b₊ and a₋ b₋ b₊, the CPU's two triangles.
+        indices.extend([first, first + 1, first + 2, first + 1, first + 3, first + 2]);
+    }
     (vertices, indices)
 }
 

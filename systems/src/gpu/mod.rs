@@ -80,6 +80,8 @@ struct FrameUniform {
     eye: [f32; 4],
     forward: [f32; 4],
     ambient: [f32; 4],
+    /// The viewport's width and height in pixels (wide lines are expanded in pixels).
+    viewport: [f32; 4],
 }
 
 #[repr(C)]
@@ -691,7 +693,12 @@ fn upload_draw(
     Keyed {
         mesh: key,
         material: material_index,
-        pipeline: PipelineKey::new(material, mesh.topology(), mirrored, textured),
+        pipeline: PipelineKey::new(
+            material,
+            (mesh.topology(), mesh.line_width() > 1.0),
+            mirrored,
+            textured,
+        ),
         world: Mat4::from(draw.world),
         normal: Mat4::from_mat3a(normal_matrix(&draw.world)),
         has_tangents: mesh.tangents().is_some(),
@@ -762,6 +769,12 @@ fn write_frame_buffers(
         ambient: (ambient.color * ambient.intensity)
             .extend(gpu_lights.len() as f32)
             .to_array(),
+        viewport: [
+            view.viewport.width as f32,
+            view.viewport.height as f32,
+            0.0,
+            0.0,
+        ],
     };
     ctx.queue
         .write_buffer(&state.frame_uniform, 0, bytemuck::bytes_of(&frame));

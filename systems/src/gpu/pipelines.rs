@@ -11,7 +11,8 @@ use limner_engine::{AlphaMode, Material, Topology};
 /// and alpha mode its shader is specialized for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(super) struct PipelineKey {
-    /// 0 triangles, 1 lines, 2 points.
+    /// 0 triangles, 1 lines, 2 points, 3 lines wider than a pixel (drawn as triangles
+    /// the vertex shader expands in screen space).
     topology: u8,
     /// Triangles only: no back-face culling.
     double_sided: bool,
@@ -34,7 +35,7 @@ impl PipelineKey {
     /// mirrors or not; `textured` says whether the base color texture is bound.
     pub(super) fn new(
         material: &Material,
-        topology: Topology,
+        (topology, wide): (Topology, bool),
         mirrored: bool,
         textured: bool,
     ) -> Self {
@@ -42,6 +43,7 @@ impl PipelineKey {
         Self {
             topology: match topology {
                 Topology::Triangles => 0,
+                Topology::Lines if wide => 3,
                 Topology::Lines => 1,
                 Topology::Points => 2,
             },
@@ -79,6 +81,7 @@ pub(super) fn create(inputs: &PipelineInputs, key: PipelineKey) -> wgpu::RenderP
         ("SPECULAR", f64::from(key.specular)),
         ("TEXTURED", f64::from(u8::from(key.textured))),
         ("ALPHA_MODE", f64::from(key.alpha)),
+        ("WIDE_LINES", f64::from(u8::from(key.topology == 3))),
     ];
     let options = wgpu::PipelineCompilationOptions {
         constants: &constants,
@@ -86,7 +89,7 @@ pub(super) fn create(inputs: &PipelineInputs, key: PipelineKey) -> wgpu::RenderP
     };
     let blend = key.blends();
     let topology = match key.topology {
-        0 => wgpu::PrimitiveTopology::TriangleList,
+        0 | 3 => wgpu::PrimitiveTopology::TriangleList,
         1 => wgpu::PrimitiveTopology::LineList,
         _ => wgpu::PrimitiveTopology::PointList,
     };

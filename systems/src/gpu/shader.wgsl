@@ -7,6 +7,7 @@ struct FrameUniform {
     eye: vec4<f32>,      // xyz: camera position; w: 1 for orthographic
     forward: vec4<f32>,  // xyz: camera forward (unit)
     ambient: vec4<f32>,  // rgb: ambient color × intensity; w: light count
+    viewport: vec4<f32>, // xy: viewport size in pixels
 };
 
 struct Light {
@@ -63,6 +64,7 @@ override SHADING: u32 = 2u;    // 0 flat, 1 gouraud, 2 phong, 3 unlit, 4 metalli
 override SPECULAR: u32 = 1u;   // 0 phong, 1 blinn-phong
 override TEXTURED: bool = false; // a base color texture is bound
 override ALPHA_MODE: u32 = 0u; // 0 opaque, 1 mask, 2 blend
+override WIDE_LINES: bool = false; // lines wider than a pixel, as screen-space quads
 
 @group(0) @binding(0) var<uniform> frame: FrameUniform;
 @group(0) @binding(1) var<uniform> lights: array<Light, 64>;
@@ -383,6 +385,25 @@ fn vs_main(v: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexO
     let normal = normalize_or_zero(n3 * v.normal);
     var out: VertexOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    if WIDE_LINES {
+        // Push this endpoint half the width to its side of the segment, in pixels (y down,
+        // as `projection/lines.rs` does on the CPU).
+        let other = frame.view_proj * (inst.model * vec4<f32>(v.tangent.xyz, 1.0));
+        let size = frame.viewport.xy;
+        let here_px = vec2<f32>(out.clip.x / out.clip.w + 1.0, 1.0 - out.clip.y / out.clip.w) * 0.5 * size;
+        let there_px = vec2<f32>(other.x / other.w + 1.0, 1.0 - other.y / other.w) * 0.5 * size;
+        var d = there_px - here_px;
+        if dot(d, d) > 0.0 {
+            d = normalize(d);
+        }
+        let n_px = vec2<f32>(-d.y, d.x) * v.tangent.w;
+        out.clip = vec4<f32>(
+            out.clip.x + n_px.x * 2.0 / size.x * out.clip.w,
+            out.clip.y - n_px.y * 2.0 / size.y * out.clip.w,
+            out.clip.z,
+            out.clip.w,
+        );
+    }
     out.world = world;
     out.normal = normal;
     out.uvs = vec4<f32>(v.uv, v.uv1);
