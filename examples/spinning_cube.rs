@@ -15,7 +15,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("spinning_cube"));
     std::fs::create_dir_all(&dir)?;
-    let ((width, height), frames) = if fast { ((320, 240), 6) } else { ((640, 480), 60) };
+    let ((width, height), frames) = if fast {
+        ((320, 240), 6)
+    } else {
+        ((640, 480), 60)
+    };
 
     let mut app = limner::cpu_app(width, height)?;
     limner::scenes::spinning_cube(&mut app)?;

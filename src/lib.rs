@@ -19,6 +19,7 @@
 
 pub mod farm;
 pub mod scenes;
+pub mod testing;
 
 pub use limner_engine as engine;
 pub use limner_engine::{LimnerError, Result};

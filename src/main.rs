@@ -43,6 +43,21 @@ struct SceneArgs {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Compare two images: print the metrics, write the difference image; exit 0 within
+    /// the tolerance, 1 outside it, 2 when an image cannot be read (or sizes differ).
+    Diff {
+        /// The image under test.
+        actual: PathBuf,
+        /// The reference.
+        expected: PathBuf,
+        /// Bounds, comma-separated: exact, max_channel:N, pixels_over:THRESHOLD:SHARE,
+        /// flip_mean:M (all must hold).
+        #[arg(long, default_value = "exact")]
+        tolerance: limner::testing::Tolerance,
+        /// Write the false-color difference image here (a PNG).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Render a glTF 2.0 file (.gltf or .glb) or a built-in scene to a PNG; with --frames,
     /// an animation to a GIF or to a directory of PNGs, optionally one shard of it (a farm
     /// task: see README "Render farms").
@@ -319,6 +334,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             (columns, thumb_width),
             threads,
         )?,
+        // Its own exit codes (0, 1, 2): `main` runs it before `run`.
+        Command::Diff { .. } => unreachable!("limner diff is handled in main"),
         Command::Info { file } => {
             let info = limner::systems::io::gltf::GltfFile::open(&file)?.info();
             println!("{}", file.display());
@@ -635,8 +652,68 @@ fn assemble(
     Ok(())
 }
 
+/// `limner diff`: exit 0 within the tolerance, 1 outside, 2 on unreadable input.
+fn diff(
+    actual: &Path,
+    expected: &Path,
+    tolerance: &limner::testing::Tolerance,
+    output: Option<&Path>,
+) -> ExitCode {
+    use limner::testing::{Comparison, Pixels, difference_image, read_png, write_png};
+    let (a, b) = match (read_png(actual), read_png(expected)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("limner diff: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let Some(comparison) = Comparison::measure((&a).into(), (&b).into()) else {
+        eprintln!(
+            "limner diff: the images differ in size: {} is {}x{}, {} is {}x{}",
+            actual.display(),
+            a.width(),
+            a.height(),
+            expected.display(),
+            b.width(),
+            b.height()
+        );
+        return ExitCode::from(2);
+    };
+    let mut comparison = comparison.with_flip((&a).into(), (&b).into());
+    let verdicts = comparison.check(tolerance, Pixels::from(&a), Pixels::from(&b));
+    println!("{}", comparison.summary());
+    for v in &verdicts {
+        println!("{v}");
+    }
+    if let Some(path) = output {
+        let image = difference_image((&a).into(), (&b).into(), |_| true);
+        if let Err(e) = write_png(path, (&image).into()) {
+            eprintln!("limner diff: {e}");
+            return ExitCode::from(2);
+        }
+        println!("wrote {}", path.display());
+    }
+    if verdicts.iter().all(|v| v.passed) {
+        println!("verdict: within {tolerance}");
+        ExitCode::SUCCESS
+    } else {
+        println!("verdict: outside {tolerance}");
+        ExitCode::from(1)
+    }
+}
+
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if let Command::Diff {
+        actual,
+        expected,
+        tolerance,
+        output,
+    } = &cli.command
+    {
+        return diff(actual, expected, tolerance, output.as_deref());
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("limner: {e}");

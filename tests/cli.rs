@@ -202,3 +202,77 @@ fn render_picks_the_camera() {
     let (ok, _, stderr) = run(args("7"));
     assert!(!ok && stderr.contains("camera"), "{stderr}");
 }
+
+/// `limner diff`'s exit status and output.
+fn diff(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_limner"))
+        .arg("diff")
+        .args(args)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code(), text)
+}
+
+#[test]
+fn diff_exit_codes_and_metrics_on_known_pairs() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_diff");
+    std::fs::create_dir_all(&dir).unwrap();
+    // 4 of 16 pixels differ: one by 10 in red, three by 3 in blue.
+    let a = image::RgbaImage::from_pixel(4, 4, image::Rgba([50, 60, 70, 255]));
+    let mut b = a.clone();
+    b.get_pixel_mut(0, 0).0[0] = 60;
+    for x in 1..4 {
+        b.get_pixel_mut(x, 2).0[2] = 73;
+    }
+    let (pa, pb) = (dir.join("a.png"), dir.join("b.png"));
+    a.save(&pa).unwrap();
+    b.save(&pb).unwrap();
+    let (pa, pb) = (pa.to_str().unwrap(), pb.to_str().unwrap());
+    let (code, out) = diff(&[pa, pa]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("max_channel=0") && out.contains("over_0=0 "),
+        "{out}"
+    );
+    let (code, out) = diff(&[pa, pb]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("max_channel=10") && out.contains("over_0=4 (25.0000 %)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("over_2=4 ") && out.contains("over_4=1 "),
+        "{out}"
+    );
+    assert!(out.contains("flip_mean="), "{out}");
+    assert_eq!(diff(&[pa, pb, "--tolerance", "max_channel:10"]).0, Some(0));
+    assert_eq!(diff(&[pa, pb, "--tolerance", "max_channel:9"]).0, Some(1));
+    assert_eq!(
+        diff(&[pa, pb, "--tolerance", "pixels_over:3:0.0625"]).0,
+        Some(0)
+    );
+    assert_eq!(
+        diff(&[pa, pb, "--tolerance", "pixels_over:2:0.0625"]).0,
+        Some(1)
+    );
+    let out_png = dir.join("d.png");
+    let (code, out) = diff(&[pa, pb, "-o", out_png.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{out}");
+    let d = image::open(&out_png).unwrap().to_rgba8();
+    assert_eq!(d.get_pixel(3, 3).0, [0, 0, 0, 255]);
+    assert_ne!(d.get_pixel(0, 0).0, [0, 0, 0, 255]);
+    // Unreadable input, a size mismatch or a bad tolerance: 2.
+    let missing = dir.join("missing.png");
+    assert_eq!(diff(&[pa, missing.to_str().unwrap()]).0, Some(2));
+    std::fs::write(dir.join("junk.png"), b"not a png").unwrap();
+    assert_eq!(
+        diff(&[dir.join("junk.png").to_str().unwrap(), pa]).0,
+        Some(2)
+    );
+    let small = dir.join("small.png");
+    image::RgbaImage::new(2, 2).save(&small).unwrap();
+    assert_eq!(diff(&[pa, small.to_str().unwrap()]).0, Some(2));
+    assert_eq!(diff(&[pa, pb, "--tolerance", "roughly"]).0, Some(2));
+}

@@ -5,10 +5,10 @@
 
 mod common;
 
-use common::ImageDiff;
 use limner::engine::pipeline::ActiveView;
 use limner::prelude::*;
 use limner::systems::io::gltf::{self as importer, CameraChoice, GltfFile, SpawnOptions};
+use limner::testing::{self, Tolerance};
 use std::path::{Path, PathBuf};
 
 fn asset(rel: &str) -> PathBuf {
@@ -290,14 +290,12 @@ fn animations_hit_their_keyframes_linear_step_and_cubic() {
 fn box_animated_frames_differ_between_t0_and_t2() {
     let path = model_file("BoxAnimated");
     let (mut app, _) = load(&path, 128, 96, CameraChoice::FileOrAuto);
-    let first = app.render().unwrap().color().to_vec();
+    let first = app.render().unwrap().clone();
     app.update(2.0).unwrap();
-    let second = app.render().unwrap().color().to_vec();
-    let changed = first
-        .chunks_exact(4)
-        .zip(second.chunks_exact(4))
-        .filter(|(a, b)| a != b)
-        .count();
+    let second = app.render().unwrap();
+    let changed = testing::Comparison::measure(second.into(), (&first).into())
+        .unwrap()
+        .pixels_over(0);
     assert!(changed > 30, "{changed} pixels changed");
 }
 
@@ -542,7 +540,7 @@ fn broken_files_fail_with_the_file_and_the_json_path() {
 }
 
 /// Renders a model with a backend at 160x120 (default view).
-fn render_with(app: Option<App>, name: &str) -> Option<Vec<u8>> {
+fn render_with(app: Option<App>, name: &str) -> Option<Frame> {
     let mut app = app?;
     importer::load(
         &mut app,
@@ -551,7 +549,7 @@ fn render_with(app: Option<App>, name: &str) -> Option<Vec<u8>> {
         CameraChoice::FileOrAuto,
     )
     .unwrap();
-    Some(app.render().unwrap().color().to_vec())
+    Some(app.render().unwrap().clone())
 }
 
 /// Models whose pictures are compared against golden images and across backends.
@@ -566,26 +564,15 @@ const GOLDEN: &[&str] = &[
 
 #[test]
 fn golden_images_match_within_tolerance() {
-    // Tolerance: ≥ 99.5 % of pixels within 2/255 per channel (room for float reassociation
-    // across compilers); LIMNER_BLESS=1 rewrites the goldens after a deliberate change.
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
-    let bless = std::env::var("LIMNER_BLESS").is_ok_and(|v| v == "1");
+    // Tolerance: at most 0.5 % of pixels over 2/255 per channel (room for float
+    // reassociation across compilers); LIMNER_BLESS=1 rewrites the goldens after a
+    // deliberate change.
     for name in GOLDEN {
-        let got = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
-        let file = dir.join(format!("{name}.png"));
-        if bless {
-            std::fs::create_dir_all(&dir).unwrap();
-            image::save_buffer(&file, &got, 160, 120, image::ExtendedColorType::Rgba8).unwrap();
-            continue;
-        }
-        let want = image::open(&file)
-            .unwrap_or_else(|e| panic!("{}: {e} (LIMNER_BLESS=1 makes it)", file.display()))
-            .to_rgba8();
-        let share = ImageDiff::of(&got, want.as_raw(), 2).share();
-        assert!(
-            share >= 0.995,
-            "{name}: only {:.2} % within 2/255",
-            share * 100.0
+        let frame = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
+        testing::assert_golden(
+            &frame,
+            format!("tests/golden/{name}.png"),
+            Tolerance::pixels_over(2, 0.005),
         );
     }
 }
@@ -593,34 +580,18 @@ fn golden_images_match_within_tolerance() {
 #[cfg(feature = "gpu")]
 #[test]
 fn sample_models_agree_between_cpu_and_gpu() {
-    let gpu = || match limner::app(160, 120, limner::Backend::Gpu) {
-        Ok(app) => Some(app),
-        Err(e) if std::env::var("LIMNER_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-            panic!("LIMNER_REQUIRE_GPU=1 but the GPU backend is unavailable: {e}")
-        }
-        Err(_) => None,
-    };
     for name in GOLDEN {
-        let Some(gpu_image) = render_with(gpu(), name) else {
-            eprintln!("no GPU adapter: skipping the cross-check");
+        let Some(gpu_frame) = render_with(common::gpu::gpu_app(160, 120), name) else {
             return;
         };
-        let cpu_image = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
-        // Edges may differ by a pixel where rasterizers round differently: ≥ 98 % of all
-        // pixels within 3/255.
-        let share = ImageDiff::of(&cpu_image, &gpu_image, 3).share();
-        if share < 0.98 {
-            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tmp/crosscheck");
-            std::fs::create_dir_all(&dir).unwrap();
-            for (tag, img) in [("cpu", &cpu_image), ("gpu", &gpu_image)] {
-                let f = dir.join(format!("{name}_{tag}.png"));
-                image::save_buffer(f, img, 160, 120, image::ExtendedColorType::Rgba8).unwrap();
-            }
-        }
-        assert!(
-            share >= 0.98,
-            "{name}: only {:.2} % within 3/255",
-            share * 100.0
+        let cpu_frame = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
+        // Edges may differ by a pixel where rasterizers round differently: at most 2 % of
+        // all pixels over 3/255.
+        common::gpu::assert_within(
+            name,
+            &cpu_frame,
+            &gpu_frame,
+            &Tolerance::pixels_over(3, 0.02),
         );
     }
 }
@@ -938,12 +909,8 @@ fn points_and_lines_draw_thin_outlines_not_surfaces() {
 #[test]
 fn primitive_modes_agree_between_cpu_and_gpu() {
     for n in 0..=6 {
-        let gpu = match limner::app(160, 160, limner::Backend::Gpu) {
-            Ok(app) => app,
-            Err(e) if std::env::var("LIMNER_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-                panic!("LIMNER_REQUIRE_GPU=1 but the GPU backend is unavailable: {e}")
-            }
-            Err(_) => return,
+        let Some(gpu) = common::gpu::gpu_app(160, 160) else {
+            return;
         };
         let render = |mut app: App| {
             importer::load(
@@ -953,14 +920,14 @@ fn primitive_modes_agree_between_cpu_and_gpu() {
                 CameraChoice::FileOrAuto,
             )
             .unwrap();
-            app.render().unwrap().color().to_vec()
+            app.render().unwrap().clone()
         };
-        let (cpu_image, gpu_image) = (render(limner::cpu_app(160, 160).unwrap()), render(gpu));
-        let share = ImageDiff::of(&cpu_image, &gpu_image, 3).share();
-        assert!(
-            share >= 0.995,
-            "Mesh_PrimitiveMode_{n:02}: {:.2} % within 3/255",
-            share * 100.0
+        let (cpu_frame, gpu_frame) = (render(limner::cpu_app(160, 160).unwrap()), render(gpu));
+        common::gpu::assert_within(
+            &format!("Mesh_PrimitiveMode_{n:02}"),
+            &cpu_frame,
+            &gpu_frame,
+            &Tolerance::pixels_over(3, 0.005),
         );
     }
 }

@@ -17,6 +17,7 @@ use common::gpu::{assert_close, both, dump, gpu_app};
 use limner::LimnerError;
 use limner::engine::{TextureSlot, UvTransform};
 use limner::prelude::*;
+use limner::testing::{Bound, Comparison};
 
 /// A deterministic pseudo-random sequence (xorshift), so the scenes are the same every run.
 struct Rng(u64);
@@ -83,12 +84,9 @@ fn unlit_triangles_cover_identical_pixels() {
     let Some((cpu, gpu)) = both(256, 128, build) else {
         return;
     };
-    let mismatched = cpu
-        .color()
-        .chunks(4)
-        .zip(gpu.color().chunks(4))
-        .filter(|(a, b)| a != b)
-        .count();
+    let mismatched = Comparison::measure((&gpu).into(), (&cpu).into())
+        .unwrap()
+        .pixels_over(0);
     if mismatched != 0 {
         let where_ = dump("unlit_triangles", &cpu, &gpu);
         panic!("{mismatched} pixels differ between the backends; {where_}");
@@ -315,59 +313,49 @@ fn linear_output_encoding_agrees() {
 struct Covered {
     /// Pixels covered by either frame.
     total: usize,
-    /// Of those, within the tolerance in every channel.
-    within: usize,
-    /// Largest channel difference among them.
-    max: u8,
     /// Pixels covered by exactly one frame.
     coverage_mismatch: usize,
+    /// The kit's comparison of the covered pixels.
+    comparison: Comparison,
 }
 
-fn diff_covered(cpu: &Frame, gpu: &Frame, tolerance: u8) -> Covered {
-    let mut d = Covered {
-        total: 0,
-        within: 0,
-        max: 0,
-        coverage_mismatch: 0,
-    };
-    let pixels = cpu.color().chunks(4).zip(gpu.color().chunks(4));
-    for ((a, b), (za, zb)) in pixels.zip(cpu.depth().iter().zip(gpu.depth())) {
-        let (ca, cb) = (*za < 1.0, *zb < 1.0);
-        if !ca && !cb {
-            continue;
-        }
-        d.coverage_mismatch += usize::from(ca != cb);
-        let m = (0..4).map(|i| a[i].abs_diff(b[i])).max().unwrap();
-        d.total += 1;
-        d.within += usize::from(m <= tolerance);
-        d.max = d.max.max(m);
+fn diff_covered(cpu: &Frame, gpu: &Frame) -> Covered {
+    let covered = |i: usize| cpu.depth()[i] < 1.0 || gpu.depth()[i] < 1.0;
+    let coverage_mismatch = cpu
+        .depth()
+        .iter()
+        .zip(gpu.depth())
+        .filter(|(a, b)| (**a < 1.0) != (**b < 1.0))
+        .count();
+    let comparison =
+        Comparison::measure_where(gpu.into(), cpu.into(), covered).expect("frames of one size");
+    Covered {
+        total: comparison.pixels,
+        coverage_mismatch,
+        comparison,
     }
-    d
 }
 
-/// Asserts ≥ 99.5 % of covered pixels agree within 3/255 (and that something was drawn);
+/// Asserts at most 0.5 % of covered pixels are over 3/255 (and that something was drawn);
 /// prints the measured agreement either way.
 fn assert_covered_close(name: &str, cpu: &Frame, gpu: &Frame) -> Covered {
-    let d = diff_covered(cpu, gpu, 3);
-    let share = d.within as f64 / d.total.max(1) as f64;
+    let d = diff_covered(cpu, gpu);
+    let verdict = d.comparison.verdict(Bound::PixelsOver {
+        threshold: 3,
+        share: 0.005,
+    });
     eprintln!(
-        "{name}: {:.3} % of {} covered pixels within 3/255, max difference {}, coverage mismatch {}",
-        100.0 * share,
-        d.total,
-        d.max,
+        "{name}: covered pixels: {}, coverage mismatch {}",
+        d.comparison.summary(),
         d.coverage_mismatch
     );
     assert!(d.total > 1000, "{name}: only {} pixels covered", d.total);
     if std::env::var("LIMNER_DUMP").is_ok() {
         dump(name, cpu, gpu);
     }
-    if share < 0.995 {
+    if !verdict.passed {
         let where_ = dump(name, cpu, gpu);
-        panic!(
-            "{name}: {:.3} % of covered pixels within 3/255 (max difference {}); {where_}",
-            100.0 * share,
-            d.max
-        );
+        panic!("{name}: covered pixels: {verdict}; {where_}");
     }
     d
 }

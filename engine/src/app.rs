@@ -205,6 +205,22 @@ impl App {
         self
     }
 
+    /// Puts the clock in fixed-timestep mode with steps of `step` seconds (`None`: back to
+    /// following every `update`); see [`Time`]. A step must be finite and > 0.
+    pub fn set_fixed_timestep(&mut self, step: Option<f64>) -> Result<()> {
+        if let Some(s) = step
+            && !(s > 0.0 && s.is_finite())
+        {
+            return Err(LimnerError::InvalidParameter {
+                name: "fixed timestep",
+                value: s.to_string(),
+                expected: "finite and > 0 seconds",
+            });
+        }
+        self.world.resource_mut::<Time>().set_fixed_step(step);
+        Ok(())
+    }
+
     /// Advances the clock by `dt` seconds; the next [`App::render`] sees it as `Time::delta`.
     pub fn update(&mut self, dt: f32) -> Result<()> {
         if !(dt >= 0.0 && dt.is_finite()) {

@@ -2,6 +2,7 @@
 //! one), rendering one scene on both backends, and the cross-check tolerance.
 
 use limner::prelude::*;
+use limner::testing::{self, Comparison, Tolerance};
 use limner::{Backend, LimnerError};
 
 /// The GPU backend at this size, or `None` (skip) without an adapter unless
@@ -31,43 +32,37 @@ pub fn both(width: u32, height: u32, build: impl Fn(&mut App)) -> Option<(Frame,
     Some((c, g))
 }
 
-/// Writes the two frames and an amplified difference image for a failed comparison.
+/// Writes the two frames and their difference image for a failed comparison (the kit's
+/// failure images: `actual` is the GPU frame, `expected` the CPU one) and says where.
 pub fn dump(name: &str, cpu: &Frame, gpu: &Frame) -> String {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("crosscheck");
-    std::fs::create_dir_all(&dir).unwrap();
-    cpu.save_png(dir.join(format!("{name}_cpu.png"))).unwrap();
-    gpu.save_png(dir.join(format!("{name}_gpu.png"))).unwrap();
-    let pixels: Vec<u8> = cpu
-        .color()
-        .chunks(4)
-        .zip(gpu.color().chunks(4))
-        .flat_map(|(a, b)| {
-            let m = (0..3).map(|i| a[i].abs_diff(b[i])).max().unwrap();
-            let v = m.saturating_mul(16);
-            [v, v, v, 255]
-        })
-        .collect();
-    image::save_buffer(
-        dir.join(format!("{name}_diff.png")),
-        &pixels,
-        cpu.width(),
-        cpu.height(),
-        image::ColorType::Rgba8,
+    let dir = testing::output_dir().join("crosscheck").join(name);
+    let images = testing::failure_images_in(&dir);
+    testing::write_failure_images(&images, gpu.into(), cpu.into(), |_| true).unwrap();
+    format!(
+        "GPU frame {}, CPU frame {}, difference {}",
+        images.actual.display(),
+        images.expected.display(),
+        images.diff.display()
     )
-    .unwrap();
-    format!("images in {}", dir.display())
 }
 
-/// Asserts the cross-check tolerance: at least 99.9 % of pixels within 2/255.
+/// Asserts the cross-check tolerance: at most 0.1 % of pixels over 2/255.
 pub fn assert_close(name: &str, cpu: &Frame, gpu: &Frame) {
-    let d = super::ImageDiff::of(cpu.color(), gpu.color(), 2);
-    let share = d.share();
-    if share < 0.999 {
+    assert_within(name, cpu, gpu, &Tolerance::pixels_over(2, 0.001));
+}
+
+/// Asserts that the GPU frame is within `tolerance` of the CPU one; on failure writes
+/// both and their difference ([`dump`]) and names the failed bounds.
+pub fn assert_within(name: &str, cpu: &Frame, gpu: &Frame, tolerance: &Tolerance) {
+    let mut c = Comparison::measure(gpu.into(), cpu.into()).expect("frames of one size");
+    let failed: Vec<String> = c
+        .check(tolerance, gpu.into(), cpu.into())
+        .into_iter()
+        .filter(|v| !v.passed)
+        .map(|v| v.to_string())
+        .collect();
+    if !failed.is_empty() {
         let where_ = dump(name, cpu, gpu);
-        panic!(
-            "{name}: {:.3} % of pixels within 2/255 (max difference {}); {where_}",
-            100.0 * share,
-            d.max
-        );
+        panic!("{name}: {}; {}; {where_}", failed.join("; "), c.summary());
     }
 }

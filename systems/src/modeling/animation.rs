@@ -27,13 +27,15 @@ pub struct Orbit {
     pub phase: f32,
 }
 
-/// Turns every [`Spin`] entity by `speed · Time::delta` about its axis.
+/// Turns every [`Spin`] entity by `speed · dt` about its axis for each of the frame's
+/// [`Time::substeps`] (one `Time::delta`, or each fixed step).
 pub fn spin(time: Res<Time>, mut spinning: Query<(&Spin, &mut Transform)>) {
-    let dt = time.delta();
-    for (spin, mut transform) in &mut spinning {
-        if let Some(axis) = spin.axis.try_normalize() {
-            let turn = Quat::from_axis_angle(axis, spin.speed * dt);
-            transform.rotation = (turn * transform.rotation).normalize();
+    for dt in time.substeps() {
+        for (spin, mut transform) in &mut spinning {
+            if let Some(axis) = spin.axis.try_normalize() {
+                let turn = Quat::from_axis_angle(axis, spin.speed * dt);
+                transform.rotation = (turn * transform.rotation).normalize();
+            }
         }
     }
 }
