@@ -4,6 +4,7 @@
 pub mod animation;
 pub mod app;
 pub mod assets;
+pub mod authoring;
 pub mod camera;
 pub mod error;
 pub mod frame;
