@@ -6,6 +6,7 @@ pub mod app;
 pub mod assets;
 pub mod authoring;
 pub mod camera;
+pub mod easing;
 pub mod error;
 pub mod frame;
 pub mod geometry;
@@ -18,6 +19,7 @@ pub mod stage;
 pub mod texture;
 pub mod threads;
 pub mod time;
+pub mod tracks;
 pub mod transform;
 
 pub use animation::{
@@ -27,6 +29,7 @@ pub use animation::{
 pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, Projection, Viewport};
+pub use easing::Ease;
 pub use error::{LimnerError, Result};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
@@ -39,6 +42,9 @@ pub use stage::{BuiltIn, FrameSchedule, Stage};
 pub use texture::{ColorSpace, FilterMode, Sampler, Texture, WrapMode};
 pub use threads::WorkerPool;
 pub use time::Time;
+pub use tracks::{
+    Animatable, Animator, Clip, FollowPath, Interp, Layer, LookAt, Property, Repeat, Track,
+};
 pub use transform::{GlobalTransform, Transform};
 
 /// Everything a scene needs, in one import.
@@ -50,6 +56,7 @@ pub mod prelude {
         ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt, SystemExecution,
         Texture, Time, Transform, Viewport, WrapMode,
     };
+    pub use crate::{Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, Repeat, Track};
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,
     };

@@ -32,7 +32,16 @@ pub struct CpuPipeline;
 pub fn add_scene_stages(app: &mut App) {
     app.add_builtin_systems(
         Stage::Modeling,
-        (modeling::spin, modeling::orbit, modeling::play_animations),
+        (
+            (modeling::spin, modeling::orbit, modeling::play_animations),
+            (
+                modeling::tracks::follow_paths,
+                modeling::tracks::play_clips,
+                modeling::tracks::look_at,
+            )
+                .chained(),
+        )
+            .chained(),
     )
     .add_builtin_systems(
         Stage::Transform,

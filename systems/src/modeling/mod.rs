@@ -4,6 +4,7 @@
 pub mod animation;
 pub mod keyframes;
 pub mod shapes;
+pub mod tracks;
 
 pub use animation::{Orbit, Spin, orbit, spin};
 pub use keyframes::play_animations;
