@@ -30,9 +30,10 @@ struct SceneArgs {
     /// (default: the file's first camera, else auto).
     #[arg(long, default_value = "file")]
     camera: CameraChoice,
-    /// Animation to play (index in the file's animations).
-    #[arg(long, default_value_t = 0)]
-    animation: usize,
+    /// Animation to play: an index in the file's animations, or `all` for every one at
+    /// once.
+    #[arg(long, default_value = "0", value_parser = parse_animation)]
+    animation: AnimationArg,
     /// Shadows from the file's lights (or the default key light): shadow maps with PCF.
     #[arg(long)]
     shadows: bool,
@@ -230,6 +231,32 @@ fn median_p95(mut ms: Vec<f64>) -> (f64, f64) {
     (rank(0.5), rank(0.95))
 }
 
+/// `--animation`: one of the file's animations, or all of them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum AnimationArg {
+    Index(usize),
+    All,
+}
+
+impl AnimationArg {
+    /// The index a single animation plays (0 for `all`, where it is unused).
+    fn index(self) -> usize {
+        match self {
+            AnimationArg::Index(i) => i,
+            AnimationArg::All => 0,
+        }
+    }
+}
+
+fn parse_animation(s: &str) -> Result<AnimationArg, String> {
+    if s == "all" {
+        return Ok(AnimationArg::All);
+    }
+    s.parse()
+        .map(AnimationArg::Index)
+        .map_err(|_| format!("{s:?}: expected an animation index or `all`"))
+}
+
 fn run(cli: Cli) -> Result<(), FarmError> {
     match cli.command {
         Command::Bench {
@@ -365,7 +392,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                     let args = SceneArgs {
                         scene: scene.clone(),
                         camera,
-                        animation: 0,
+                        animation: AnimationArg::Index(0),
                         shadows: false,
                         shadow_size: 2048,
                     };
@@ -434,7 +461,8 @@ fn load(
     };
     let options = SpawnOptions {
         scene,
-        animation: Some(args.animation),
+        animation: Some(args.animation.index()),
+        all_animations: args.animation == AnimationArg::All,
     };
     limner::systems::io::gltf::load(app, file, &options, args.camera)?;
     if args.shadows {
@@ -462,7 +490,8 @@ fn source(
             path: std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
             scene: scene.clone(),
             camera,
-            animation: args.animation,
+            animation: args.animation.index(),
+            all_animations: args.animation == AnimationArg::All,
         },
         (None, Some(name)) => {
             if !limner::scenes::NAMES.contains(&name.as_str()) {

@@ -276,3 +276,22 @@ fn diff_exit_codes_and_metrics_on_known_pairs() {
     assert_eq!(diff(&[pa, small.to_str().unwrap()]).0, Some(2));
     assert_eq!(diff(&[pa, pb, "--tolerance", "roughly"]).0, Some(2));
 }
+
+#[test]
+fn render_plays_all_animations_or_refuses_a_bad_choice() {
+    let fox = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/assets/gltf/Fox/glTF/Fox.gltf"
+    );
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_animation_all");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("fox.png");
+    let args = ["render", fox, "--size", "48x32", "--time", "0.5", "-o"];
+    let (ok, _, stderr) =
+        limner(&[&args[..], &[out.to_str().unwrap(), "--animation", "all"]].concat());
+    assert!(ok, "{stderr}");
+    assert_eq!(image::open(&out).unwrap().width(), 48);
+    let (ok, _, stderr) =
+        limner(&[&args[..], &[out.to_str().unwrap(), "--animation", "most"]].concat());
+    assert!(!ok && stderr.contains("`all`"), "{stderr}");
+}

@@ -841,6 +841,7 @@ fn a_scene_is_picked_by_index_or_name() {
         let options = SpawnOptions {
             scene: choice,
             animation: None,
+            all_animations: false,
         };
         importer::load(&mut app, &path, &options, CameraChoice::Auto)
             .map(|_| drawn_pixels(app.render().unwrap()))
@@ -972,4 +973,47 @@ fn sparse_substitutions_reach_the_mesh() {
         "{:?}",
         aabb
     );
+}
+
+#[test]
+fn all_animations_play_at_once_the_later_winning_on_shared_nodes() {
+    let path = asset("Fox/glTF/Fox.gltf");
+    let mut app = limner::cpu_app(32, 32).unwrap();
+    let options = SpawnOptions {
+        all_animations: true,
+        ..SpawnOptions::default()
+    };
+    let (scene, _) = importer::load(&mut app, &path, &options, CameraChoice::Auto).unwrap();
+    assert_eq!(scene.animations.len(), 3);
+    assert_eq!(scene.players.len(), 3);
+    assert_eq!(scene.player, Some(scene.root));
+    for (player, clip) in scene.players.iter().zip(&scene.animations) {
+        assert_eq!(
+            app.world().get::<AnimationPlayer>(*player).unwrap().clip,
+            *clip
+        );
+    }
+    app.update(0.7).unwrap();
+    app.render().unwrap();
+    // Every animated property holds the value of the last clip that animates it.
+    let clips = app.world().resource::<Assets<AnimationClip>>();
+    let mut expected = std::collections::HashMap::new();
+    for (player, handle) in scene.players.iter().zip(&scene.animations) {
+        let clip = clips.get(*handle).unwrap();
+        let p = app.world().get::<AnimationPlayer>(*player).unwrap();
+        let t = p.local_time(0.7, clip.duration());
+        for channel in &clip.channels {
+            let value = channel.sample(t).unwrap();
+            expected.insert((channel.target, std::mem::discriminant(&value)), value);
+        }
+    }
+    assert!(expected.len() > 10);
+    for ((target, _), value) in expected {
+        let tr = app.world().get::<Transform>(target).unwrap();
+        match value {
+            limner::engine::ChannelValue::Translation(v) => assert_eq!(tr.translation, v),
+            limner::engine::ChannelValue::Rotation(q) => assert_eq!(tr.rotation, q),
+            limner::engine::ChannelValue::Scale(s) => assert_eq!(tr.scale, s),
+        }
+    }
 }

@@ -29,6 +29,9 @@ pub enum Source {
         camera: String,
         /// The animation played.
         animation: usize,
+        /// Every animation played at once (`--animation all`; `animation` is then unused).
+        #[serde(default)]
+        all_animations: bool,
     },
     /// One of [`crate::scenes::NAMES`].
     Builtin {
@@ -106,6 +109,7 @@ impl Settings {
                 scene,
                 camera,
                 animation,
+                all_animations,
             } => {
                 use crate::systems::io::gltf::{SceneChoice, SpawnOptions};
                 let scene = match scene {
@@ -118,6 +122,7 @@ impl Settings {
                 let options = SpawnOptions {
                     scene,
                     animation: Some(*animation),
+                    all_animations: *all_animations,
                 };
                 crate::systems::io::gltf::load(&mut app, path, &options, camera.parse()?)?;
                 Animated::Clock { fps: self.fps }

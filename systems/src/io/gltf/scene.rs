@@ -34,6 +34,10 @@ pub struct SpawnOptions {
     pub scene: SceneChoice,
     /// The animation to play (index in `animations`), `None` for none.
     pub animation: Option<usize>,
+    /// Play every animation of the file at once instead (`animation` is then ignored):
+    /// one player each, the first on the root; where two animate the same property of a
+    /// node, the later one in the file wins.
+    pub all_animations: bool,
 }
 
 impl Default for SpawnOptions {
@@ -41,6 +45,7 @@ impl Default for SpawnOptions {
         Self {
             scene: SceneChoice::Default,
             animation: Some(0),
+            all_animations: false,
         }
     }
 }
@@ -56,8 +61,11 @@ pub struct SpawnedScene {
     pub lights: Vec<Entity>,
     /// Every animation of the file, as clips (index = glTF animation index).
     pub animations: Vec<Handle<AnimationClip>>,
-    /// The entity playing the chosen animation, if any.
+    /// The entity playing the chosen animation (with `all_animations`, the first), if any.
     pub player: Option<Entity>,
+    /// Every entity playing an animation (the root first; with `all_animations` one
+    /// more per further animation).
+    pub players: Vec<Entity>,
     /// World-space bounds of the meshes at time 0 (`None`: nothing to draw).
     pub bounds: Option<Aabb>,
     /// The entity of each spawned node, by glTF node index.
@@ -382,10 +390,24 @@ pub(super) fn spawn(
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    let mut players = Vec::new();
     let player = match options.animation {
+        _ if options.all_animations => {
+            for (i, clip) in animations.iter().enumerate() {
+                let player = AnimationPlayer::new(*clip);
+                players.push(if i == 0 {
+                    app.world_mut().entity_mut(root).insert(player);
+                    root
+                } else {
+                    app.spawn(player)
+                });
+            }
+            players.first().copied()
+        }
         Some(i) if i < animations.len() => {
             let player = AnimationPlayer::new(animations[i]);
             app.world_mut().entity_mut(root).insert(player);
+            players.push(root);
             Some(root)
         }
         Some(i) if i > 0 || !animations.is_empty() => {
@@ -403,6 +425,7 @@ pub(super) fn spawn(
         lights: b.lights,
         animations,
         player,
+        players,
         bounds,
         nodes: b.nodes,
     })
