@@ -86,30 +86,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .entity_mut(camera)
         .insert(LookAt::Entity(cube));
 
-    // The GIF, every frame as a PNG, and a contact sheet of every sixth frame.
-    let dir = std::path::PathBuf::from("keyframes_frames");
-    std::fs::create_dir_all(&dir)?;
-    let mut gif = limner::engine::GifWriter::create("keyframes.gif", fps)?;
-    let mut sheet = Vec::new();
-    for i in 0..frames {
-        if i > 0 {
-            app.update(1.0 / fps)?;
-        }
-        let frame = app.render()?;
-        gif.add(frame)?;
-        let png = dir.join(format!("frame_{i:03}.png"));
-        frame.save_png(&png)?;
-        if i % 6 == 0 {
-            sheet.push(png);
-        }
-    }
-    drop(gif); // flushes the file
-    let sheet_path = std::path::Path::new("keyframes_sheet.png");
-    limner::farm::sheet::write_contact_sheet(sheet_path, &sheet, Some(4), width / 2)?;
+    // Every frame as a PNG (with a progress line), then the GIF of those PNGs and a
+    // contact sheet of every sixth.
+    let mut recorder = limner::output::Recorder::new(frames, fps)?
+        .on_progress(|p| eprint!("\rframe {}/{}", p.done, p.total));
+    let pngs = recorder.png_sequence(&mut app, "keyframes_frames")?;
+    eprintln!();
+    let every_sixth: Vec<_> = pngs.iter().step_by(6).cloned().collect();
+    limner::output::contact_sheet(&every_sixth, "keyframes_sheet.png", Some(4), width / 2)?;
+    limner::output::gif_from_pngs(&pngs, "keyframes.gif", fps)?;
     println!("wrote keyframes.gif ({frames} frames, {width}x{height})");
-    println!(
-        "wrote {}/frame_*.png and keyframes_sheet.png",
-        dir.display()
-    );
+    println!("wrote keyframes_frames/frame_*.png and keyframes_sheet.png");
     Ok(())
 }

@@ -18,6 +18,7 @@
 //! ```
 
 pub mod farm;
+pub mod output;
 pub mod scenes;
 pub mod testing;
 

@@ -269,3 +269,27 @@ fn a_gif_has_the_frames_and_delays_asked_for() {
         assert_eq!(f.delay().numer_denom_ms(), (40, 1));
     }
 }
+
+#[test]
+fn a_recorder_writes_a_png_sequence_and_reports_progress() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("recorder");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut app = limner::testing::test_app(32, 24).unwrap();
+    limner::scenes::spinning_cube(&mut app).unwrap();
+    let mut seen = Vec::new();
+    let paths = limner::output::Recorder::new(5, 10.0)
+        .unwrap()
+        .on_progress(|p| seen.push((p.done, p.total)))
+        .png_sequence(&mut app, &dir)
+        .unwrap();
+    assert_eq!(seen, (1..=5).map(|d| (d, 5)).collect::<Vec<_>>());
+    assert_eq!(paths.len(), 5);
+    assert!(paths[4].ends_with("frame_000004.png") && paths.iter().all(|p| p.exists()));
+    // Frame k is at t = k/fps: the last one is 0.4 s in.
+    let t = app.world().resource::<Time>().elapsed();
+    assert!((t - 0.4).abs() < 1e-9, "{t}");
+    let sheet = dir.join("sheet.png");
+    let (w, _) = limner::output::contact_sheet(&paths, &sheet, Some(5), 16).unwrap();
+    assert_eq!(w, 5 * (16 + 2) + 2);
+    assert!(limner::output::Recorder::new(5, 0.0).is_err());
+}
