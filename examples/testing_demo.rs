@@ -1,7 +1,8 @@
 //! The testing kit outside a test: render a scene and a deliberately changed one (the cube
 //! moved a little), compare them as a golden test would, and write what a failing test
 //! leaves behind. Writes `testing_demo.png`, `testing_demo_changed.png` and
-//! `testing_demo_diff.png` into the current directory and prints the measurements. See
+//! `testing_demo_diff.png` (and the three side by side, `testing_demo_sheet.png`) into
+//! the current directory and prints the measurements. See
 //! `tests/testing_demo.rs` for the same scene as tests. `--fast` is accepted (it is
 //! already fast).
 //!
@@ -35,6 +36,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let diff = testing::difference_image((&actual).into(), (&expected).into(), |_| true);
     testing::write_png("testing_demo_diff.png".as_ref(), (&diff).into())?;
-    println!("wrote testing_demo.png, testing_demo_changed.png, testing_demo_diff.png");
+    let three = ["testing_demo.png", "testing_demo_changed.png", "testing_demo_diff.png"]
+        .map(std::path::PathBuf::from);
+    limner::output::contact_sheet(&three, "testing_demo_sheet.png", Some(3), 160)?;
+    println!("wrote {}, {}, {} and testing_demo_sheet.png (the three side by side)",
+        three[0].display(), three[1].display(), three[2].display());
     Ok(())
 }
