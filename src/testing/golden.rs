@@ -79,10 +79,11 @@ pub struct FailureImages {
 ///
 /// ```no_run
 /// use limner::testing::{Golden, Tolerance};
-/// # let frame = limner_engine::Frame::new(4, 4).unwrap();
+/// # let app = limner::cpu_app(4, 4).unwrap();
+/// # let frame = app.frame();
 /// let comparison = Golden::new("tests/golden/cube.png")
 ///     .tolerance(Tolerance::pixels_over(2, 0.001))
-///     .check(&frame)?;
+///     .check(frame)?;
 /// println!("{}", comparison.summary());
 /// # Ok::<(), limner::testing::GoldenError>(())
 /// ```
