@@ -36,10 +36,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let diff = testing::difference_image((&actual).into(), (&expected).into(), |_| true);
     testing::write_png("testing_demo_diff.png".as_ref(), (&diff).into())?;
-    let three = ["testing_demo.png", "testing_demo_changed.png", "testing_demo_diff.png"]
-        .map(std::path::PathBuf::from);
+    let three = [
+        "testing_demo.png",
+        "testing_demo_changed.png",
+        "testing_demo_diff.png",
+    ]
+    .map(std::path::PathBuf::from);
     limner::output::contact_sheet(&three, "testing_demo_sheet.png", Some(3), 160)?;
-    println!("wrote {}, {}, {} and testing_demo_sheet.png (the three side by side)",
-        three[0].display(), three[1].display(), three[2].display());
+    println!(
+        "wrote {}, {}, {} and testing_demo_sheet.png (the three side by side)",
+        three[0].display(),
+        three[1].display(),
+        three[2].display()
+    );
     Ok(())
 }

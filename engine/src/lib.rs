@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod light;
 pub mod material;
 pub mod mesh;
+pub mod morph;
 pub mod pipeline;
 pub mod profiler;
 pub mod stage;
@@ -37,6 +38,7 @@ pub use material::{
     AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,
 };
 pub use mesh::{Aabb, BoundingSphere, Mesh, Mesh3d, SkinWeights, Topology, WorldBounds};
+pub use morph::{MorphTarget, MorphTargets, MorphWeights};
 pub use profiler::{FrameStats, ProfileSummary, Profiler, StageSystemsExt, Summary};
 pub use stage::{BuiltIn, FrameSchedule, Stage};
 pub use texture::{ColorSpace, FilterMode, Sampler, Texture, WrapMode};
@@ -56,7 +58,10 @@ pub mod prelude {
         ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt, SystemExecution,
         Texture, Time, Transform, Viewport, WrapMode,
     };
-    pub use crate::{Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, Repeat, Track};
+    pub use crate::{
+        Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, MorphTarget, MorphWeights, Repeat,
+        Track,
+    };
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,
     };

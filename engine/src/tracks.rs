@@ -185,6 +185,8 @@ pub enum Property {
     Color(Track<Vec4>),
     /// `Light::intensity`.
     LightIntensity(Track<f32>),
+    /// The weight of morph target `index` (`MorphWeights`, grown as needed).
+    MorphWeight(usize, Track<f32>),
     /// Anything else: a number over time, given (blended) to the closure with the entity.
     Custom {
         /// A name, to tell custom tracks apart (tracks of one name blend together).
@@ -204,6 +206,7 @@ impl std::fmt::Debug for Property {
             Property::Scale(t) => f.debug_tuple("Scale").field(t).finish(),
             Property::Color(t) => f.debug_tuple("Color").field(t).finish(),
             Property::LightIntensity(t) => f.debug_tuple("LightIntensity").field(t).finish(),
+            Property::MorphWeight(i, t) => f.debug_tuple("MorphWeight").field(i).field(t).finish(),
             Property::Custom { name, track, .. } => f
                 .debug_struct("Custom")
                 .field("name", name)
@@ -220,7 +223,9 @@ impl Property {
             Property::Translation(t) | Property::Scale(t) => t.duration(),
             Property::Rotation(t) => t.duration(),
             Property::Color(t) => t.duration(),
-            Property::LightIntensity(t) | Property::Custom { track: t, .. } => t.duration(),
+            Property::LightIntensity(t)
+            | Property::MorphWeight(_, t)
+            | Property::Custom { track: t, .. } => t.duration(),
         }
     }
 }
@@ -265,6 +270,12 @@ impl Clip {
     /// Adds a light-intensity track.
     pub fn light_intensity(mut self, track: Track<f32>) -> Self {
         self.tracks.push(Property::LightIntensity(track));
+        self
+    }
+
+    /// Adds a track of morph target `index`'s weight.
+    pub fn morph_weight(mut self, index: usize, track: Track<f32>) -> Self {
+        self.tracks.push(Property::MorphWeight(index, track));
         self
     }
 

@@ -8,6 +8,7 @@ pub mod blending;
 pub mod gpu;
 pub mod io;
 pub mod modeling;
+pub mod morph;
 pub mod output;
 pub mod projection;
 pub mod raster;
@@ -46,6 +47,7 @@ pub fn add_scene_stages(app: &mut App) {
     .add_builtin_systems(
         Stage::Transform,
         (
+            morph::morph_meshes,
             transform::propagate_transforms,
             transform::skin_meshes,
             transform::update_world_bounds,

@@ -6,7 +6,8 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use limner_engine::tracks::{Property, blend_layers};
 use limner_engine::{
-    Animator, Assets, FollowPath, Light, LookAt, Material, MeshMaterial, Time, Transform,
+    Animator, Assets, FollowPath, Light, LookAt, Material, MeshMaterial, MorphWeights, Time,
+    Transform,
 };
 
 /// Sets every [`Animator`] entity's animated properties to the weighted blend of its
@@ -55,6 +56,30 @@ pub fn play_clips(world: &mut World) {
         }
         if let (Some(i), Some(mut light)) = (intensity, e.get_mut::<Light>()) {
             light.intensity = i;
+        }
+        let mut targets: Vec<usize> = layers
+            .iter()
+            .flat_map(|l| &l.clip.tracks)
+            .filter_map(|p| match p {
+                Property::MorphWeight(i, _) => Some(*i),
+                _ => None,
+            })
+            .collect();
+        targets.sort_unstable();
+        targets.dedup();
+        for index in targets {
+            let w = blend_layers(&layers, elapsed, |p| match p {
+                Property::MorphWeight(i, t) if *i == index => Some(t),
+                _ => None,
+            });
+            if let Some(w) = w {
+                let mut weights = e.get::<MorphWeights>().cloned().unwrap_or_default();
+                if weights.0.len() <= index {
+                    weights.0.resize(index + 1, 0.0);
+                }
+                weights.0[index] = w;
+                e.insert(weights);
+            }
         }
         // Custom tracks, one blend per name, in the order they first appear.
         let mut names: Vec<&'static str> = Vec::new();
