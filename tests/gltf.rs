@@ -1017,3 +1017,74 @@ fn all_animations_play_at_once_the_later_winning_on_shared_nodes() {
         }
     }
 }
+
+/// A one-triangle glTF file whose mesh has one morph target (every vertex +1 in z),
+/// default weight 0.5, and an animation of that weight from 0 at t = 0 to 1 at t = 1.
+fn morph_file() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_morph");
+    std::fs::create_dir_all(&dir).unwrap();
+    let floats: [f32; 22] = [
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, // positions
+        0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, // target offsets
+        0.0, 1.0, // times
+        0.0, 1.0, // weights
+    ];
+    let bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    std::fs::write(dir.join("morph.bin"), &bytes).unwrap();
+    let view = |offset: usize, len: usize| serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": len});
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"uri": "morph.bin", "byteLength": bytes.len()}],
+        "bufferViews": [view(0, 36), view(36, 36), view(72, 8), view(80, 8)],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 1.0], "max": [0.0, 0.0, 1.0]},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+            {"bufferView": 3, "componentType": 5126, "count": 2, "type": "SCALAR"}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "targets": [{"POSITION": 1}]}], "weights": [0.5]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+        "animations": [{
+            "samplers": [{"input": 2, "output": 3, "interpolation": "LINEAR"}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]
+        }]
+    });
+    let path = dir.join("morph.gltf");
+    std::fs::write(&path, serde_json::to_vec_pretty(&json).unwrap()).unwrap();
+    path
+}
+
+/// The z of every drawn vertex of the morph file's triangle at time `t`.
+fn morph_z(animation: Option<usize>, t: f32) -> Vec<f32> {
+    let mut app = limner::cpu_app(16, 16).unwrap();
+    let options = SpawnOptions {
+        animation,
+        ..SpawnOptions::default()
+    };
+    let (scene, _) = importer::load(&mut app, morph_file(), &options, CameraChoice::Auto).unwrap();
+    app.update(t).unwrap();
+    app.render().unwrap();
+    let primitive = app.world().get::<Children>(scene.nodes[&0]).unwrap()[0];
+    let handle = app.world().get::<Mesh3d>(primitive).unwrap().0;
+    let meshes = app.world().resource::<Assets<Mesh>>();
+    meshes
+        .get(handle)
+        .unwrap()
+        .positions()
+        .iter()
+        .map(|p| p.z)
+        .collect()
+}
+
+#[test]
+fn gltf_morph_targets_use_default_and_animated_weights() {
+    assert_eq!(
+        morph_z(None, 0.0),
+        vec![0.5; 3],
+        "the mesh's default weight"
+    );
+    assert_eq!(morph_z(Some(0), 0.25), vec![0.25; 3], "the animated weight");
+    assert_eq!(morph_z(Some(0), 1.75), vec![0.75; 3], "looping");
+}

@@ -10,6 +10,7 @@ mod defaults;
 mod info;
 mod materials;
 mod meshes;
+mod morph;
 mod scene;
 
 pub use defaults::{

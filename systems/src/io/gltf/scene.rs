@@ -85,6 +85,8 @@ struct Builder<'a> {
     placed: Vec<(Handle<Mesh>, Mat4)>,
     cameras: Vec<(Entity, usize)>,
     lights: Vec<Entity>,
+    /// Primitive entities with morph targets, by node index.
+    morphing: HashMap<usize, Vec<Entity>>,
 }
 
 impl Builder<'_> {
@@ -173,8 +175,19 @@ impl Builder<'_> {
                         MeshMaterial(material),
                         ChildOf(entity),
                     ));
+                    let vertices = app
+                        .world()
+                        .resource::<limner_engine::Assets<Mesh>>()
+                        .get(mesh_handle)
+                        .map_or(0, |m| m.positions().len());
+                    // A morphing primitive draws (and skins) its mixed copy.
+                    let mut drawn = mesh_handle;
+                    if super::morph::attach(app, self.file, &node, &mesh, &p, child, vertices)? {
+                        self.morphing.entry(index).or_default().push(child);
+                        drawn = app.world().get::<Mesh3d>(child).map_or(drawn, |m| m.0);
+                    }
                     match node.skin() {
-                        Some(skin) => self.skinned.push((child, skin.index(), mesh_handle)),
+                        Some(skin) => self.skinned.push((child, skin.index(), drawn)),
                         None => self.placed.push((mesh_handle, world)),
                     }
                 }
@@ -283,6 +296,7 @@ pub(super) fn spawn(
         placed: Vec::new(),
         cameras: Vec::new(),
         lights: Vec::new(),
+        morphing: HashMap::new(),
     };
     for node in scene.nodes() {
         b.spawn_tree(app, node, root, Mat4::IDENTITY)?;
@@ -419,6 +433,35 @@ pub(super) fn spawn(
         }
         _ => None,
     };
+    // Morph-target weights of the animations played, as clips on the primitives.
+    let played: Vec<usize> = if options.all_animations {
+        (0..animations.len()).collect()
+    } else {
+        options
+            .animation
+            .into_iter()
+            .filter(|&i| i < animations.len())
+            .collect()
+    };
+    for i in played {
+        let gltf_animation = doc
+            .animations()
+            .nth(i)
+            .expect("animation index from the document");
+        let duration = app
+            .world()
+            .resource::<limner_engine::Assets<AnimationClip>>()
+            .get(animations[i])
+            .map_or(0.0, AnimationClip::duration);
+        let duration = gltf_animation
+            .channels()
+            .filter_map(|c| {
+                let r = c.reader(|b| file.buffers.get(b.index()).map(|d| &d.0[..]));
+                r.read_inputs().and_then(|t| t.last())
+            })
+            .fold(duration, f32::max);
+        super::morph::play_weights(app, file, &gltf_animation, duration, &b.morphing)?;
+    }
     Ok(SpawnedScene {
         root,
         cameras,
@@ -431,8 +474,8 @@ pub(super) fn spawn(
     })
 }
 
-/// One glTF animation as a clip; channels aimed at nodes outside the scene, and morph
-/// target weights (not supported yet), are left out.
+/// One glTF animation as a clip; channels aimed at nodes outside the scene are left out,
+/// and morph-target weights are played by `morph::play_weights` instead.
 fn animation_clip(
     file: &GltfFile,
     animation: &gltf::Animation,
