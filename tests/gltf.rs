@@ -976,7 +976,7 @@ fn sparse_substitutions_reach_the_mesh() {
 }
 
 #[test]
-fn all_animations_play_at_once_the_later_winning_on_shared_nodes() {
+fn all_animations_play_at_once_and_blend_by_weight() {
     let path = asset("Fox/glTF/Fox.gltf");
     let mut app = limner::cpu_app(32, 32).unwrap();
     let options = SpawnOptions {
@@ -993,29 +993,56 @@ fn all_animations_play_at_once_the_later_winning_on_shared_nodes() {
             *clip
         );
     }
+    // Survey and Walk at weight ½ each (the weights are normalized), Run left out.
+    for (player, weight) in scene.players.iter().zip([3.0, 3.0, 0.0]) {
+        app.world_mut()
+            .get_mut::<AnimationPlayer>(*player)
+            .unwrap()
+            .weight = weight;
+    }
     app.update(0.7).unwrap();
     app.render().unwrap();
-    // Every animated property holds the value of the last clip that animates it.
     let clips = app.world().resource::<Assets<AnimationClip>>();
-    let mut expected = std::collections::HashMap::new();
-    for (player, handle) in scene.players.iter().zip(&scene.animations) {
-        let clip = clips.get(*handle).unwrap();
-        let p = app.world().get::<AnimationPlayer>(*player).unwrap();
-        let t = p.local_time(0.7, clip.duration());
-        for channel in &clip.channels {
-            let value = channel.sample(t).unwrap();
-            expected.insert((channel.target, std::mem::discriminant(&value)), value);
+    let values = |i: usize| {
+        let clip = clips.get(scene.animations[i]).unwrap();
+        let t = app
+            .world()
+            .get::<AnimationPlayer>(scene.players[i])
+            .unwrap()
+            .local_time(0.7, clip.duration());
+        clip.channels
+            .iter()
+            .map(move |c| (c.target, c.sample(t).unwrap()))
+            .collect::<Vec<_>>()
+    };
+    use limner::engine::ChannelValue::{Rotation, Scale, Translation};
+    let (survey, walk) = (values(0), values(1));
+    let mut checked = 0;
+    for (target, a) in &survey {
+        for (_, b) in walk
+            .iter()
+            .filter(|(t, b)| t == target && std::mem::discriminant(a) == std::mem::discriminant(b))
+        {
+            let tr = app.world().get::<Transform>(*target).unwrap();
+            match (a, b) {
+                (Translation(a), Translation(b)) => {
+                    assert!(tr.translation.distance((*a + *b) / 2.0) < 1e-4)
+                }
+                (Scale(a), Scale(b)) => assert!(tr.scale.distance((*a + *b) / 2.0) < 1e-5),
+                (Rotation(a), Rotation(b)) => {
+                    let half = a.slerp(*b, 0.5);
+                    assert!(
+                        tr.rotation.dot(half).abs() > 1.0 - 1e-6,
+                        "{} vs {half}",
+                        tr.rotation
+                    );
+                }
+                _ => unreachable!("same kind"),
+            }
+            checked += 1;
         }
     }
-    assert!(expected.len() > 10);
-    for ((target, _), value) in expected {
-        let tr = app.world().get::<Transform>(target).unwrap();
-        match value {
-            limner::engine::ChannelValue::Translation(v) => assert_eq!(tr.translation, v),
-            limner::engine::ChannelValue::Rotation(q) => assert_eq!(tr.rotation, q),
-            limner::engine::ChannelValue::Scale(s) => assert_eq!(tr.scale, s),
-        }
-    }
+    assert!(checked > 10, "{checked} shared properties");
 }
 
 /// A one-triangle glTF file whose mesh has one morph target (every vertex +1 in z),

@@ -178,6 +178,9 @@ pub struct AnimationPlayer {
     pub speed: f32,
     /// Start over after the last keyframe (otherwise hold it).
     pub looping: bool,
+    /// Share in the blend where several players animate the same property of a node
+    /// (normalized over them; 0 leaves it to the others).
+    pub weight: f32,
 }
 
 impl AnimationPlayer {
@@ -188,6 +191,7 @@ impl AnimationPlayer {
             start: 0.0,
             speed: 1.0,
             looping: true,
+            weight: 1.0,
         }
     }
 

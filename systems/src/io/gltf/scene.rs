@@ -35,8 +35,8 @@ pub struct SpawnOptions {
     /// The animation to play (index in `animations`), `None` for none.
     pub animation: Option<usize>,
     /// Play every animation of the file at once instead (`animation` is then ignored):
-    /// one player each, the first on the root; where two animate the same property of a
-    /// node, the later one in the file wins.
+    /// one player each, the first on the root; where several animate the same property
+    /// of a node they blend by `AnimationPlayer::weight` (equal by default).
     pub all_animations: bool,
 }
 
