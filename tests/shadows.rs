@@ -329,7 +329,7 @@ fn shadowed_frames_are_identical_for_one_and_two_threads() {
         one.color() == two.color(),
         "color differs between 1 and 2 threads"
     );
-    let stats_frame = {
+    let (stats_frame, maps) = {
         let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
         scene(
             &mut app,
@@ -339,13 +339,24 @@ fn shadowed_frames_are_identical_for_one_and_two_threads() {
             settings(2),
         );
         app.render().unwrap();
-        app.stats()
+        let maps = &app
+            .world()
+            .resource::<limner::engine::pipeline::ShadowMaps>()
+            .maps;
+        (app.stats(), maps.clone())
     };
     assert_eq!(
         stats_frame.shadow_views, 6,
         "a point light renders six faces"
     );
     assert!(stats_frame.shadow_triangles > 0 && stats_frame.shadow_fragments > 0);
+    // The box and the ground sit below the light: the −Y face sees both, the +Y face
+    // nothing; each map counts its own triangles and texels.
+    assert_eq!(maps.len(), 6);
+    assert!(maps[3].triangles > 0 && maps[3].fragments > 0, "−Y face");
+    assert_eq!(maps[2].fragments, 0, "+Y face");
+    let sum: u64 = maps.iter().map(|m| m.fragments).sum();
+    assert_eq!(sum, stats_frame.shadow_fragments);
 }
 
 #[test]
@@ -422,6 +433,9 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
             },
         ),
     ];
+    if let Some((cpu, gpu)) = common::gpu::both(240, 160, cascade_scene) {
+        common::gpu::assert_close("shadow_cascades_perspective", &cpu, &gpu);
+    }
     for (name, source, center, half, shadows) in scenes {
         let Some((cpu, gpu)) = common::gpu::both(SIZE, SIZE, |app| {
             scene_with_box(app, source, center, half, shadows)
@@ -430,4 +444,201 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
         };
         common::gpu::assert_close(&format!("shadow_{name}"), &cpu, &gpu);
     }
+}
+
+/// The book's planar projected shadow (9.5.2): the shadow entity's mesh is every caster
+/// vertex moved along the ray from the light onto the plane, for a point light and a
+/// directional one, and it covers the pixels the analytic projection says.
+#[test]
+fn planar_shadow_is_the_book_projection_of_the_vertices() {
+    use limner::systems::planar_shadows::spawn_planar_shadow;
+    let (center, side) = (Vec3::new(-0.5, 1.5, -0.3), 1.0);
+    let d = Vec3::new(1.0, -2.0, 0.5).normalize();
+    let point = Vec3::new(0.3, 4.0, 0.2);
+    for source in [Source::Point(point), Source::Directional(d)] {
+        let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+        app.world_mut().insert_resource(AmbientLight {
+            color: Vec3::ONE,
+            intensity: 1.0,
+        });
+        let plane = app.add_mesh(shapes::plane(12.0, 12.0).unwrap());
+        let ground = app.add_material(Material::unlit(GROUND));
+        app.spawn((Mesh3d(plane), MeshMaterial(ground), Transform::IDENTITY));
+        let cube = app.add_mesh(shapes::cube(side).unwrap());
+        let red = app.add_material(Material::unlit(BOX));
+        let caster = app.spawn((
+            Mesh3d(cube),
+            MeshMaterial(red),
+            Transform::from_translation(center),
+        ));
+        let light = match source {
+            Source::Directional(d) => app.spawn((
+                Light::directional(1.0),
+                Transform::IDENTITY.looking_to(d, perpendicular(d)),
+            )),
+            _ => app.spawn((Light::point(1.0, 50.0), Transform::from_translation(point))),
+        };
+        let black = Vec4::new(0.0, 0.0, 0.0, 1.0);
+        let shadow = spawn_planar_shadow(&mut app, caster, light, Vec4::Y * 4.0, black).unwrap();
+        common::top_down_ortho(&mut app, VIEW);
+        let frame = app.render().unwrap().clone();
+
+        let handle = app.world().get::<Mesh3d>(shadow).unwrap().0;
+        let meshes = app.world().resource::<Assets<Mesh>>();
+        let flat = meshes.get(handle).unwrap();
+        let cube_positions = shapes::cube(side).unwrap().positions().to_vec();
+        assert_eq!(flat.positions().len(), cube_positions.len());
+        for (got, local) in flat.positions().iter().zip(&cube_positions) {
+            let p = center + *local;
+            let on_ground = match source {
+                Source::Directional(d) => p - d * (p.y / d.y),
+                _ => point + (p - point) * (point.y / (point.y - p.y)),
+            };
+            let lifted = on_ground + Vec3::Y * 1e-3;
+            assert!(
+                got.distance(lifted) < 1e-4,
+                "{source:?}: vertex {p} → {got}, the book's projection gives {lifted}"
+            );
+        }
+        // Unlit ground is bright, the shadow black.
+        let hull = shadow_corners(source, center, side);
+        let dark = assert_mask(&frame, &hull, BAND, "planar");
+        assert!(dark > 500, "{source:?}: a shadow is drawn ({dark} pixels)");
+    }
+}
+
+/// Cascades under a perspective camera: boxes near and far on a large ground, three
+/// cascades. Every ground pixel's point is the camera ray's hit on y = 0 (computed here
+/// from the camera's matrices); it must be shadowed exactly when it lies in some box's
+/// analytic shadow, except within a pixel's footprint (and a cascade texel) of a boundary.
+/// The cascade scene ([`cascade_scene`]): a large ground, boxes near and far, a low
+/// directional light with three cascades, a perspective camera.
+const CASCADE_LIGHT: Vec3 = Vec3::new(0.8, -0.5, 0.35);
+const CASCADE_BOXES: [Vec3; 4] = [
+    Vec3::new(-1.5, 2.2, 8.0),
+    Vec3::new(2.0, 1.0, 0.0),
+    Vec3::new(-3.0, 2.5, -12.0),
+    Vec3::new(4.0, 1.0, -30.0),
+];
+const CASCADE_EYE: Vec3 = Vec3::new(0.0, 6.0, 14.0);
+const CASCADE_TARGET: Vec3 = Vec3::new(0.0, 0.0, -10.0);
+const CASCADE_FOV_DEGREES: f32 = 50.0;
+
+/// Builds the cascade scene.
+fn cascade_scene(app: &mut App) {
+    let d = CASCADE_LIGHT.normalize();
+    let boxes = CASCADE_BOXES;
+    let (fov, eye, target) = (
+        CASCADE_FOV_DEGREES.to_radians(),
+        CASCADE_EYE,
+        CASCADE_TARGET,
+    );
+    app.world_mut().insert_resource(AmbientLight {
+        color: Vec3::ONE,
+        intensity: 0.0,
+    });
+    let matte = |c: Vec4| Material {
+        specular: 0.0,
+        ..Material::from_color(c)
+    };
+    let plane = app.add_mesh(shapes::plane(120.0, 120.0).unwrap());
+    let ground = app.add_material(matte(GROUND));
+    app.spawn((Mesh3d(plane), MeshMaterial(ground), Transform::IDENTITY));
+    let cube = app.add_mesh(shapes::cube(2.0).unwrap());
+    let red = app.add_material(matte(BOX));
+    for center in boxes {
+        app.spawn((
+            Mesh3d(cube),
+            MeshMaterial(red),
+            Transform::from_translation(center),
+        ));
+    }
+    let shadows = ShadowSettings {
+        cascades: 3,
+        max_distance: 60.0,
+        ..settings(0)
+    };
+    app.spawn((
+        Light::directional(1.0).with_shadows(shadows),
+        Transform::IDENTITY.looking_to(d, Vec3::Y),
+    ));
+    app.spawn((
+        Camera::perspective(fov, 0.1, 100.0).unwrap(),
+        Transform::from_translation(eye).looking_at(target, Vec3::Y),
+    ));
+}
+
+#[test]
+fn cascaded_shadows_match_the_analytic_shadows_near_and_far() {
+    let (width, height) = (240u32, 160u32);
+    let d = CASCADE_LIGHT.normalize();
+    let boxes = CASCADE_BOXES;
+    let (fov, eye, target) = (
+        CASCADE_FOV_DEGREES.to_radians(),
+        CASCADE_EYE,
+        CASCADE_TARGET,
+    );
+    let mut app = limner::cpu_app(width, height).unwrap();
+    cascade_scene(&mut app);
+    let frame = app.render().unwrap().clone();
+    let views = app
+        .world()
+        .resource::<limner::engine::pipeline::ShadowViews>();
+    assert_eq!(views.views.len(), 3, "three cascades");
+
+    let view = glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y);
+    let proj =
+        glam::camera::rh::proj::directx::perspective(fov, width as f32 / height as f32, 0.1, 100.0);
+    let inverse = (proj * view).inverse();
+    let hit = |x: f32, y: f32| -> Option<Vec3> {
+        let ndc = Vec2::new(x / width as f32 * 2.0 - 1.0, 1.0 - y / height as f32 * 2.0);
+        let near = inverse.project_point3(ndc.extend(0.0));
+        let far = inverse.project_point3(ndc.extend(1.0));
+        let dir = far - near;
+        (dir.y < 0.0).then(|| near + dir * (-near.y / dir.y))
+    };
+    let hulls: Vec<Vec<Vec2>> = boxes
+        .iter()
+        .map(|&c| shadow_corners(Source::Directional(d), c, 2.0))
+        .collect();
+    let (mut checked, mut dark, mut bad) = (0, 0, Vec::new());
+    for y in 0..height {
+        for x in 0..width {
+            let Some(p) = hit(x as f32 + 0.5, y as f32 + 0.5) else {
+                continue;
+            };
+            // A box (its faces away from the light are black too) is nearer than the
+            // ground: the frame's depth tells them apart.
+            let ground_depth = (proj * view).project_point3(p).z;
+            let [_, g, _, _] = frame.pixel(x, y).unwrap();
+            if frame.depth_at(x, y).unwrap() < ground_depth - 1e-5 || p.length() > 55.0 {
+                continue; // a box, or ground beyond the shadow distance
+            }
+            let q = Vec2::new(p.x, p.z);
+            let footprint = [(1.0, 0.0), (0.0, 1.0)]
+                .iter()
+                .filter_map(|(dx, dy)| hit(x as f32 + 0.5 + dx, y as f32 + 0.5 + dy))
+                .map(|n| n.distance(p))
+                .fold(0.0f32, f32::max);
+            let band = 1.5 * footprint + 0.06;
+            let inside = hulls.iter().any(|h| inside(h, q));
+            let near_edge = hulls.iter().any(|h| distance_to_boundary(h, q) <= band);
+            let is_dark = g < 10;
+            checked += 1;
+            dark += usize::from(is_dark);
+            if is_dark != inside && !near_edge {
+                bad.push((x, y, is_dark, p));
+            }
+        }
+    }
+    assert!(
+        checked > 20_000 && dark > 300,
+        "{checked} ground pixels, {dark} shadowed"
+    );
+    assert!(
+        bad.is_empty(),
+        "{} ground pixels disagree with the analytic shadows, e.g. {:?}",
+        bad.len(),
+        &bad[..bad.len().min(6)]
+    );
 }

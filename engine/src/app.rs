@@ -8,8 +8,8 @@ use crate::light::AmbientLight;
 use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::pipeline::{
-    ActiveView, ColorBuffer, FrameErrors, ProjectedGeometry, RenderStats, ShadedBuffer,
-    VisibilityBuffer, VisibleSet,
+    ActiveView, ColorBuffer, FrameErrors, ProjectedGeometry, RenderStats, VisibilityBuffer,
+    VisibleSet,
 };
 use crate::profiler::{FrameStats, ProfileHistory, ProfileSummary, Profiler, StageSystems};
 use crate::stage::{BuiltIn, FrameSchedule, Stage};
@@ -70,13 +70,15 @@ impl App {
         world.init_resource::<RenderStats>();
         world.init_resource::<FrameErrors>();
         world.init_resource::<ActiveView>();
+        world.init_resource::<crate::pipeline::ViewPass>();
+        world.init_resource::<crate::pipeline::FrameViews>();
         world.init_resource::<VisibleSet>();
         world.init_resource::<crate::pipeline::ShadowViews>();
         world.init_resource::<crate::pipeline::ShadowGeometry>();
         world.init_resource::<crate::pipeline::ShadowMaps>();
         world.init_resource::<ProjectedGeometry>();
+        world.init_resource::<crate::pipeline::DrawTable>();
         world.init_resource::<VisibilityBuffer>();
-        world.init_resource::<ShadedBuffer>();
         world.init_resource::<ColorBuffer>();
         world.init_resource::<Frame>();
         world.init_resource::<OutputEncoding>();
@@ -104,6 +106,9 @@ impl App {
         for stage in Stage::ALL {
             schedule.configure_sets(BuiltIn(stage).in_set(stage));
         }
+        // The scene changes once per frame; the view stages run once per view.
+        let first_pass = |pass: Res<crate::pipeline::ViewPass>| pass.is_first();
+        schedule.configure_sets((Stage::Modeling, Stage::Transform).run_if(first_pass));
         Ok(Self {
             world,
             schedule,
@@ -230,8 +235,11 @@ impl App {
         Ok(())
     }
 
-    /// Runs the whole frame schedule once and returns the finished frame, or the first
-    /// error a stage reported.
+    /// Runs the frame schedule and returns the finished frame, or the first error a stage
+    /// reported: Modeling and Transform once, the view stages once per view (every active
+    /// camera with a texture target first, by order, each copied into its texture; then the
+    /// frame's camera). The counters add up over the views; the profiler's system rows show
+    /// the frame's own view.
     pub fn render(&mut self) -> Result<&Frame> {
         self.world.resource_mut::<Time>().begin_frame();
         *self.world.resource_mut::<RenderStats>() = RenderStats::default();
@@ -239,13 +247,60 @@ impl App {
         let profiler = self.world.resource::<Profiler>().clone();
         let frame = self.world.resource::<Time>().frame();
         let start = profiler.begin_frame();
-        let (schedule, world) = (&mut self.schedule, &mut self.world);
-        if self.execution == SystemExecution::Sequential && world.storages().non_sends.is_empty() {
-            let pool = world.resource::<WorkerPool>().clone();
-            pool.run_on_worker(|| schedule.run(world));
-        } else {
-            schedule.run(world);
+        let offscreen = self.offscreen_views();
+        let mut views = Vec::with_capacity(offscreen.len() + 1);
+        let count = offscreen.len() as u32 + 1;
+        let frame_target = *self.world.resource::<RenderTarget>();
+        for (index, (camera, texture)) in offscreen.into_iter().enumerate() {
+            let size = self
+                .world
+                .resource::<Assets<Texture>>()
+                .get(texture)
+                .map(|t| (t.width(), t.height()));
+            let Some((width, height)) = size else {
+                self.world
+                    .resource_mut::<FrameErrors>()
+                    .push(LimnerError::MissingAsset {
+                        kind: "texture",
+                        index: texture.index(),
+                        entity: format!("{camera} (camera target)"),
+                    });
+                continue;
+            };
+            match RenderTarget::new(width, height) {
+                Ok(target) => self.world.insert_resource(target),
+                Err(e) => {
+                    self.world.resource_mut::<FrameErrors>().push(e);
+                    continue;
+                }
+            }
+            self.world.insert_resource(crate::pipeline::ViewPass {
+                camera: Some(camera),
+                index: index as u32,
+                count,
+            });
+            self.run_view(crate::CameraTarget::Texture(texture), &mut views);
+            let world = &mut self.world;
+            let pixels = world.resource::<Frame>().color().to_vec();
+            if let Some(t) = world.resource_mut::<Assets<Texture>>().get_mut(texture)
+                && let Err(e) = t.set_rgba8(&pixels)
+            {
+                world.resource_mut::<FrameErrors>().push(e);
+            }
         }
+        self.world.insert_resource(frame_target);
+        self.world.insert_resource(crate::pipeline::ViewPass {
+            camera: None,
+            index: count - 1,
+            count,
+        });
+        self.run_view(crate::CameraTarget::Frame, &mut views);
+        let mut total = RenderStats::default();
+        for view in &views {
+            total += view.stats;
+        }
+        *self.world.resource_mut::<RenderStats>() = total;
+        self.world.resource_mut::<crate::pipeline::FrameViews>().0 = views;
         if profiler.enabled() {
             let counters = *self.world.resource::<RenderStats>();
             let profile = profiler.end_frame(frame, start, counters);
@@ -259,6 +314,48 @@ impl App {
             return Err(error);
         }
         Ok(self.world.resource::<Frame>())
+    }
+
+    /// Runs one view's pass and records its counters and time.
+    fn run_view(
+        &mut self,
+        target: crate::CameraTarget,
+        views: &mut Vec<crate::pipeline::ViewStats>,
+    ) {
+        *self.world.resource_mut::<RenderStats>() = RenderStats::default();
+        let start = std::time::Instant::now();
+        self.run_schedule();
+        views.push(crate::pipeline::ViewStats {
+            camera: self.world.resource::<ActiveView>().0.map(|v| v.camera),
+            target,
+            stats: *self.world.resource::<RenderStats>(),
+            time_ns: start.elapsed().as_nanos() as u64,
+        });
+    }
+
+    /// Runs the frame schedule once, on a worker thread when it can.
+    fn run_schedule(&mut self) {
+        let (schedule, world) = (&mut self.schedule, &mut self.world);
+        if self.execution == SystemExecution::Sequential && world.storages().non_sends.is_empty() {
+            let pool = world.resource::<WorkerPool>().clone();
+            pool.run_on_worker(|| schedule.run(world));
+        } else {
+            schedule.run(world);
+        }
+    }
+
+    /// The active cameras with a texture target, in the order they render.
+    fn offscreen_views(&mut self) -> Vec<(Entity, Handle<Texture>)> {
+        let mut query = self.world.query::<(Entity, &crate::Camera)>();
+        let mut views: Vec<_> = query
+            .iter(&self.world)
+            .filter_map(|(entity, camera)| match camera.target {
+                crate::CameraTarget::Texture(t) if camera.active => Some((camera.order, entity, t)),
+                _ => None,
+            })
+            .collect();
+        views.sort_by_key(|&(order, entity, _)| (order, entity));
+        views.into_iter().map(|(_, e, t)| (e, t)).collect()
     }
 
     /// The last rendered frame.
@@ -284,7 +381,13 @@ impl App {
             .insert_resource(ProfileHistory::with_capacity(frames));
     }
 
-    /// The counters of the last rendered frame.
+    /// The views of the last rendered frame (each camera's pass: its counters and time),
+    /// in the order they rendered; their counters add up to [`App::stats`].
+    pub fn view_stats(&self) -> &[crate::pipeline::ViewStats] {
+        &self.world.resource::<crate::pipeline::FrameViews>().0
+    }
+
+    /// The counters of the last rendered frame, over all its views.
     pub fn stats(&self) -> RenderStats {
         *self.world.resource::<RenderStats>()
     }

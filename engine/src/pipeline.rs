@@ -15,6 +15,36 @@ pub const SUBPIXEL_BITS: u32 = 8;
 /// One pixel in fixed point.
 pub const SUBPIXEL_ONE: i32 = 1 << SUBPIXEL_BITS;
 
+/// Which view the schedule's current run renders. `App::render` runs the view stages
+/// (Visibility to Output) once per view: first every active camera with a texture target,
+/// then the frame's camera. Modeling and Transform run in the first pass only.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ViewPass {
+    /// The camera of this pass (`None`: the frame's camera, chosen by Visibility).
+    pub camera: Option<Entity>,
+    /// This pass's number in the frame, from 0.
+    pub index: u32,
+    /// Passes in the frame.
+    pub count: u32,
+}
+
+impl Default for ViewPass {
+    fn default() -> Self {
+        Self {
+            camera: None,
+            index: 0,
+            count: 1,
+        }
+    }
+}
+
+impl ViewPass {
+    /// Whether this is the frame's first pass (the one Modeling and Transform run in).
+    pub fn is_first(&self) -> bool {
+        self.index == 0
+    }
+}
+
 /// The camera's view of this frame, written by Visibility (`None` when no valid camera).
 #[derive(Resource, Debug, Default, Clone, Copy, PartialEq)]
 pub struct ActiveView(pub Option<View>);
@@ -152,6 +182,10 @@ pub struct ShadowMap {
     pub size: u32,
     /// Row-major depth, y down like the screen.
     pub depth: Vec<f32>,
+    /// Triangles rasterized into it this frame.
+    pub triangles: u64,
+    /// Texels inside a triangle that reached the depth test.
+    pub fragments: u64,
 }
 
 /// Output of Rasterization for the shadow views: one depth map per view.
@@ -220,6 +254,27 @@ pub struct DrawRecord {
     /// Its material's alpha mode: Rasterization alpha-tests `Mask` draws and leaves `Blend`
     /// draws to the blend pass.
     pub alpha_mode: AlphaMode,
+}
+
+/// One visible draw resolved for the frame: its mesh (present in `Assets<Mesh>`) and a copy
+/// of its material (the default material when it has none) whose texture slots all point at
+/// textures that exist: a slot whose texture handle dangles is emptied here and reported,
+/// once. Parallel to [`ProjectedGeometry::draws`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawEntry {
+    /// The mesh.
+    pub mesh: Handle<Mesh>,
+    /// The material's constants and its resolved texture slots (its alpha mode too).
+    pub material: Material,
+}
+
+/// Output of Projection for every later stage: each visible draw's mesh, material constants,
+/// resolved texture slots and alpha mode, looked up once per frame with its errors
+/// reported once (Rasterization's alpha test, Shading, Texturing and the blend pass read it).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct DrawTable {
+    /// Parallel to [`ProjectedGeometry::draws`].
+    pub draws: Vec<DrawEntry>,
 }
 
 /// Output of Projection: world-space vertices (transformed once per frame) and the
@@ -382,26 +437,10 @@ impl VisibilityBuffer {
     }
 }
 
-/// Output of Shading for the pixels Texturing textures (classic shading models with a
-/// base-color texture): the light that scales the surface color (`diffuse`, already
-/// multiplied by base and vertex color) and the light added on top (`specular`), linear.
-/// Texturing multiplies `diffuse` by the texture, so the result equals a forward renderer's.
-/// Like a G-buffer, it is only meaningful at those pixels: others are not written (they keep
-/// whatever an earlier frame left); their lit color is in the [`ColorBuffer`] already. In a
-/// frame without such draws both vectors are empty.
-#[derive(Resource, Debug, Default, Clone)]
-pub struct ShadedBuffer {
-    /// Base color × (ambient + diffuse light), or the base color for unlit materials;
-    /// alpha is the base color's.
-    pub diffuse: Vec<Vec4>,
-    /// Specular light.
-    pub specular: Vec<Vec3>,
-}
-
-/// Linear RGBA per pixel (clear color where nothing was drawn): Shading writes the lit color
-/// of every pixel (`diffuse + specular`, or the final color of metallic-roughness surfaces),
-/// Texturing applies base-color textures where a draw has one and composes blended draws
-/// over it, so that after Texturing it is the final color. Outside each row's
+/// Linear RGBA per pixel (clear color where nothing was drawn): Shading writes the final
+/// color of every opaque or alpha-tested surface (its textures applied), and Texturing's
+/// blend pass composes the blended draws over it, so that after Texturing it is the frame's
+/// final color. Outside each row's
 /// [`spans`](Self::spans) entry every pixel is [`clear`](Self::clear), so Output encodes that
 /// part once per frame instead of per pixel.
 #[derive(Resource, Debug, Default, Clone)]
@@ -436,6 +475,9 @@ impl ColorBuffer {
 /// Per-frame counters the stages record (reset at the start of every frame).
 #[derive(Resource, Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct RenderStats {
+    /// Meshes (re)built by the Modeling stage from changed curve, surface, L-system,
+    /// terrain and wireframe components (0 in a frame where none changed).
+    pub meshes_tessellated: u64,
     /// Mesh entities considered by Visibility.
     pub entities_submitted: u64,
     /// Of those, culled by the frustum test.
@@ -467,6 +509,63 @@ pub struct RenderStats {
     /// Shadow-map texels inside a caster triangle that reached the depth test.
     pub shadow_fragments: u64,
 }
+
+impl std::ops::AddAssign for RenderStats {
+    /// Adds another view's counters (every field).
+    fn add_assign(&mut self, other: RenderStats) {
+        let RenderStats {
+            meshes_tessellated: _,
+            entities_submitted: _,
+            entities_culled: _,
+            triangles_in: _,
+            triangles_clipped: _,
+            triangles_outside: _,
+            triangles_backface_culled: _,
+            triangles_degenerate: _,
+            triangles_rasterized: _,
+            fragments_tested: _,
+            fragments_passed: _,
+            pixels_shaded: _,
+            texture_samples: _,
+            shadow_views: _,
+            shadow_triangles: _,
+            shadow_fragments: _,
+        } = other; // a new field must be added here too
+        self.meshes_tessellated += other.meshes_tessellated;
+        self.entities_submitted += other.entities_submitted;
+        self.entities_culled += other.entities_culled;
+        self.triangles_in += other.triangles_in;
+        self.triangles_clipped += other.triangles_clipped;
+        self.triangles_outside += other.triangles_outside;
+        self.triangles_backface_culled += other.triangles_backface_culled;
+        self.triangles_degenerate += other.triangles_degenerate;
+        self.triangles_rasterized += other.triangles_rasterized;
+        self.fragments_tested += other.fragments_tested;
+        self.fragments_passed += other.fragments_passed;
+        self.pixels_shaded += other.pixels_shaded;
+        self.texture_samples += other.texture_samples;
+        self.shadow_views += other.shadow_views;
+        self.shadow_triangles += other.shadow_triangles;
+        self.shadow_fragments += other.shadow_fragments;
+    }
+}
+
+/// One view of a frame: which camera, where its picture went, its counters and time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewStats {
+    /// The camera (`None`: no valid camera this pass).
+    pub camera: Option<Entity>,
+    /// Where its picture went.
+    pub target: crate::camera::CameraTarget,
+    /// The pass's counters (the frame's first pass also counts Modeling and Transform's).
+    pub stats: RenderStats,
+    /// Wall time of the pass, in nanoseconds.
+    pub time_ns: u64,
+}
+
+/// The views of the last frame, in the order they rendered (texture targets first).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct FrameViews(pub Vec<ViewStats>);
 
 impl RenderStats {
     /// Average depth-tested fragments per shaded pixel (1.0: every covered pixel drawn once).

@@ -10,6 +10,7 @@ pub mod io;
 pub mod modeling;
 pub mod morph;
 pub mod output;
+pub mod planar_shadows;
 pub mod projection;
 pub mod raster;
 pub mod sampling;
@@ -34,7 +35,12 @@ pub fn add_scene_stages(app: &mut App) {
     app.add_builtin_systems(
         Stage::Modeling,
         (
-            (modeling::spin, modeling::orbit, modeling::play_animations),
+            (
+                modeling::spin,
+                modeling::orbit,
+                modeling::play_animations,
+                (modeling::build_models, modeling::live::draw_wireframes).chained(),
+            ),
             (
                 modeling::tracks::follow_paths,
                 modeling::tracks::play_clips,
@@ -50,6 +56,7 @@ pub fn add_scene_stages(app: &mut App) {
             morph::morph_meshes,
             transform::propagate_transforms,
             transform::skin_meshes,
+            planar_shadows::project_planar_shadows,
             transform::update_world_bounds,
         )
             .chained(),
@@ -85,10 +92,7 @@ impl Plugin for CpuPipeline {
                 .chained(),
         )
         .add_builtin_systems(Stage::Shading, shading::shade_pixels)
-        .add_builtin_systems(
-            Stage::Texturing,
-            (texturing::apply_textures, blending::blend_transparent).chained(),
-        )
+        .add_builtin_systems(Stage::Texturing, blending::blend_transparent)
         .add_builtin_systems(Stage::Output, output::encode_frame);
     }
 }

@@ -14,10 +14,10 @@ use clip::{ClipPlane, ClipVertex, Polygon};
 use glam::{Mat4, Vec3, Vec4};
 use limner_engine::camera::Viewport;
 use limner_engine::pipeline::{
-    ActiveView, Corners, DrawRecord, FrameErrors, ProjectedGeometry, RenderStats, SUBPIXEL_ONE,
-    ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
+    ActiveView, Corners, DrawEntry, DrawRecord, DrawTable, FrameErrors, ProjectedGeometry,
+    RenderStats, SUBPIXEL_ONE, ScreenTriangle, TriangleSource, VisibleSet, normal_matrix,
 };
-use limner_engine::{AlphaMode, Assets, Material, Mesh, Profiler, Stage, Topology, WorkerPool};
+use limner_engine::{Assets, Material, Mesh, Profiler, Stage, Texture, Topology, WorkerPool};
 use rayon::prelude::*;
 
 /// How far (in pixels) beyond each side of the viewport triangles may reach before they
@@ -47,7 +47,7 @@ const UNUSED_SOURCE: TriangleSource = TriangleSource {
 };
 
 /// A vertex on screen: 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
-type ScreenVertex = ([i32; 2], f32, f32);
+pub(crate) type ScreenVertex = ([i32; 2], f32, f32);
 
 /// Clip-space position to 24.8 fixed-point pixel coordinates (y down), depth and `1/w`.
 fn to_screen(p: Vec4, viewport: &Viewport) -> ScreenVertex {
@@ -183,13 +183,16 @@ pub fn project_triangles(
     visible: Res<VisibleSet>,
     meshes: Res<Assets<Mesh>>,
     materials: Res<Assets<Material>>,
+    textures: Res<Assets<Texture>>,
     mut out: ResMut<ProjectedGeometry>,
+    mut table: ResMut<DrawTable>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
     mut scratch: Local<ProjectionScratch>,
 ) {
     let out = &mut *out;
     out.draws.clear();
+    table.draws.clear();
     out.clip_weights.clear();
     // The vertex, triangle and source arrays keep last frame's length: the loops below
     // overwrite every entry, so they only grow or shrink by the difference (no serial fill).
@@ -209,20 +212,25 @@ pub fn project_triangles(
         let Some(mesh) = meshes.get(draw.mesh) else {
             continue; // reported by the Transform stage
         };
-        let (double_sided, alpha_mode) = match draw
+        let material = match draw
             .material
             .map(|h| materials.require(h, "material", draw.entity))
         {
-            None => (false, AlphaMode::Opaque),
-            Some(Ok(m)) => (m.double_sided, m.alpha_mode),
+            None => &*crate::surface::DEFAULT_MATERIAL,
+            Some(Ok(m)) => m,
             Some(Err(e)) => {
                 errors.push(e);
                 continue;
             }
         };
+        let (double_sided, alpha_mode) = (material.double_sided, material.alpha_mode);
         if !draw.world.is_finite() {
             continue; // reported by the Transform stage
         }
+        table.draws.push(DrawEntry {
+            mesh: draw.mesh,
+            material: resolved_material(material, &textures, draw.entity, &mut errors),
+        });
         let mirrored = draw.world.matrix3.determinant() < 0.0;
         let draw_index = out.draws.len() as u32;
         out.draws.push(DrawRecord {
@@ -327,6 +335,32 @@ pub fn project_triangles(
     stats.triangles_rasterized += out.triangles.len() as u64;
 }
 
+/// A copy of `material` whose texture slots all hold textures that exist: a dangling slot
+/// is emptied and reported (the draw is then drawn as if it had no such texture).
+fn resolved_material(
+    material: &Material,
+    textures: &Assets<Texture>,
+    entity: Entity,
+    errors: &mut FrameErrors,
+) -> Material {
+    let mut resolved = material.clone();
+    for slot in [
+        &mut resolved.base_color_texture,
+        &mut resolved.metallic_roughness_texture,
+        &mut resolved.normal_texture,
+        &mut resolved.occlusion_texture,
+        &mut resolved.emissive_texture,
+    ] {
+        if let Some(s) = slot
+            && let Err(e) = textures.require(s.texture, "texture", entity)
+        {
+            errors.push(e);
+            *slot = None;
+        }
+    }
+    resolved
+}
+
 /// Transforms one draw's vertices once (world space for shading, clip space for
 /// rasterizing) and projects its triangles.
 fn project_draw(
@@ -379,7 +413,8 @@ fn project_draw(
             _ => {
                 let clip = &output.clip;
                 let corners = [clip[i0], clip[i1], clip[i2]];
-                project_corners(topology, corners, key, viewport, guard, &planes, stream)
+                let kind = (topology, mesh.line_width());
+                project_corners(kind, corners, key, viewport, guard, &planes, stream)
             }
         };
         match fate {
@@ -391,9 +426,10 @@ fn project_draw(
     }
 }
 
-/// Projects one primitive of a mesh from its clip-space corners.
+/// Projects one primitive of a mesh (of this topology and line width) from its clip-space
+/// corners.
 fn project_corners(
-    topology: Topology,
+    (topology, line_width): (Topology, f32),
     corners: [Vec4; 3],
     key: TriangleKey,
     viewport: &Viewport,
@@ -404,7 +440,8 @@ fn project_corners(
     match topology {
         Topology::Triangles => project_one(corners, key, viewport, guard, stream),
         Topology::Lines => {
-            lines::project_segment([corners[0], corners[1]], key, viewport, planes, stream)
+            let segment = [corners[0], corners[1]];
+            lines::project_segment(segment, line_width, key, viewport, planes, stream)
         }
         Topology::Points => lines::project_point(corners[0], key, viewport, planes, stream),
     }
@@ -436,6 +473,26 @@ fn clip_planes((gx, gy): (f32, f32)) -> [ClipPlane; 6] {
     ]
 }
 
+/// A triangle clipped (Sutherland–Hodgman) against each of `planes` that a vertex is
+/// outside of; each vertex keeps its weights over the three corners.
+fn clip_triangle(corners: [Vec4; 3], planes: &[ClipPlane; 6]) -> Polygon {
+    let identity = [Vec3::X, Vec3::Y, Vec3::Z];
+    let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
+        position: corners[i],
+        weights: identity[i],
+    }));
+    for &plane in planes {
+        if polygon
+            .vertices()
+            .iter()
+            .any(|v| plane.distance(v.position) < 0.0)
+        {
+            polygon = polygon.clip(plane);
+        }
+    }
+    polygon
+}
+
 fn project_one(
     corners: [Vec4; 3],
     key: TriangleKey,
@@ -450,26 +507,13 @@ fn project_one(
     if codes[0] & codes[1] & codes[2] != 0 {
         return Fate::Outside; // all three beyond the same plane
     }
-    let identity = [Vec3::X, Vec3::Y, Vec3::Z];
     let planes = clip_planes((gx, gy));
     let needs = |plane: ClipPlane| corners.iter().any(|&c| plane.distance(c) < 0.0);
     if !planes.iter().any(|&p| needs(p)) {
         let screen = corners.map(|c| to_screen(c, viewport));
         return emit(screen, None, key, stream, false);
     }
-    let mut polygon = Polygon::triangle([0, 1, 2].map(|i| ClipVertex {
-        position: corners[i],
-        weights: identity[i],
-    }));
-    for plane in planes {
-        if polygon
-            .vertices()
-            .iter()
-            .any(|v| plane.distance(v.position) < 0.0)
-        {
-            polygon = polygon.clip(plane);
-        }
-    }
+    let polygon = clip_triangle(corners, &planes);
     let vs = polygon.vertices();
     if vs.len() < 3 {
         return Fate::Outside;
