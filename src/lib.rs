@@ -18,7 +18,9 @@
 //! ```
 
 pub mod farm;
+pub mod output;
 pub mod scenes;
+pub mod testing;
 
 pub use limner_engine as engine;
 pub use limner_engine::{LimnerError, Result};

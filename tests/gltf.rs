@@ -5,10 +5,10 @@
 
 mod common;
 
-use common::ImageDiff;
 use limner::engine::pipeline::ActiveView;
 use limner::prelude::*;
 use limner::systems::io::gltf::{self as importer, CameraChoice, GltfFile, SpawnOptions};
+use limner::testing::{self, Tolerance};
 use std::path::{Path, PathBuf};
 
 fn asset(rel: &str) -> PathBuf {
@@ -290,14 +290,12 @@ fn animations_hit_their_keyframes_linear_step_and_cubic() {
 fn box_animated_frames_differ_between_t0_and_t2() {
     let path = model_file("BoxAnimated");
     let (mut app, _) = load(&path, 128, 96, CameraChoice::FileOrAuto);
-    let first = app.render().unwrap().color().to_vec();
+    let first = app.render().unwrap().clone();
     app.update(2.0).unwrap();
-    let second = app.render().unwrap().color().to_vec();
-    let changed = first
-        .chunks_exact(4)
-        .zip(second.chunks_exact(4))
-        .filter(|(a, b)| a != b)
-        .count();
+    let second = app.render().unwrap();
+    let changed = testing::Comparison::measure(second.into(), (&first).into())
+        .unwrap()
+        .pixels_over(0);
     assert!(changed > 30, "{changed} pixels changed");
 }
 
@@ -542,7 +540,7 @@ fn broken_files_fail_with_the_file_and_the_json_path() {
 }
 
 /// Renders a model with a backend at 160x120 (default view).
-fn render_with(app: Option<App>, name: &str) -> Option<Vec<u8>> {
+fn render_with(app: Option<App>, name: &str) -> Option<Frame> {
     let mut app = app?;
     importer::load(
         &mut app,
@@ -551,7 +549,7 @@ fn render_with(app: Option<App>, name: &str) -> Option<Vec<u8>> {
         CameraChoice::FileOrAuto,
     )
     .unwrap();
-    Some(app.render().unwrap().color().to_vec())
+    Some(app.render().unwrap().clone())
 }
 
 /// Models whose pictures are compared against golden images and across backends.
@@ -566,26 +564,15 @@ const GOLDEN: &[&str] = &[
 
 #[test]
 fn golden_images_match_within_tolerance() {
-    // Tolerance: ≥ 99.5 % of pixels within 2/255 per channel (room for float reassociation
-    // across compilers); LIMNER_BLESS=1 rewrites the goldens after a deliberate change.
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
-    let bless = std::env::var("LIMNER_BLESS").is_ok_and(|v| v == "1");
+    // Tolerance: at most 0.5 % of pixels over 2/255 per channel (room for float
+    // reassociation across compilers); LIMNER_BLESS=1 rewrites the goldens after a
+    // deliberate change.
     for name in GOLDEN {
-        let got = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
-        let file = dir.join(format!("{name}.png"));
-        if bless {
-            std::fs::create_dir_all(&dir).unwrap();
-            image::save_buffer(&file, &got, 160, 120, image::ExtendedColorType::Rgba8).unwrap();
-            continue;
-        }
-        let want = image::open(&file)
-            .unwrap_or_else(|e| panic!("{}: {e} (LIMNER_BLESS=1 makes it)", file.display()))
-            .to_rgba8();
-        let share = ImageDiff::of(&got, want.as_raw(), 2).share();
-        assert!(
-            share >= 0.995,
-            "{name}: only {:.2} % within 2/255",
-            share * 100.0
+        let frame = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
+        testing::assert_golden(
+            &frame,
+            format!("tests/golden/{name}.png"),
+            Tolerance::pixels_over(2, 0.005),
         );
     }
 }
@@ -593,34 +580,18 @@ fn golden_images_match_within_tolerance() {
 #[cfg(feature = "gpu")]
 #[test]
 fn sample_models_agree_between_cpu_and_gpu() {
-    let gpu = || match limner::app(160, 120, limner::Backend::Gpu) {
-        Ok(app) => Some(app),
-        Err(e) if std::env::var("LIMNER_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-            panic!("LIMNER_REQUIRE_GPU=1 but the GPU backend is unavailable: {e}")
-        }
-        Err(_) => None,
-    };
     for name in GOLDEN {
-        let Some(gpu_image) = render_with(gpu(), name) else {
-            eprintln!("no GPU adapter: skipping the cross-check");
+        let Some(gpu_frame) = render_with(common::gpu::gpu_app(160, 120), name) else {
             return;
         };
-        let cpu_image = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
-        // Edges may differ by a pixel where rasterizers round differently: ≥ 98 % of all
-        // pixels within 3/255.
-        let share = ImageDiff::of(&cpu_image, &gpu_image, 3).share();
-        if share < 0.98 {
-            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tmp/crosscheck");
-            std::fs::create_dir_all(&dir).unwrap();
-            for (tag, img) in [("cpu", &cpu_image), ("gpu", &gpu_image)] {
-                let f = dir.join(format!("{name}_{tag}.png"));
-                image::save_buffer(f, img, 160, 120, image::ExtendedColorType::Rgba8).unwrap();
-            }
-        }
-        assert!(
-            share >= 0.98,
-            "{name}: only {:.2} % within 3/255",
-            share * 100.0
+        let cpu_frame = render_with(Some(limner::cpu_app(160, 120).unwrap()), name).unwrap();
+        // Edges may differ by a pixel where rasterizers round differently: at most 2 % of
+        // all pixels over 3/255.
+        common::gpu::assert_within(
+            name,
+            &cpu_frame,
+            &gpu_frame,
+            &Tolerance::pixels_over(3, 0.02),
         );
     }
 }
@@ -870,6 +841,7 @@ fn a_scene_is_picked_by_index_or_name() {
         let options = SpawnOptions {
             scene: choice,
             animation: None,
+            all_animations: false,
         };
         importer::load(&mut app, &path, &options, CameraChoice::Auto)
             .map(|_| drawn_pixels(app.render().unwrap()))
@@ -938,12 +910,8 @@ fn points_and_lines_draw_thin_outlines_not_surfaces() {
 #[test]
 fn primitive_modes_agree_between_cpu_and_gpu() {
     for n in 0..=6 {
-        let gpu = match limner::app(160, 160, limner::Backend::Gpu) {
-            Ok(app) => app,
-            Err(e) if std::env::var("LIMNER_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-                panic!("LIMNER_REQUIRE_GPU=1 but the GPU backend is unavailable: {e}")
-            }
-            Err(_) => return,
+        let Some(gpu) = common::gpu::gpu_app(160, 160) else {
+            return;
         };
         let render = |mut app: App| {
             importer::load(
@@ -953,14 +921,14 @@ fn primitive_modes_agree_between_cpu_and_gpu() {
                 CameraChoice::FileOrAuto,
             )
             .unwrap();
-            app.render().unwrap().color().to_vec()
+            app.render().unwrap().clone()
         };
-        let (cpu_image, gpu_image) = (render(limner::cpu_app(160, 160).unwrap()), render(gpu));
-        let share = ImageDiff::of(&cpu_image, &gpu_image, 3).share();
-        assert!(
-            share >= 0.995,
-            "Mesh_PrimitiveMode_{n:02}: {:.2} % within 3/255",
-            share * 100.0
+        let (cpu_frame, gpu_frame) = (render(limner::cpu_app(160, 160).unwrap()), render(gpu));
+        common::gpu::assert_within(
+            &format!("Mesh_PrimitiveMode_{n:02}"),
+            &cpu_frame,
+            &gpu_frame,
+            &Tolerance::pixels_over(3, 0.005),
         );
     }
 }
@@ -1005,4 +973,145 @@ fn sparse_substitutions_reach_the_mesh() {
         "{:?}",
         aabb
     );
+}
+
+#[test]
+fn all_animations_play_at_once_and_blend_by_weight() {
+    let path = asset("Fox/glTF/Fox.gltf");
+    let mut app = limner::cpu_app(32, 32).unwrap();
+    let options = SpawnOptions {
+        all_animations: true,
+        ..SpawnOptions::default()
+    };
+    let (scene, _) = importer::load(&mut app, &path, &options, CameraChoice::Auto).unwrap();
+    assert_eq!(scene.animations.len(), 3);
+    assert_eq!(scene.players.len(), 3);
+    assert_eq!(scene.player, Some(scene.root));
+    for (player, clip) in scene.players.iter().zip(&scene.animations) {
+        assert_eq!(
+            app.world().get::<AnimationPlayer>(*player).unwrap().clip,
+            *clip
+        );
+    }
+    // Survey and Walk at weight ½ each (the weights are normalized), Run left out.
+    for (player, weight) in scene.players.iter().zip([3.0, 3.0, 0.0]) {
+        app.world_mut()
+            .get_mut::<AnimationPlayer>(*player)
+            .unwrap()
+            .weight = weight;
+    }
+    app.update(0.7).unwrap();
+    app.render().unwrap();
+    let clips = app.world().resource::<Assets<AnimationClip>>();
+    let values = |i: usize| {
+        let clip = clips.get(scene.animations[i]).unwrap();
+        let t = app
+            .world()
+            .get::<AnimationPlayer>(scene.players[i])
+            .unwrap()
+            .local_time(0.7, clip.duration());
+        clip.channels
+            .iter()
+            .map(move |c| (c.target, c.sample(t).unwrap()))
+            .collect::<Vec<_>>()
+    };
+    use limner::engine::ChannelValue::{Rotation, Scale, Translation};
+    let (survey, walk) = (values(0), values(1));
+    let mut checked = 0;
+    for (target, a) in &survey {
+        for (_, b) in walk
+            .iter()
+            .filter(|(t, b)| t == target && std::mem::discriminant(a) == std::mem::discriminant(b))
+        {
+            let tr = app.world().get::<Transform>(*target).unwrap();
+            match (a, b) {
+                (Translation(a), Translation(b)) => {
+                    assert!(tr.translation.distance((*a + *b) / 2.0) < 1e-4)
+                }
+                (Scale(a), Scale(b)) => assert!(tr.scale.distance((*a + *b) / 2.0) < 1e-5),
+                (Rotation(a), Rotation(b)) => {
+                    let half = a.slerp(*b, 0.5);
+                    assert!(
+                        tr.rotation.dot(half).abs() > 1.0 - 1e-6,
+                        "{} vs {half}",
+                        tr.rotation
+                    );
+                }
+                _ => unreachable!("same kind"),
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 10, "{checked} shared properties");
+}
+
+/// A one-triangle glTF file whose mesh has one morph target (every vertex +1 in z),
+/// default weight 0.5, and an animation of that weight from 0 at t = 0 to 1 at t = 1.
+fn morph_file() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_morph");
+    std::fs::create_dir_all(&dir).unwrap();
+    let floats: [f32; 22] = [
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, // positions
+        0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, // target offsets
+        0.0, 1.0, // times
+        0.0, 1.0, // weights
+    ];
+    let bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    std::fs::write(dir.join("morph.bin"), &bytes).unwrap();
+    let view = |offset: usize, len: usize| serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": len});
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"uri": "morph.bin", "byteLength": bytes.len()}],
+        "bufferViews": [view(0, 36), view(36, 36), view(72, 8), view(80, 8)],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 1.0], "max": [0.0, 0.0, 1.0]},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+            {"bufferView": 3, "componentType": 5126, "count": 2, "type": "SCALAR"}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "targets": [{"POSITION": 1}]}], "weights": [0.5]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+        "animations": [{
+            "samplers": [{"input": 2, "output": 3, "interpolation": "LINEAR"}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]
+        }]
+    });
+    let path = dir.join("morph.gltf");
+    std::fs::write(&path, serde_json::to_vec_pretty(&json).unwrap()).unwrap();
+    path
+}
+
+/// The z of every drawn vertex of the morph file's triangle at time `t`.
+fn morph_z(animation: Option<usize>, t: f32) -> Vec<f32> {
+    let mut app = limner::cpu_app(16, 16).unwrap();
+    let options = SpawnOptions {
+        animation,
+        ..SpawnOptions::default()
+    };
+    let (scene, _) = importer::load(&mut app, morph_file(), &options, CameraChoice::Auto).unwrap();
+    app.update(t).unwrap();
+    app.render().unwrap();
+    let primitive = app.world().get::<Children>(scene.nodes[&0]).unwrap()[0];
+    let handle = app.world().get::<Mesh3d>(primitive).unwrap().0;
+    let meshes = app.world().resource::<Assets<Mesh>>();
+    meshes
+        .get(handle)
+        .unwrap()
+        .positions()
+        .iter()
+        .map(|p| p.z)
+        .collect()
+}
+
+#[test]
+fn gltf_morph_targets_use_default_and_animated_weights() {
+    assert_eq!(
+        morph_z(None, 0.0),
+        vec![0.5; 3],
+        "the mesh's default weight"
+    );
+    assert_eq!(morph_z(Some(0), 0.25), vec![0.25; 3], "the animated weight");
+    assert_eq!(morph_z(Some(0), 1.75), vec![0.75; 3], "looping");
 }

@@ -4,19 +4,23 @@
 pub mod animation;
 pub mod app;
 pub mod assets;
+pub mod authoring;
 pub mod camera;
+pub mod easing;
 pub mod error;
 pub mod frame;
 pub mod geometry;
 pub mod light;
 pub mod material;
 pub mod mesh;
+pub mod morph;
 pub mod pipeline;
 pub mod profiler;
 pub mod stage;
 pub mod texture;
 pub mod threads;
 pub mod time;
+pub mod tracks;
 pub mod transform;
 
 pub use animation::{
@@ -26,6 +30,7 @@ pub use animation::{
 pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, CameraTarget, Projection, Viewport};
+pub use easing::Ease;
 pub use error::{LimnerError, Result};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
@@ -33,11 +38,15 @@ pub use material::{
     AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,
 };
 pub use mesh::{Aabb, BoundingSphere, Mesh, Mesh3d, SkinWeights, Topology, WorldBounds};
+pub use morph::{MorphTarget, MorphTargets, MorphWeights};
 pub use profiler::{FrameStats, ProfileSummary, Profiler, StageSystemsExt, Summary};
 pub use stage::{BuiltIn, FrameSchedule, Stage};
 pub use texture::{ColorSpace, FilterMode, Sampler, Texture, WrapMode};
 pub use threads::WorkerPool;
 pub use time::Time;
+pub use tracks::{
+    Animatable, Animator, Clip, FollowPath, Interp, Layer, LookAt, Property, Repeat, Track,
+};
 pub use transform::{GlobalTransform, Transform};
 
 /// Everything a scene needs, in one import.
@@ -48,6 +57,10 @@ pub mod prelude {
         Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget,
         Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt,
         SystemExecution, Texture, Time, Transform, Viewport, WrapMode,
+    };
+    pub use crate::{
+        Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, MorphTarget, MorphWeights, Repeat,
+        Track,
     };
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,

@@ -29,6 +29,9 @@ pub enum Source {
         camera: String,
         /// The animation played.
         animation: usize,
+        /// Every animation played at once (`--animation all`; `animation` is then unused).
+        #[serde(default)]
+        all_animations: bool,
     },
     /// One of [`crate::scenes::NAMES`].
     Builtin {
@@ -110,11 +113,13 @@ impl Settings {
                 scene,
                 camera,
                 animation,
+                all_animations,
             } => {
                 use crate::systems::io::gltf::{SceneChoice, SpawnOptions};
                 let options = SpawnOptions {
                     scene: SceneChoice::from_arg(scene.as_deref()),
                     animation: Some(*animation),
+                    all_animations: *all_animations,
                 };
                 crate::systems::io::gltf::load(&mut app, path, &options, camera.parse()?)?;
                 Animated::Clock { fps: self.fps }

@@ -8,6 +8,7 @@ pub mod blending;
 pub mod gpu;
 pub mod io;
 pub mod modeling;
+pub mod morph;
 pub mod output;
 pub mod planar_shadows;
 pub mod projection;
@@ -34,15 +35,25 @@ pub fn add_scene_stages(app: &mut App) {
     app.add_builtin_systems(
         Stage::Modeling,
         (
-            modeling::spin,
-            modeling::orbit,
-            modeling::play_animations,
-            (modeling::build_models, modeling::live::draw_wireframes).chained(),
-        ),
+            (
+                modeling::spin,
+                modeling::orbit,
+                modeling::play_animations,
+                (modeling::build_models, modeling::live::draw_wireframes).chained(),
+            ),
+            (
+                modeling::tracks::follow_paths,
+                modeling::tracks::play_clips,
+                modeling::tracks::look_at,
+            )
+                .chained(),
+        )
+            .chained(),
     )
     .add_builtin_systems(
         Stage::Transform,
         (
+            morph::morph_meshes,
             transform::propagate_transforms,
             transform::skin_meshes,
             planar_shadows::project_planar_shadows,

@@ -23,6 +23,7 @@ pub mod surfaces;
 pub mod teapot;
 pub mod terrain;
 pub mod tessellate;
+pub mod tracks;
 pub mod turtle;
 
 pub use animation::{Orbit, Spin, orbit, spin};

@@ -47,6 +47,10 @@ pub struct SpawnOptions {
     pub scene: SceneChoice,
     /// The animation to play (index in `animations`), `None` for none.
     pub animation: Option<usize>,
+    /// Play every animation of the file at once instead (`animation` is then ignored):
+    /// one player each, the first on the root; where several animate the same property
+    /// of a node they blend by `AnimationPlayer::weight` (equal by default).
+    pub all_animations: bool,
 }
 
 impl Default for SpawnOptions {
@@ -54,6 +58,7 @@ impl Default for SpawnOptions {
         Self {
             scene: SceneChoice::Default,
             animation: Some(0),
+            all_animations: false,
         }
     }
 }
@@ -69,8 +74,11 @@ pub struct SpawnedScene {
     pub lights: Vec<Entity>,
     /// Every animation of the file, as clips (index = glTF animation index).
     pub animations: Vec<Handle<AnimationClip>>,
-    /// The entity playing the chosen animation, if any.
+    /// The entity playing the chosen animation (with `all_animations`, the first), if any.
     pub player: Option<Entity>,
+    /// Every entity playing an animation (the root first; with `all_animations` one
+    /// more per further animation).
+    pub players: Vec<Entity>,
     /// World-space bounds of the meshes at time 0 (`None`: nothing to draw).
     pub bounds: Option<Aabb>,
     /// The entity of each spawned node, by glTF node index.
@@ -90,6 +98,8 @@ struct Builder<'a> {
     placed: Vec<(Handle<Mesh>, Mat4)>,
     cameras: Vec<(Entity, usize)>,
     lights: Vec<Entity>,
+    /// Primitive entities with morph targets, by node index.
+    morphing: HashMap<usize, Vec<Entity>>,
 }
 
 impl Builder<'_> {
@@ -178,8 +188,19 @@ impl Builder<'_> {
                         MeshMaterial(material),
                         ChildOf(entity),
                     ));
+                    let vertices = app
+                        .world()
+                        .resource::<limner_engine::Assets<Mesh>>()
+                        .get(mesh_handle)
+                        .map_or(0, |m| m.positions().len());
+                    // A morphing primitive draws (and skins) its mixed copy.
+                    let mut drawn = mesh_handle;
+                    if super::morph::attach(app, self.file, &node, &mesh, &p, child, vertices)? {
+                        self.morphing.entry(index).or_default().push(child);
+                        drawn = app.world().get::<Mesh3d>(child).map_or(drawn, |m| m.0);
+                    }
                     match node.skin() {
-                        Some(skin) => self.skinned.push((child, skin.index(), mesh_handle)),
+                        Some(skin) => self.skinned.push((child, skin.index(), drawn)),
                         None => self.placed.push((mesh_handle, world)),
                     }
                 }
@@ -288,6 +309,7 @@ pub(super) fn spawn(
         placed: Vec::new(),
         cameras: Vec::new(),
         lights: Vec::new(),
+        morphing: HashMap::new(),
     };
     for node in scene.nodes() {
         b.spawn_tree(app, node, root, Mat4::IDENTITY)?;
@@ -395,10 +417,24 @@ pub(super) fn spawn(
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    let mut players = Vec::new();
     let player = match options.animation {
+        _ if options.all_animations => {
+            for (i, clip) in animations.iter().enumerate() {
+                let player = AnimationPlayer::new(*clip);
+                players.push(if i == 0 {
+                    app.world_mut().entity_mut(root).insert(player);
+                    root
+                } else {
+                    app.spawn(player)
+                });
+            }
+            players.first().copied()
+        }
         Some(i) if i < animations.len() => {
             let player = AnimationPlayer::new(animations[i]);
             app.world_mut().entity_mut(root).insert(player);
+            players.push(root);
             Some(root)
         }
         Some(i) if i > 0 || !animations.is_empty() => {
@@ -410,19 +446,49 @@ pub(super) fn spawn(
         }
         _ => None,
     };
+    // Morph-target weights of the animations played, as clips on the primitives.
+    let played: Vec<usize> = if options.all_animations {
+        (0..animations.len()).collect()
+    } else {
+        options
+            .animation
+            .into_iter()
+            .filter(|&i| i < animations.len())
+            .collect()
+    };
+    for i in played {
+        let gltf_animation = doc
+            .animations()
+            .nth(i)
+            .expect("animation index from the document");
+        let duration = app
+            .world()
+            .resource::<limner_engine::Assets<AnimationClip>>()
+            .get(animations[i])
+            .map_or(0.0, AnimationClip::duration);
+        let duration = gltf_animation
+            .channels()
+            .filter_map(|c| {
+                let r = c.reader(|b| file.buffers.get(b.index()).map(|d| &d.0[..]));
+                r.read_inputs().and_then(|t| t.last())
+            })
+            .fold(duration, f32::max);
+        super::morph::play_weights(app, file, &gltf_animation, duration, &b.morphing)?;
+    }
     Ok(SpawnedScene {
         root,
         cameras,
         lights: b.lights,
         animations,
         player,
+        players,
         bounds,
         nodes: b.nodes,
     })
 }
 
-/// One glTF animation as a clip; channels aimed at nodes outside the scene, and morph
-/// target weights (not supported yet), are left out.
+/// One glTF animation as a clip; channels aimed at nodes outside the scene are left out,
+/// and morph-target weights are played by `morph::play_weights` instead.
 fn animation_clip(
     file: &GltfFile,
     animation: &gltf::Animation,
