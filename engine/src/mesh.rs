@@ -312,8 +312,8 @@ impl Mesh {
 
     /// Sets the width of a line mesh's segments in pixels (finite, in `1..=64`): width 1 is
     /// rasterized with Bresenham's algorithm (one pixel per step of the major axis), wider
-    /// lines as screen-space quads of that width (by the CPU pipeline; the GPU backend
-    /// draws every line one pixel wide so far).
+    /// lines as screen-space quads of that width (on the GPU backend its vertex shader
+    /// expands each segment into the same quad).
     pub fn with_line_width(mut self, width: f32) -> Result<Self> {
         if !(width.is_finite() && (1.0..=64.0).contains(&width)) {
             return Err(LimnerError::InvalidParameter {
