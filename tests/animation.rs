@@ -293,3 +293,31 @@ fn a_recorder_writes_a_png_sequence_and_reports_progress() {
     assert_eq!(w, 5 * (16 + 2) + 2);
     assert!(limner::output::Recorder::new(5, 0.0).is_err());
 }
+
+/// A path along one of the Modeling stage's curves: the NURBS circle of radius 2, sampled
+/// into 256 segments, travelled in 4 s at constant speed: every point on the circle (within
+/// the polyline's sagitta), the start again after a full turn, the antipode halfway.
+#[test]
+fn follow_path_along_a_curve() {
+    use limner::modeling::{NurbsCurve, follow_curve};
+    let circle = NurbsCurve::circle(2.0).unwrap();
+    let path = follow_curve(&circle, 256, 4.0, Repeat::Loop).unwrap();
+    let sagitta = 2.0 * (1.0 - (std::f32::consts::PI / 256.0).cos());
+    let start = path.position(0.0).unwrap();
+    for k in 0..=40 {
+        let p = path.position(k as f32 * 0.1).unwrap();
+        assert!(
+            (p.length() - 2.0).abs() <= sagitta + 1e-5,
+            "t = {}: {p}",
+            k as f32 * 0.1
+        );
+        assert!(p.z.abs() < 1e-6);
+    }
+    let half = path.position(2.0).unwrap();
+    assert!(
+        (half.distance(start) - 4.0).abs() < 1e-3,
+        "{half} vs {start}"
+    );
+    assert!(path.position(4.0).unwrap().distance(start) < 1e-4);
+    assert!(follow_curve(&circle, 16, 0.0, Repeat::Once).is_err());
+}

@@ -28,7 +28,7 @@ pub mod turtle;
 
 pub use animation::{Orbit, Spin, orbit, spin};
 pub use curves::{
-    BSplineCurve, BezierCurve, Curve, LagrangeCurve, NurbsCurve, RationalBezierCurve,
+    BSplineCurve, BezierCurve, Curve, LagrangeCurve, NurbsCurve, RationalBezierCurve, follow_curve,
 };
 pub use keyframes::play_animations;
 pub use live::{CurveStyle, LSystemModel, Patches, SurfaceStyle, Wireframe, build_models};

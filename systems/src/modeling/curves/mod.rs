@@ -222,3 +222,27 @@ pub(crate) const MAX_DEGREE: usize = 32;
 pub(crate) fn lift(points: &[Vec2]) -> Vec<Vec3> {
     points.iter().map(|p| p.extend(0.0)).collect()
 }
+
+/// A [`FollowPath`](limner_engine::FollowPath) along `curve`: the curve as a polyline of
+/// `segments` equal parameter steps, travelled at constant speed (by arc length) in
+/// `duration` seconds. The animation helpers move along polylines; this is how a curve of
+/// the Modeling stage becomes one.
+pub fn follow_curve(
+    curve: &impl Curve,
+    segments: u32,
+    duration: f32,
+    repeat: limner_engine::Repeat,
+) -> Result<limner_engine::FollowPath> {
+    if !(duration > 0.0 && duration.is_finite()) {
+        return Err(LimnerError::InvalidParameter {
+            name: "follow_curve.duration",
+            value: duration.to_string(),
+            expected: "finite and > 0",
+        });
+    }
+    Ok(limner_engine::FollowPath {
+        points: curve.polyline(segments),
+        duration,
+        repeat,
+    })
+}
