@@ -613,6 +613,9 @@ pub struct PhongScene<'a> {
     /// (the same bits): then the light is summed in one channel, whose bits every channel's
     /// sum would have.
     gray: bool,
+    /// Some light casts a shadow: only then does the kernel look shadows up (a kernel
+    /// without the lookup for scenes without shadows, whose code is as it was before).
+    shadowed: bool,
     /// The blocks run on AVX registers (the processor has AVX).
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     avx: bool,
@@ -628,6 +631,7 @@ impl<'a> PhongScene<'a> {
             lights,
             shadows: super::ShadowLookup::NONE,
             gray: gray(ambient) && lights.iter().all(|l| gray(l.radiance)),
+            shadowed: lights.iter().any(|l| l.shadow.is_some()),
             avx: has_avx(),
         }
     }
@@ -980,16 +984,24 @@ fn light_lanes<L: Lane>(
     n: V3<L>,
 ) -> (V3<L>, V3<L>) {
     if scene.gray {
-        let (diffuse, specular) = light_channels::<L, Gray<L>>(scene, material, p, n);
+        let (diffuse, specular) = if scene.shadowed {
+            light_channels::<L, Gray<L>, true>(scene, material, p, n)
+        } else {
+            light_channels::<L, Gray<L>, false>(scene, material, p, n)
+        };
         (diffuse.rgb(), specular.rgb())
     } else {
-        light_channels::<L, V3<L>>(scene, material, p, n)
+        if scene.shadowed {
+            light_channels::<L, V3<L>, true>(scene, material, p, n)
+        } else {
+            light_channels::<L, V3<L>, false>(scene, material, p, n)
+        }
     }
 }
 
 /// [`light_lanes`] summing the light in channels `C`.
 #[inline(always)]
-fn light_channels<L: Lane, C: Channels<L>>(
+fn light_channels<L: Lane, C: Channels<L>, const SHADOWED: bool>(
     scene: &PhongScene,
     material: &PhongParams,
     p: V3<L>,
@@ -1006,7 +1018,7 @@ fn light_channels<L: Lane, C: Channels<L>>(
     let mut specular = C::splat(Vec3::ZERO);
     for light in scene.lights {
         let (l, mut radiance, reaches) = incidence_lanes::<L, C>(light, p);
-        if let Some(shadow) = light.shadow {
+        if SHADOWED && let Some(shadow) = light.shadow {
             radiance = radiance.scale(shadow_lanes(&scene.shadows, shadow, p, n, l));
         }
         let n_dot_l = n.dot(l);
