@@ -233,3 +233,20 @@ pub enum LimnerError {
 
 /// `Result` with [`LimnerError`].
 pub type Result<T, E = LimnerError> = std::result::Result<T, E>;
+
+impl LimnerError {
+    /// An `image` crate error about `path`: I/O errors as [`LimnerError::Io`], the rest
+    /// (decoding, encoding, unsupported formats) as [`LimnerError::Image`].
+    pub fn from_image(path: &std::path::Path, e: image::ImageError) -> Self {
+        match e {
+            image::ImageError::IoError(io) => LimnerError::Io {
+                path: path.to_owned(),
+                message: io.to_string(),
+            },
+            other => LimnerError::Image {
+                path: path.to_owned(),
+                message: other.to_string(),
+            },
+        }
+    }
+}

@@ -189,16 +189,7 @@ impl Frame {
             image::ExtendedColorType::Rgba8,
             image::ImageFormat::Png,
         )
-        .map_err(|e| match e {
-            image::ImageError::IoError(io) => LimnerError::Io {
-                path: path.to_owned(),
-                message: io.to_string(),
-            },
-            other => LimnerError::Image {
-                path: path.to_owned(),
-                message: other.to_string(),
-            },
-        })
+        .map_err(|e| LimnerError::from_image(path, e))
     }
 }
 

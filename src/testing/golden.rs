@@ -290,25 +290,12 @@ pub fn write_png(path: &Path, pixels: Pixels<'_>) -> Result<(), LimnerError> {
         image::ExtendedColorType::Rgba8,
         image::ImageFormat::Png,
     )
-    .map_err(|e| image_error(path, e))
+    .map_err(|e| LimnerError::from_image(path, e))
 }
 
 /// Reads any image file as RGBA8.
 pub fn read_png(path: &Path) -> Result<image::RgbaImage, LimnerError> {
     Ok(image::open(path)
-        .map_err(|e| image_error(path, e))?
+        .map_err(|e| LimnerError::from_image(path, e))?
         .to_rgba8())
-}
-
-fn image_error(path: &Path, e: image::ImageError) -> LimnerError {
-    match e {
-        image::ImageError::IoError(io) => LimnerError::Io {
-            path: path.to_owned(),
-            message: io.to_string(),
-        },
-        other => LimnerError::Image {
-            path: path.to_owned(),
-            message: other.to_string(),
-        },
-    }
 }

@@ -59,21 +59,17 @@ pub fn test_app(width: u32, height: u32) -> limner_engine::Result<limner_engine:
 /// A small seeded random number generator (SplitMix64) for building test scenes: the
 /// same seed gives the same numbers on every machine and version.
 #[derive(Debug, Clone)]
-pub struct Rng(u64);
+pub struct Rng(crate::systems::modeling::lsystem::SplitMix64);
 
 impl Rng {
     /// A generator from `seed`.
     pub fn seeded(seed: u64) -> Self {
-        Self(seed)
+        Self(crate::systems::modeling::lsystem::SplitMix64(seed))
     }
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
 
     /// A float uniform in `[lo, hi)`.
