@@ -437,6 +437,14 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
     if let Some((cpu, gpu)) = common::gpu::both(240, 160, cascade_scene) {
         common::gpu::assert_close("shadow_cascades_perspective", &cpu, &gpu);
     }
+    // The GPU counts its shadow views and the casters' triangles drawn into them.
+    if let Some(mut gpu) = common::gpu::gpu_app(240, 160) {
+        cascade_scene(&mut gpu);
+        gpu.render().unwrap();
+        let stats = gpu.stats();
+        assert_eq!(stats.shadow_views, 3, "three cascades");
+        assert!(stats.shadow_triangles > 0, "{stats:?}");
+    }
     for (name, source, center, half, shadows) in scenes {
         let Some((cpu, gpu)) = common::gpu::both(SIZE, SIZE, |app| {
             scene_with_box(app, source, center, half, shadows)

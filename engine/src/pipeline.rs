@@ -504,9 +504,11 @@ pub struct RenderStats {
     pub texture_samples: u64,
     /// Shadow views rendered (cascades, spot maps and cube faces).
     pub shadow_views: u64,
-    /// Triangles rasterized into shadow maps, over all shadow views.
+    /// Triangles rasterized into shadow maps, over all shadow views (on the GPU backend:
+    /// the casters' triangles drawn into them).
     pub shadow_triangles: u64,
-    /// Shadow-map texels inside a caster triangle that reached the depth test.
+    /// Shadow-map texels inside a caster triangle that reached the depth test (CPU only:
+    /// the GPU backend does not read its maps back).
     pub shadow_fragments: u64,
 }
 

@@ -25,7 +25,7 @@ pub use context::GpuContext;
 use glam::{Mat4, Vec3};
 use limner_engine::camera::Viewport;
 use limner_engine::pipeline::{
-    ActiveView, Draw, FrameErrors, ShadowViews, View, VisibleSet, normal_matrix,
+    ActiveView, Draw, FrameErrors, RenderStats, ShadowViews, View, VisibleSet, normal_matrix,
 };
 use limner_engine::{
     AmbientLight, Assets, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material,
@@ -491,6 +491,7 @@ pub fn extract(
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_views: Res<ShadowViews>,
+    mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
 ) {
     let state = &mut *state;
@@ -577,10 +578,9 @@ pub fn extract(
         &ctx,
         state,
         &shadow_views,
-        &meshes,
-        &materials,
+        (&meshes, &materials),
         &mut instances,
-        &mut errors,
+        (&mut stats, &mut errors),
     );
     let keys: Vec<_> = state.batches.iter().map(|b| b.pipeline).collect();
     for key in keys {
@@ -606,10 +606,9 @@ fn prepare_shadows(
     ctx: &GpuContext,
     state: &mut GpuState,
     views: &ShadowViews,
-    meshes: &Assets<Mesh>,
-    materials: &Assets<Material>,
+    (meshes, materials): (&Assets<Mesh>, &Assets<Material>),
     instances: &mut Vec<GpuInstance>,
-    errors: &mut FrameErrors,
+    (stats, errors): (&mut RenderStats, &mut FrameErrors),
 ) -> bool {
     state.shadow_draws.clear();
     state.shadow_sizes.clear();
@@ -648,6 +647,8 @@ fn prepare_shadows(
             if blended || mesh.topology() != Topology::Triangles || !caster.world.is_finite() {
                 continue;
             }
+            // The GPU rasterizes them; their texels are not counted (no readback).
+            stats.shadow_triangles += mesh.triangle_count() as u64;
             let key = (caster.mesh, false);
             state
                 .meshes
