@@ -305,16 +305,20 @@ fn peter_panning_stays_under_two_pixels() {
 
 #[test]
 fn shadowed_frames_are_identical_for_one_and_two_threads() {
-    let render_with = |threads: usize| {
-        let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
-        app.set_threads(threads).unwrap();
+    // A point light's cube (a 5 × 5 kernel) over the box.
+    let point_scene = |app: &mut App| {
         scene(
-            &mut app,
+            app,
             Source::Point(Vec3::new(0.5, 2.5, 0.0)),
             Vec3::new(1.0, 0.6, 0.5),
             0.8,
             settings(2),
-        );
+        )
+    };
+    let render_with = |threads: usize| {
+        let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+        app.set_threads(threads).unwrap();
+        point_scene(&mut app);
         let directional = ShadowSettings {
             cascades: 3,
             ..settings(1)
@@ -332,13 +336,7 @@ fn shadowed_frames_are_identical_for_one_and_two_threads() {
     );
     let (stats_frame, maps) = {
         let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
-        scene(
-            &mut app,
-            Source::Point(Vec3::new(0.5, 2.5, 0.0)),
-            Vec3::new(1.0, 0.6, 0.5),
-            0.8,
-            settings(2),
-        );
+        point_scene(&mut app);
         app.render().unwrap();
         let maps = &app
             .world()

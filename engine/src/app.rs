@@ -248,7 +248,10 @@ impl App {
         let frame = self.world.resource::<Time>().frame();
         let start = profiler.begin_frame();
         let offscreen = self.offscreen_views();
-        let mut views = Vec::with_capacity(offscreen.len() + 1);
+        // Last frame's vector, refilled (no allocation per frame).
+        let mut views =
+            std::mem::take(&mut self.world.resource_mut::<crate::pipeline::FrameViews>().0);
+        views.clear();
         let count = offscreen.len() as u32 + 1;
         let frame_target = *self.world.resource::<RenderTarget>();
         for (index, (camera, texture)) in offscreen.into_iter().enumerate() {
@@ -280,12 +283,16 @@ impl App {
                 count,
             });
             self.run_view(crate::CameraTarget::Texture(texture), &mut views);
-            let world = &mut self.world;
-            let pixels = world.resource::<Frame>().color().to_vec();
-            if let Some(t) = world.resource_mut::<Assets<Texture>>().get_mut(texture)
-                && let Err(e) = t.set_rgba8(&pixels)
-            {
-                world.resource_mut::<FrameErrors>().push(e);
+            // The picture goes straight from the frame into the texture (no copy between).
+            let copied =
+                self.world.resource_scope(
+                    |world, mut textures: Mut<Assets<Texture>>| match textures.get_mut(texture) {
+                        Some(t) => t.set_rgba8(world.resource::<Frame>().color()),
+                        None => Ok(()),
+                    },
+                );
+            if let Err(e) = copied {
+                self.world.resource_mut::<FrameErrors>().push(e);
             }
         }
         self.world.insert_resource(frame_target);

@@ -5,7 +5,7 @@ use crate::assets::Handle;
 use crate::camera::Viewport;
 use crate::error::LimnerError;
 use crate::light::ShadowSettings;
-use crate::material::{AlphaMode, Material};
+use crate::material::Material;
 use crate::mesh::Mesh;
 use bevy_ecs::prelude::*;
 use glam::{Affine3A, Mat3A, Mat4, Vec3, Vec4};
@@ -243,17 +243,12 @@ pub struct DrawRecord {
     pub entity: Entity,
     /// Its mesh.
     pub mesh: Handle<Mesh>,
-    /// Its material (`None`: default).
-    pub material: Option<Handle<Material>>,
     /// Offset of its first vertex in `world_positions` / `world_normals`.
     pub first_vertex: u32,
     /// The world matrix mirrors (negative determinant): winding and face normals flip.
     pub mirrored: bool,
     /// Model to world (for attributes transformed per pixel, like tangents).
     pub world: Affine3A,
-    /// Its material's alpha mode: Rasterization alpha-tests `Mask` draws and leaves `Blend`
-    /// draws to the blend pass.
-    pub alpha_mode: AlphaMode,
 }
 
 /// One visible draw resolved for the frame: its mesh (present in `Assets<Mesh>`) and a copy

@@ -34,17 +34,12 @@ pub fn blend_transparent(
     mut order: Local<Vec<u32>>,
 ) {
     let Some(view) = view.0 else { return };
-    if !geometry
-        .draws
-        .iter()
-        .any(|d| d.alpha_mode == AlphaMode::Blend)
-    {
+    let blends = |i: &usize| assets.table.draws[*i].material.alpha_mode == AlphaMode::Blend;
+    if !(0..assets.table.draws.len()).any(|i| blends(&i)) {
         return;
     }
     let draws = assets.inputs();
-    let mut blended: Vec<usize> = (0..geometry.draws.len())
-        .filter(|&i| geometry.draws[i].alpha_mode == AlphaMode::Blend)
-        .collect();
+    let mut blended: Vec<usize> = (0..draws.len()).filter(blends).collect();
     let center = |&i: &usize| match draws[i].mesh {
         Some(mesh) => blend_order::world_center(mesh, &geometry.draws[i].world),
         None => geometry.draws[i].world.translation.into(),

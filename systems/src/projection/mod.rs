@@ -223,7 +223,7 @@ pub fn project_triangles(
                 continue;
             }
         };
-        let (double_sided, alpha_mode) = (material.double_sided, material.alpha_mode);
+        let double_sided = material.double_sided;
         if !draw.world.is_finite() {
             continue; // reported by the Transform stage
         }
@@ -236,11 +236,9 @@ pub fn project_triangles(
         out.draws.push(DrawRecord {
             entity: draw.entity,
             mesh: draw.mesh,
-            material: draw.material,
             first_vertex: vertex_count as u32,
             mirrored,
             world: draw.world,
-            alpha_mode,
         });
         vertex_count += mesh.positions().len();
         stats.triangles_in += mesh.triangle_count() as u64;

@@ -73,10 +73,11 @@ pub fn rasterize(
     let vis = &mut *vis;
     let triangles = &geometry.triangles;
     // Per-draw inputs are only needed when some draw is not opaque.
-    let any_alpha = geometry
+    let any_alpha = assets
+        .table
         .draws
         .iter()
-        .any(|d| d.alpha_mode != AlphaMode::Opaque);
+        .any(|d| d.material.alpha_mode != AlphaMode::Opaque);
     let draws = if any_alpha {
         assets.inputs()
     } else {
@@ -284,7 +285,7 @@ impl Band<'_> {
             None => None,
             Some(ctx) => {
                 let draw = ctx.geometry.sources[index as usize].draw as usize;
-                match ctx.geometry.draws[draw].alpha_mode {
+                match ctx.draws[draw].material.alpha_mode {
                     AlphaMode::Blend => return,
                     AlphaMode::Mask { .. } => Some(ctx),
                     AlphaMode::Opaque => None,

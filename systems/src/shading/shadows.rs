@@ -67,11 +67,6 @@ impl<'a> ShadowLookup<'a> {
         }
     }
 
-    /// Whether some light casts shadows this frame.
-    pub fn any(&self) -> bool {
-        !self.lights.is_empty()
-    }
-
     /// The fraction of light `shadow` (an index into [`ShadowViews::lights`]) that reaches
     /// point `p` with unit normal `n`, `to_light` being the unit direction towards the light.
     #[inline]
