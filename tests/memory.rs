@@ -25,7 +25,7 @@ fn a_thousand_frames_allocate_nothing_new_after_warm_up() {
             g.triangles.capacity(),
             g.sources.capacity(),
             g.world_positions.capacity(),
-            v.depth.capacity(),
+            v.depth_capacity(),
         ]
     };
     // Warm-up: the camera path's largest triangle counts come early; buffers settle.

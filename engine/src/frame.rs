@@ -4,6 +4,7 @@ use crate::error::{LimnerError, Result};
 use crate::pipeline::RowSpan;
 use bevy_ecs::prelude::*;
 use std::path::Path;
+use std::sync::Arc;
 
 /// Largest target side accepted (keeps every buffer index and fixed-point coordinate in range).
 pub const MAX_TARGET_SIDE: u32 = 8192;
@@ -61,7 +62,9 @@ pub struct Frame {
     width: u32,
     height: u32,
     color: Vec<u8>,
-    depth: Vec<f32>,
+    /// Shared with Rasterization's buffer where the CPU pipeline wrote it (no copy); copied
+    /// on write where a caller keeps a clone of the frame.
+    depth: Arc<Vec<f32>>,
     /// Where the last writer that keeps track of it left a uniform background; `None` once
     /// anything else may have written the buffers.
     background: Option<Background>,
@@ -99,7 +102,9 @@ impl Frame {
         self.width = width;
         self.height = height;
         self.color.resize(n * 4, 0);
-        self.depth.resize(n, 1.0);
+        if self.depth.len() != n {
+            Arc::make_mut(&mut self.depth).resize(n, 1.0);
+        }
     }
 
     /// Width in pixels.
@@ -126,25 +131,29 @@ impl Frame {
     /// RGBA8 bytes and depth, both mutable (for writers that fill them together).
     pub fn color_and_depth_mut(&mut self) -> (&mut [u8], &mut [f32]) {
         self.background = None;
-        (&mut self.color, &mut self.depth)
+        (
+            &mut self.color,
+            Arc::make_mut(&mut self.depth).as_mut_slice(),
+        )
     }
 
-    /// RGBA8 bytes, depth and the [`Background`] left by the last writer that kept it (or
-    /// `None`), for writers that redraw only where pixels may have changed. Such a writer
-    /// must leave `background` true of the buffers, or `None`.
-    pub fn redraw_mut(&mut self) -> (&mut [u8], &mut [f32], &mut Option<Background>) {
-        (&mut self.color, &mut self.depth, &mut self.background)
+    /// RGBA8 bytes and the [`Background`] left by the last writer that kept it (or `None`),
+    /// for writers that redraw only where pixels may have changed. Such a writer must leave
+    /// `background` true of the buffers, or `None`.
+    pub fn redraw_mut(&mut self) -> (&mut [u8], &mut Option<Background>) {
+        (&mut self.color, &mut self.background)
     }
 
-    /// Trades the depth buffer for `depth`, one value per pixel (a buffer of another
-    /// length is cut, or padded with 1.0), for a writer that has the whole depth buffer
-    /// ready elsewhere: moving it in costs nothing, copying it costs a read and a write of
-    /// every pixel. A writer that keeps the [`Background`] must give a buffer that is 1.0
-    /// outside its spans.
-    pub fn swap_depth(&mut self, depth: &mut Vec<f32>) {
-        std::mem::swap(&mut self.depth, depth);
-        self.depth
-            .resize(self.width as usize * self.height as usize, 1.0);
+    /// Shows `depth` as the frame's depth buffer, shared rather than copied (the CPU
+    /// pipeline's Output shows Rasterization's buffer this way). A buffer of another length
+    /// than the frame's pixels is copied, cut or padded with 1.0. A writer that keeps the
+    /// [`Background`] must give a buffer that is 1.0 outside its spans.
+    pub fn show_depth(&mut self, depth: &Arc<Vec<f32>>) {
+        self.depth = Arc::clone(depth);
+        let n = self.width as usize * self.height as usize;
+        if self.depth.len() != n {
+            Arc::make_mut(&mut self.depth).resize(n, 1.0);
+        }
     }
 
     /// Depth per pixel, row-major.
@@ -155,7 +164,7 @@ impl Frame {
     /// Mutable depth (for the Output stage).
     pub fn depth_mut(&mut self) -> &mut [f32] {
         self.background = None;
-        &mut self.depth
+        Arc::make_mut(&mut self.depth).as_mut_slice()
     }
 
     /// The RGBA8 pixel at column `x`, row `y`; `None` outside the frame.

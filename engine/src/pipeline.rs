@@ -379,14 +379,22 @@ impl RowSpan {
 /// [`NO_TRIANGLE`]), so readers may skip it. Barycentrics mean something only where a
 /// triangle is: elsewhere they keep whatever an earlier frame left (clearing them would
 /// write 8 bytes per pixel for nothing).
+///
+/// The depth buffer is shared, not copied, with the [`Frame`](crate::Frame): Output hands
+/// the frame a reference to this frame's buffer ([`shared_depth`](Self::shared_depth)), and
+/// Rasterization draws the next frame into a second buffer it keeps, so that no stage
+/// writes what another stage owns. Each buffer remembers where it was drawn, and is
+/// cleared only there when its turn comes again.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct VisibilityBuffer {
     /// Width in pixels.
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Depth per pixel (1.0 cleared).
-    pub depth: Vec<f32>,
+    /// This frame's depth per pixel (1.0 cleared), shared with the frame Output publishes.
+    depth: DepthPlane,
+    /// The other depth buffer: last frame's (or none yet), drawn into next frame.
+    spare: DepthPlane,
     /// Index into [`ProjectedGeometry::triangles`], or [`NO_TRIANGLE`].
     pub triangle: Vec<u32>,
     /// Perspective-correct barycentrics of screen vertices 1 and 2 (where
@@ -394,41 +402,96 @@ pub struct VisibilityBuffer {
     pub barycentrics: Vec<[f32; 2]>,
     /// Per row, the columns that hold triangles (a writer outside them must widen them).
     pub spans: Vec<RowSpan>,
-    /// Per row, the columns where [`depth`](Self::depth) may be below 1.0. After
-    /// Rasterization they are [`spans`](Self::spans); Output then trades the depth buffer
-    /// for the [`Frame`](crate::Frame)'s older one (no copy), whose columns these become,
-    /// and Rasterization clears them next frame.
-    pub depth_spans: Vec<RowSpan>,
+}
+
+/// One of Rasterization's two depth buffers and, per row, the columns where it may be
+/// below 1.0 (what must be cleared before it is drawn into again).
+#[derive(Debug, Default, Clone)]
+struct DepthPlane {
+    depth: std::sync::Arc<Vec<f32>>,
+    dirty: Vec<RowSpan>,
+}
+
+/// Rasterization's writable view of the [`VisibilityBuffer`] for one frame
+/// ([`VisibilityBuffer::begin_frame`]).
+pub struct VisibilityBufferMut<'a> {
+    /// Depth per pixel; below 1.0 at most inside [`depth_dirty`](Self::depth_dirty).
+    pub depth: &'a mut [f32],
+    /// Per row, the columns where [`depth`](Self::depth) may be below 1.0: an earlier
+    /// frame's on entry; the writer must leave them covering what it drew.
+    pub depth_dirty: &'a mut [RowSpan],
+    /// See [`VisibilityBuffer::triangle`].
+    pub triangle: &'a mut [u32],
+    /// See [`VisibilityBuffer::barycentrics`].
+    pub barycentrics: &'a mut [[f32; 2]],
+    /// See [`VisibilityBuffer::spans`]: last frame's on entry.
+    pub spans: &'a mut [RowSpan],
 }
 
 impl VisibilityBuffer {
-    /// Resizes for a new frame, keeping allocations and (where the size is unchanged) the
-    /// old contents: the rasterizer clears the spans of each band of rows in parallel
-    /// before drawing it. A new size marks every row as needing its clear.
-    pub fn resize(&mut self, width: u32, height: u32) {
+    /// Starts a frame of `width × height` pixels: takes the depth buffer the frame does not
+    /// show (the older one), sized, and hands out the buffers to draw into, keeping
+    /// allocations and (where the size is unchanged) the old contents, which the
+    /// rasterizer clears where their spans say, each band of rows in parallel. A new size
+    /// marks every row as needing its clear.
+    pub fn begin_frame(&mut self, width: u32, height: u32) -> VisibilityBufferMut<'_> {
         let n = width as usize * height as usize;
+        let rows = height as usize;
         let resized = (width, height) != (self.width, self.height)
-            || self.depth.len() != n
-            || self.spans.len() != height as usize;
+            || self.triangle.len() != n
+            || self.spans.len() != rows;
+        std::mem::swap(&mut self.depth, &mut self.spare);
         self.width = width;
         self.height = height;
-        self.depth.resize(n, 1.0);
         self.triangle.resize(n, NO_TRIANGLE);
         self.barycentrics.resize(n, [0.0; 2]);
-        if resized || self.depth_spans.len() != height as usize {
+        if resized {
             self.spans.clear();
-            self.spans.resize(height as usize, RowSpan::full(width));
-            self.depth_spans.clone_from(&self.spans);
+            self.spans.resize(rows, RowSpan::full(width));
+            for plane in [&mut self.depth, &mut self.spare] {
+                plane.dirty.clear();
+                plane.dirty.resize(rows, RowSpan::full(width));
+            }
+        }
+        // Unique unless a caller still holds a frame from two frames ago: then it keeps
+        // its copy and this one is copied once.
+        let depth = std::sync::Arc::make_mut(&mut self.depth.depth);
+        if depth.len() != n || self.depth.dirty.len() != rows {
+            depth.resize(n, 1.0);
+            self.depth.dirty.clear();
+            self.depth.dirty.resize(rows, RowSpan::full(width));
+        }
+        VisibilityBufferMut {
+            depth,
+            depth_dirty: &mut self.depth.dirty,
+            triangle: &mut self.triangle,
+            barycentrics: &mut self.barycentrics,
+            spans: &mut self.spans,
         }
     }
 
-    /// Clears everything (depth 1, no triangle).
-    pub fn clear(&mut self) {
-        self.depth.fill(1.0);
-        self.triangle.fill(NO_TRIANGLE);
-        self.barycentrics.fill([0.0; 2]);
-        self.spans.fill(RowSpan::EMPTY);
-        self.depth_spans.fill(RowSpan::EMPTY);
+    /// Starts a frame with nothing drawn (depth 1, no triangle).
+    pub fn begin_empty_frame(&mut self, width: u32, height: u32) {
+        let b = self.begin_frame(width, height);
+        b.depth.fill(1.0);
+        b.triangle.fill(NO_TRIANGLE);
+        b.spans.fill(RowSpan::EMPTY);
+        b.depth_dirty.fill(RowSpan::EMPTY);
+    }
+
+    /// This frame's depth per pixel, row-major (1.0 where nothing was drawn).
+    pub fn depth(&self) -> &[f32] {
+        &self.depth.depth
+    }
+
+    /// This frame's depth buffer, for the [`Frame`](crate::Frame) to show without a copy.
+    pub fn shared_depth(&self) -> &std::sync::Arc<Vec<f32>> {
+        &self.depth.depth
+    }
+
+    /// Bytes reserved by the depth buffers (for the memory tests).
+    pub fn depth_capacity(&self) -> usize {
+        self.depth.depth.capacity() + self.spare.depth.capacity()
     }
 }
 

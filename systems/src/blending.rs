@@ -66,7 +66,7 @@ pub fn blend_transparent(
     let vp = view.viewport;
     let width = vis.width as usize;
     let band_len = BAND_ROWS as usize * width;
-    let (vis, order, geometry) = (&*vis, &*order, &*geometry);
+    let (depth, order, geometry) = (vis.depth(), &*order, &*geometry);
     let out = &mut *out;
     let (fragments, samples) = pool.install(|| {
         out.color
@@ -93,7 +93,7 @@ pub fn blend_transparent(
                     for_each_covered_pixel(tri, rect, |x, y, l| {
                         let i = y as usize * width + x as usize;
                         let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
-                        if z >= vis.depth[i] {
+                        if z >= depth[i] {
                             return;
                         }
                         let b = perspective_correct(l, tri.inv_w);

@@ -109,8 +109,8 @@ pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
 }
 
 /// Encodes the [`ColorBuffer`] into the [`Frame`] as the [`OutputEncoding`] says (alpha
-/// stays linear) and trades the [`VisibilityBuffer`]'s depth buffer for the frame's (no copy:
-/// Rasterization clears the older one next frame where it was drawn). Only the columns
+/// stays linear) and shows the [`VisibilityBuffer`]'s depth buffer in it (shared, not
+/// copied: Rasterization draws the next frame into its other buffer). Only the columns
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
 /// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
 /// records.
@@ -120,16 +120,13 @@ pub fn encode_frame(
     pool: Res<WorkerPool>,
     profiler: Res<Profiler>,
     color: Res<ColorBuffer>,
-    mut vis: ResMut<VisibilityBuffer>,
+    vis: Res<VisibilityBuffer>,
     mut frame: ResMut<Frame>,
 ) {
     frame.resize(target.width(), target.height());
-    // A no-op after Rasterization; it keeps the two depth buffers one size whatever ran.
-    vis.resize(target.width(), target.height());
     let width = target.width() as usize;
     let frame = &mut *frame;
-    let vis = &mut *vis;
-    frame.swap_depth(&mut vis.depth);
+    frame.show_depth(vis.shared_depth());
     let srgb = srgb_encoder();
     let encode = |c: Vec4| {
         let rgb = match *encoding {
@@ -144,7 +141,7 @@ pub fn encode_frame(
     };
     let clear = encode(color.clear);
     let height = target.height() as usize;
-    let (color_bytes, _, background) = frame.redraw_mut();
+    let (color_bytes, background) = frame.redraw_mut();
     // Without a background of this clear color, every column may differ from it.
     let mut kept = match background.take() {
         Some(b) if b.color == clear && b.spans.len() == height => b.spans,
@@ -154,16 +151,15 @@ pub fn encode_frame(
         color_bytes
             .par_chunks_mut(width * 4 * ROWS_PER_TASK)
             .zip(kept.par_chunks_mut(ROWS_PER_TASK))
-            .zip(vis.depth_spans.par_chunks_mut(ROWS_PER_TASK))
             .enumerate()
-            .for_each(|(task, ((out, kept), depth_spans))| {
+            .for_each(|(task, (out, kept))| {
                 let _timing = profiler.task(Stage::Output);
-                let rows = out.chunks_exact_mut(width * 4).zip(depth_spans);
-                for (row, ((out, depth_span), kept)) in rows.zip(kept).enumerate() {
+                let rows = out.chunks_exact_mut(width * 4);
+                for (row, (out, kept)) in rows.zip(kept).enumerate() {
                     let y = task * ROWS_PER_TASK + row;
                     let at = y * width;
                     // Outside `drawn` the color buffer holds the clear color (and the depth
-                    // buffer now in the frame 1.0): what the frame still shows outside `kept`.
+                    // buffer the frame shows 1.0): what the frame still shows outside `kept`.
                     let drawn = color.spans[y].union(vis.spans[y]);
                     for part in kept.outside(drawn) {
                         out[part.start * 4..part.end * 4]
@@ -171,9 +167,6 @@ pub fn encode_frame(
                             .0
                             .fill(clear);
                     }
-                    // The depth buffer traded in may be below 1.0 where the frame was
-                    // drawn; Rasterization clears that next frame.
-                    *depth_span = *kept;
                     *kept = drawn;
                     let span = drawn.range();
                     let colors = &color.color[at..][span.clone()];

@@ -57,9 +57,8 @@ pub fn rasterize(
     mut bins: Local<Bins>,
 ) {
     let (width, height) = (target.width(), target.height());
-    vis.resize(width, height);
     let Some(view) = view.0 else {
-        vis.clear();
+        vis.begin_empty_frame(width, height);
         return;
     };
     let vp = view.viewport;
@@ -70,7 +69,7 @@ pub fn rasterize(
         y1: vp.y + vp.height,
     };
     let band_len = (BAND_ROWS * width) as usize;
-    let vis = &mut *vis;
+    let vis = vis.begin_frame(width, height);
     let triangles = &geometry.triangles;
     // Per-draw inputs are only needed when some draw is not opaque.
     let any_alpha = assets
@@ -96,13 +95,13 @@ pub fn rasterize(
             .zip(vis.triangle.par_chunks_mut(band_len))
             .zip(vis.barycentrics.par_chunks_mut(band_len))
             .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
-            .zip(vis.depth_spans.par_chunks_mut(BAND_ROWS as usize))
+            .zip(vis.depth_dirty.par_chunks_mut(BAND_ROWS as usize))
             .enumerate()
             .map(|(band, ((((depth, ids), bary), spans), depth_spans))| {
                 let _timing = profiler.task(Stage::Rasterization);
                 // Each worker clears the rows it owns, and only what an earlier frame drew
                 // (the rest of each row is clear already): no serial pass over the buffer.
-                // The depth buffer is the one Output traded for the frame's, two frames old.
+                // The depth buffer is the one drawn two frames ago (the frame shows the other).
                 // Barycentrics are left as they are: they mean nothing without a triangle.
                 let w = width as usize;
                 for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
