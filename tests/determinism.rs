@@ -93,17 +93,28 @@ fn history_scene(app: &mut App) -> HistoryScene {
     }
 }
 
-/// Step `k` of the history: the sphere grows, shrinks and moves, the square wanders, the
-/// clear color and the frame size change.
+/// Step `k` of the history: the sphere grows, shrinks and moves, the square wanders (and in
+/// the last step leaves the view: no blended draw at all), the clear color and the frame
+/// size change.
 fn pose(app: &mut App, scene: &HistoryScene, k: usize) {
-    let (x, scale) = [(0.0, 2.5), (-2.0, 0.5), (2.5, 1.0), (0.5, 1.5), (-1.0, 0.8)][k];
+    let (x, scale) = [
+        (0.0, 2.5),
+        (-2.0, 0.5),
+        (2.5, 1.0),
+        (0.5, 1.5),
+        (-1.0, 0.8),
+        (0.3, 1.0),
+    ][k];
     let size = if k == 3 { (96, 160) } else { (160, 120) };
     app.resize(size.0, size.1).unwrap();
     let world = app.world_mut();
     *world.get_mut::<Transform>(scene.sphere).unwrap() =
         Transform::from_xyz(x, 0.2 * k as f32, 0.0).with_scale(Vec3::splat(scale));
-    *world.get_mut::<Transform>(scene.glass).unwrap() =
-        Transform::from_xyz(2.0 - k as f32, 1.5 - 0.4 * k as f32, 1.0);
+    *world.get_mut::<Transform>(scene.glass).unwrap() = Transform::from_xyz(
+        2.0 - k as f32 + 100.0 * (k / 5) as f32,
+        1.5 - 0.4 * k as f32,
+        1.0,
+    );
     world.get_mut::<Camera>(scene.camera).unwrap().clear_color = if k >= 2 {
         Vec4::new(0.1, 0.2, 0.3, 1.0)
     } else {
@@ -117,7 +128,7 @@ fn a_frame_does_not_depend_on_what_earlier_frames_drew() {
     // rendering the same state in a fresh app.
     let mut app = limner::cpu_app(160, 120).unwrap();
     let scene = history_scene(&mut app);
-    for k in 0..5 {
+    for k in 0..6 {
         pose(&mut app, &scene, k);
         let seen = app.render().unwrap().clone();
         let mut fresh = limner::cpu_app(160, 120).unwrap();
@@ -141,6 +152,10 @@ fn a_frame_does_not_depend_on_what_earlier_frames_drew() {
             .chunks(4)
             .filter(|p| i32::from(p[0]) > i32::from(p[2]) + 40)
             .count();
-        assert!(tinted > 20, "step {k}: square not drawn ({tinted} pixels)");
+        if k < 5 {
+            assert!(tinted > 20, "step {k}: square not drawn ({tinted} pixels)");
+        } else {
+            assert_eq!(tinted, 0, "step {k}: the square left the view");
+        }
     }
 }

@@ -80,6 +80,7 @@ impl App {
         world.init_resource::<crate::pipeline::DrawTable>();
         world.init_resource::<VisibilityBuffer>();
         world.init_resource::<ColorBuffer>();
+        world.init_resource::<crate::pipeline::BlendLayer>();
         world.init_resource::<Frame>();
         world.init_resource::<OutputEncoding>();
         world.init_resource::<WorkerPool>();

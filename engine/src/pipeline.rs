@@ -496,9 +496,9 @@ impl VisibilityBuffer {
 }
 
 /// Linear RGBA per pixel (clear color where nothing was drawn): Shading writes the final
-/// color of every opaque or alpha-tested surface (its textures applied), and Texturing's
-/// blend pass composes the blended draws over it, so that after Texturing it is the frame's
-/// final color. Outside each row's
+/// color of every opaque or alpha-tested surface (its textures applied); Texturing's blend
+/// pass composes the blended draws into a [`BlendLayer`] of its own, which Output lays
+/// over this buffer. Outside each row's
 /// [`spans`](Self::spans) entry every pixel is [`clear`](Self::clear), so Output encodes that
 /// part once per frame instead of per pixel.
 #[derive(Resource, Debug, Default, Clone)]
@@ -527,6 +527,45 @@ impl ColorBuffer {
             self.spans.resize(height as usize, RowSpan::EMPTY);
             self.clear = clear;
         }
+    }
+}
+
+/// Output of Texturing's blend pass: the blended (transparent) draws composed back to front
+/// among themselves, per pixel, so that laying the layer over the opaque color gives what
+/// composing each fragment over it in turn gives ("over" is associative). `rgb` is the
+/// premultiplied color, `a` the transmittance (the product of every fragment's `1 − alpha`):
+/// `final.rgb = layer.rgb + layer.a · opaque.rgb`, `final.a = 1 − layer.a + layer.a ·
+/// opaque.a` ([`BlendLayer::over`]). Outside each row's [`spans`](Self::spans) entry every
+/// pixel is [`BlendLayer::CLEAR`] (nothing blended); frames without blended draws leave the
+/// layer empty and never allocate it.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct BlendLayer {
+    /// Premultiplied linear rgb and transmittance per pixel, row-major (empty until a
+    /// frame blends something).
+    pub layer: Vec<Vec4>,
+    /// Per row, the columns where something was blended (empty: nothing in this row).
+    pub spans: Vec<RowSpan>,
+}
+
+impl BlendLayer {
+    /// A pixel with nothing blended: no color, everything behind shows through.
+    pub const CLEAR: Vec4 = Vec4::new(0.0, 0.0, 0.0, 1.0);
+
+    /// Composes a fragment of linear color `rgb` and opacity `alpha` in front of `layer`.
+    #[inline]
+    pub fn in_front(layer: Vec4, rgb: Vec3, alpha: f32) -> Vec4 {
+        (rgb * alpha + layer.truncate() * (1.0 - alpha)).extend(layer.w * (1.0 - alpha))
+    }
+
+    /// The pixel `layer` laid over the opaque color `behind`.
+    #[inline]
+    pub fn over(layer: Vec4, behind: Vec4) -> Vec4 {
+        (layer.truncate() + behind.truncate() * layer.w).extend(1.0 - layer.w + layer.w * behind.w)
+    }
+
+    /// The row spans, or none for a layer that holds nothing (never prepared).
+    pub fn row(&self, y: usize) -> RowSpan {
+        self.spans.get(y).copied().unwrap_or(RowSpan::EMPTY)
     }
 }
 

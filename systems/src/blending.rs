@@ -1,8 +1,9 @@
 //! The blend pass, the last system of the Texturing stage: triangles of `AlphaMode::Blend`
-//! materials, which Rasterization left out of the visibility buffer, are drawn over the
-//! opaque image back to front. Each fragment in front of the opaque depth is shaded and
-//! textured like any other pixel and composed with the "over" operator
-//! (`rgb = src·a + dst·(1 − a)`, `a = a + dst.a·(1 − a)`); depth is tested, not written.
+//! materials, which Rasterization left out of the visibility buffer, are composed back to
+//! front into the [`BlendLayer`], which Output lays over Shading's opaque image. Each
+//! fragment in front of the opaque depth is shaded and textured like any other pixel and
+//! composed with the "over" operator (`rgb = src·a + dst·(1 − a)`, transmittance
+//! `t = t·(1 − a)`); depth is tested, not written.
 //!
 //! Order: [`crate::blend_order`] (shared with the GPU backend). Bands of rows are composed
 //! in parallel; each walks the same order, so the result does not depend on the thread count.
@@ -12,13 +13,15 @@ use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_co
 use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
+use glam::Vec4;
 use limner_engine::pipeline::{
-    ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
+    ActiveView, BlendLayer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
 use limner_engine::{AlphaMode, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
 
-/// Draws the blended triangles over the [`ColorBuffer`].
+/// Composes the blended triangles into the [`BlendLayer`] (cleared where the last frame
+/// blended).
 #[allow(clippy::too_many_arguments)]
 pub fn blend_transparent(
     pool: Res<WorkerPool>,
@@ -29,14 +32,23 @@ pub fn blend_transparent(
     lighting: Res<LightingInputs>,
     shadows: ShadowInputs,
     assets: DrawAssets,
-    mut out: ResMut<ColorBuffer>,
+    mut out: ResMut<BlendLayer>,
     mut stats: ResMut<RenderStats>,
     mut order: Local<Vec<u32>>,
 ) {
-    let Some(view) = view.0 else { return };
     let blends = |i: &usize| assets.table.draws[*i].material.alpha_mode == AlphaMode::Blend;
-    if !(0..assets.table.draws.len()).any(|i| blends(&i)) {
+    let any = (0..assets.table.draws.len()).any(|i| blends(&i));
+    let (width, height) = (vis.width as usize, vis.height as usize);
+    let out = &mut *out;
+    let (Some(view), true) = (view.0, any) else {
+        clear_layer(out);
         return;
+    };
+    if out.layer.len() != width * height || out.spans.len() != height {
+        out.layer.clear();
+        out.layer.resize(width * height, BlendLayer::CLEAR);
+        out.spans.clear();
+        out.spans.resize(height, RowSpan::EMPTY);
     }
     let draws = assets.inputs();
     let mut blended: Vec<usize> = (0..draws.len()).filter(blends).collect();
@@ -64,17 +76,16 @@ pub fn blend_transparent(
         shadows: shadows.lookup(&view),
     };
     let vp = view.viewport;
-    let width = vis.width as usize;
     let band_len = BAND_ROWS as usize * width;
     let (depth, order, geometry) = (vis.depth(), &*order, &*geometry);
-    let out = &mut *out;
     let (fragments, samples) = pool.install(|| {
-        out.color
+        out.layer
             .par_chunks_mut(band_len)
             .zip(out.spans.par_chunks_mut(BAND_ROWS as usize))
             .enumerate()
             .map(|(band, (pixels, spans))| {
                 let _timing = profiler.task(Stage::Texturing);
+                clear_rows(pixels, spans, width);
                 let y0 = band as u32 * BAND_ROWS;
                 let rows = (pixels.len() / width) as u32;
                 let rect = PixelRect {
@@ -101,11 +112,8 @@ pub fn blend_transparent(
                             return;
                         };
                         let (src, reads) = ctx.surface_color(&shader, b, &surface);
-                        let a = src.w.clamp(0.0, 1.0);
                         let dst = &mut pixels[i - y0 as usize * width];
-                        let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
-                        *dst = rgb.extend(a + dst.w * (1.0 - a));
-                        // The pixel may lie outside what Shading drew in this row.
+                        *dst = BlendLayer::in_front(*dst, src.truncate(), src.w.clamp(0.0, 1.0));
                         let span = &mut spans[(y - y0) as usize];
                         *span = span.union(RowSpan {
                             start: x,
@@ -122,4 +130,22 @@ pub fn blend_transparent(
     stats.fragments_tested += fragments;
     stats.pixels_shaded += fragments;
     stats.texture_samples += samples;
+}
+
+/// Resets the pixels inside `spans` (rows of `width` pixels) to [`BlendLayer::CLEAR`] and
+/// empties the spans.
+fn clear_rows(pixels: &mut [Vec4], spans: &mut [RowSpan], width: usize) {
+    for (row, span) in pixels.chunks_exact_mut(width).zip(spans) {
+        row[span.range()].fill(BlendLayer::CLEAR);
+        *span = RowSpan::EMPTY;
+    }
+}
+
+/// Clears what the last frame blended (nothing to do in a scene that never blends).
+fn clear_layer(out: &mut BlendLayer) {
+    if out.spans.iter().all(|s| s.is_empty()) {
+        return;
+    }
+    let width = out.layer.len() / out.spans.len().max(1);
+    clear_rows(&mut out.layer, &mut out.spans, width);
 }

@@ -2,8 +2,9 @@
 
 use crate::ROWS_PER_TASK;
 use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
 use glam::Vec4;
-use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
+use limner_engine::pipeline::{BlendLayer, ColorBuffer, RowSpan, VisibilityBuffer};
 use limner_engine::{Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
 use std::sync::LazyLock;
@@ -108,8 +109,17 @@ pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
     }
 }
 
-/// Encodes the [`ColorBuffer`] into the [`Frame`] as the [`OutputEncoding`] says (alpha
-/// stays linear) and shows the [`VisibilityBuffer`]'s depth buffer in it (shared, not
+/// What the earlier stages hand Output: the opaque color (Shading), the blended layer laid
+/// over it (Texturing) and the depth (Rasterization).
+#[derive(SystemParam)]
+pub struct FinishedImage<'w> {
+    color: Res<'w, ColorBuffer>,
+    blended: Res<'w, BlendLayer>,
+    vis: Res<'w, VisibilityBuffer>,
+}
+
+/// Encodes the [`ColorBuffer`], with the [`BlendLayer`] laid over it, into the [`Frame`] as
+/// the [`OutputEncoding`] says (alpha stays linear) and shows the [`VisibilityBuffer`]'s depth buffer in it (shared, not
 /// copied: Rasterization draws the next frame into its other buffer). Only the columns
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
 /// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
@@ -119,10 +129,14 @@ pub fn encode_frame(
     encoding: Res<OutputEncoding>,
     pool: Res<WorkerPool>,
     profiler: Res<Profiler>,
-    color: Res<ColorBuffer>,
-    vis: Res<VisibilityBuffer>,
+    image: FinishedImage,
     mut frame: ResMut<Frame>,
 ) {
+    let FinishedImage {
+        color,
+        blended,
+        vis,
+    } = image;
     frame.resize(target.width(), target.height());
     let width = target.width() as usize;
     let frame = &mut *frame;
@@ -160,7 +174,8 @@ pub fn encode_frame(
                     let at = y * width;
                     // Outside `drawn` the color buffer holds the clear color (and the depth
                     // buffer the frame shows 1.0): what the frame still shows outside `kept`.
-                    let drawn = color.spans[y].union(vis.spans[y]);
+                    let layer = blended.row(y);
+                    let drawn = color.spans[y].union(vis.spans[y]).union(layer);
                     for part in kept.outside(drawn) {
                         out[part.start * 4..part.end * 4]
                             .as_chunks_mut::<4>()
@@ -171,6 +186,18 @@ pub fn encode_frame(
                     let span = drawn.range();
                     let colors = &color.color[at..][span.clone()];
                     let out = &mut out[span.start * 4..span.end * 4];
+                    if !layer.is_empty() {
+                        // Rows with blended pixels: each pixel composed, then encoded.
+                        let over = &blended.layer[at..];
+                        for ((px, &c), x) in out.chunks_exact_mut(4).zip(colors).zip(span) {
+                            let c = match layer.range().contains(&x) {
+                                true => BlendLayer::over(over[x], c),
+                                false => c,
+                            };
+                            px.copy_from_slice(&encode(c));
+                        }
+                        continue;
+                    }
                     if *encoding == OutputEncoding::Linear {
                         encode_unorm8(colors, out);
                         continue;
