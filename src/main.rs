@@ -461,6 +461,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 stats.overdraw()
             );
             print!("{}", profile.table());
+            print!("{}", profile.views_table());
         }
     }
     Ok(())

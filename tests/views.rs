@@ -175,3 +175,86 @@ fn cpu_and_gpu_agree_on_a_texture_target() {
         .filter(|p| p[0] > 100 || p[1] > 100 || p[2] > 100);
     assert!(lit.count() > 100, "the GPU frame shows the inner scene");
 }
+
+#[test]
+fn the_profiler_records_every_view_pass_and_every_shadow_view() {
+    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+    let screen = monitor_scene(&mut app);
+    // A spot light casting shadows: one shadow view in each camera's pass that sees it.
+    let shadows = ShadowSettings {
+        map_size: 128,
+        ..ShadowSettings::default()
+    };
+    let light = app.spawn((
+        Light::spot(5.0, 20.0, 0.6, 0.7).with_shadows(shadows),
+        Transform::from_xyz(0.0, 0.0, 4.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    for _ in 0..3 {
+        app.render().unwrap();
+    }
+    let profile = app.profile();
+    let systems = profile.systems().to_vec();
+    let last = profile.frames().last().unwrap().clone();
+    let views = app.view_stats();
+    assert_eq!(last.views.len(), 2);
+    for (profiled, view) in last.views.iter().zip(views) {
+        assert_eq!(profiled.camera, view.camera);
+        assert_eq!(profiled.target, view.target);
+        assert_eq!(profiled.counters, view.stats);
+    }
+    assert_eq!(last.views[0].target, CameraTarget::Texture(screen));
+    // The view stages' systems ran once per pass, Modeling's and Transform's once.
+    let runs = |name: &str, view: u32| {
+        last.systems
+            .iter()
+            .filter(|s| systems[s.system as usize].short_name == name && s.view == view)
+            .count()
+    };
+    for name in [
+        "cull_to_frustum",
+        "rasterize",
+        "shade_pixels",
+        "encode_frame",
+    ] {
+        assert_eq!((runs(name, 0), runs(name, 1)), (1, 1), "{name}");
+    }
+    assert_eq!(
+        (
+            runs("propagate_transforms", 0),
+            runs("propagate_transforms", 1)
+        ),
+        (1, 0)
+    );
+    // A frame's stage rollup is the sum of its passes'.
+    for stage in Stage::ALL {
+        let sum: u64 = last
+            .views
+            .iter()
+            .map(|v| v.stages[stage as usize].span_ns)
+            .sum();
+        assert_eq!(last.stages[stage as usize].span_ns, sum, "{stage:?}");
+    }
+    // Each pass's shadow view: the light, its map, what was drawn into it, and work timed.
+    for (pass, view) in last.views.iter().enumerate() {
+        let [shadow] = view.shadow_views.as_slice() else {
+            panic!("pass {pass}: {:?}", view.shadow_views);
+        };
+        assert_eq!((shadow.light, shadow.size), (light, 128));
+        assert_eq!(shadow.triangles, view.counters.shadow_triangles);
+        assert_eq!(shadow.fragments, view.counters.shadow_fragments);
+        assert!(shadow.triangles > 0 && shadow.fragments > 0);
+        assert!(shadow.projection_ns > 0 && shadow.rasterization_ns > 0);
+        assert!(
+            last.tasks
+                .iter()
+                .any(|t| t.view == pass as u32 && t.shadow_view == Some(0))
+        );
+    }
+    // The reports show the views.
+    let table = profile.views_table();
+    assert!(table.contains("view 0: camera") && table.contains("-> texture"));
+    assert!(table.contains("view 1: camera") && table.contains("-> frame"));
+    assert_eq!(table.matches("shadow 0: light").count(), 2, "{table}");
+    let csv = profile.csv();
+    assert_eq!(csv.lines().filter(|l| l.contains(",view,")).count(), 2 * 3);
+}

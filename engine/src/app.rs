@@ -239,8 +239,8 @@ impl App {
     /// Runs the frame schedule and returns the finished frame, or the first error a stage
     /// reported: Modeling and Transform once, the view stages once per view (every active
     /// camera with a texture target first, by order, each copied into its texture; then the
-    /// frame's camera). The counters add up over the views; the profiler's system rows show
-    /// the frame's own view.
+    /// frame's camera). The counters add up over the views; the profiler records every
+    /// view's pass (`FrameProfile::views`, and each system sample's `view`).
     pub fn render(&mut self) -> Result<&Frame> {
         self.world.resource_mut::<Time>().begin_frame();
         *self.world.resource_mut::<RenderStats>() = RenderStats::default();
@@ -254,6 +254,7 @@ impl App {
             std::mem::take(&mut self.world.resource_mut::<crate::pipeline::FrameViews>().0);
         views.clear();
         let count = offscreen.len() as u32 + 1;
+        let mut profiles = Vec::new();
         let frame_target = *self.world.resource::<RenderTarget>();
         for (index, (camera, texture)) in offscreen.into_iter().enumerate() {
             let size = self
@@ -283,7 +284,11 @@ impl App {
                 index: index as u32,
                 count,
             });
-            self.run_view(crate::CameraTarget::Texture(texture), &mut views);
+            self.run_view(
+                crate::CameraTarget::Texture(texture),
+                &mut views,
+                &mut profiles,
+            );
             // The picture goes straight from the frame into the texture (no copy between).
             let copied =
                 self.world.resource_scope(
@@ -302,7 +307,7 @@ impl App {
             index: count - 1,
             count,
         });
-        self.run_view(crate::CameraTarget::Frame, &mut views);
+        self.run_view(crate::CameraTarget::Frame, &mut views, &mut profiles);
         let mut total = RenderStats::default();
         for view in &views {
             total += view.stats;
@@ -311,7 +316,7 @@ impl App {
         self.world.resource_mut::<crate::pipeline::FrameViews>().0 = views;
         if profiler.enabled() {
             let counters = *self.world.resource::<RenderStats>();
-            let profile = profiler.end_frame(frame, start, counters);
+            let profile = profiler.end_frame(frame, start, counters, profiles);
             self.world
                 .resource_mut::<ProfileHistory>()
                 .push(profile.clone());
@@ -324,21 +329,64 @@ impl App {
         Ok(self.world.resource::<Frame>())
     }
 
-    /// Runs one view's pass and records its counters and time.
+    /// Runs one view's pass and records its counters and time (and, while profiling, its
+    /// profile: the profiler's pass ends here).
     fn run_view(
         &mut self,
         target: crate::CameraTarget,
         views: &mut Vec<crate::pipeline::ViewStats>,
+        profiles: &mut Vec<crate::profiler::ViewProfile>,
     ) {
         *self.world.resource_mut::<RenderStats>() = RenderStats::default();
         let start = std::time::Instant::now();
         self.run_schedule();
-        views.push(crate::pipeline::ViewStats {
+        let view = crate::pipeline::ViewStats {
             camera: self.world.resource::<ActiveView>().0.map(|v| v.camera),
             target,
             stats: *self.world.resource::<RenderStats>(),
             time_ns: start.elapsed().as_nanos() as u64,
-        });
+        };
+        views.push(view);
+        let profiler = self.world.resource::<Profiler>();
+        if profiler.enabled() {
+            profiler.end_pass();
+            profiles.push(self.view_profile(&view));
+        }
+    }
+
+    /// A pass's profile as the world shows it after the pass: the view and its shadow views
+    /// (their times are the profiler's, filled in when the frame ends).
+    fn view_profile(&self, view: &crate::pipeline::ViewStats) -> crate::profiler::ViewProfile {
+        let shadows = self.world.resource::<crate::pipeline::ShadowViews>();
+        let maps = &self.world.resource::<crate::pipeline::ShadowMaps>().maps;
+        let shadow_views = shadows
+            .lights
+            .iter()
+            .flat_map(|light| {
+                let first = light.first_view as usize;
+                (first..first + light.view_count as usize).map(|v| (light.light, v))
+            })
+            .map(|(light, v)| {
+                // The CPU pipeline's maps (the GPU backend leaves them empty).
+                let map = maps.get(v).filter(|_| maps.len() == shadows.views.len());
+                crate::profiler::ShadowViewProfile {
+                    light,
+                    size: shadows.views.get(v).map_or(0, |view| view.size),
+                    triangles: map.map_or(0, |m| m.triangles),
+                    fragments: map.map_or(0, |m| m.fragments),
+                    projection_ns: 0,
+                    rasterization_ns: 0,
+                }
+            })
+            .collect();
+        crate::profiler::ViewProfile {
+            camera: view.camera,
+            target: view.target,
+            time_ns: view.time_ns,
+            counters: view.stats,
+            stages: Default::default(),
+            shadow_views,
+        }
     }
 
     /// Runs the frame schedule once, on a worker thread when it can.

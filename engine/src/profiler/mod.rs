@@ -5,7 +5,12 @@
 //! Every system added through `App::add_systems` / `add_builtin_systems` is wrapped in a
 //! [`timed`] adapter that reads the clock before and after it runs (two `Instant::now`
 //! calls and three relaxed atomic stores per system and frame). Parallel stages record their
-//! work items with [`Profiler::task`].
+//! work items with [`Profiler::task`] (and [`Profiler::shadow_task`] for a shadow view's).
+//!
+//! A frame renders one pass per view (texture-target cameras, then the frame's): after each
+//! pass `App::render` calls [`Profiler::end_pass`], which moves the pass's system timings
+//! out of the slots, so a frame's [`FrameProfile`] holds every pass's systems, each sample
+//! tagged with its pass, and per view its [`ViewProfile`] (time, counters, shadow views).
 
 pub mod plot;
 pub mod report;
@@ -65,6 +70,8 @@ pub struct SystemSample {
     pub duration_ns: u64,
     /// The thread it ran on (see [`thread_name`]).
     pub thread: u32,
+    /// The view pass it ran in (index into [`FrameProfile::views`]).
+    pub view: u32,
 }
 
 /// One work item of a parallel stage (a band of rows, a chunk of pixels).
@@ -78,6 +85,44 @@ pub struct TaskSample {
     pub duration_ns: u64,
     /// The worker thread (see [`thread_name`]).
     pub thread: u32,
+    /// The view pass it ran in (index into [`FrameProfile::views`]).
+    pub view: u32,
+    /// The shadow view it worked for (index into that pass's `ShadowViews::views`), if any.
+    pub shadow_view: Option<u32>,
+}
+
+/// One view's pass in a frame: a camera's, into a texture or the frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewProfile {
+    /// The camera (`None`: no valid camera this pass).
+    pub camera: Option<Entity>,
+    /// Where its picture went.
+    pub target: crate::camera::CameraTarget,
+    /// Wall time of the pass, in nanoseconds.
+    pub time_ns: u64,
+    /// The pass's counters (the first pass also counts Modeling and Transform's).
+    pub counters: RenderStats,
+    /// Its stages' wall times, indexed like [`Stage::ALL`].
+    pub stages: [StageSample; 8],
+    /// The shadow views it rendered (depth only), in `ShadowViews` order.
+    pub shadow_views: Vec<ShadowViewProfile>,
+}
+
+/// One shadow view (a cascade, a spot map or a cube face) in a pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShadowViewProfile {
+    /// The shadow-casting light.
+    pub light: Entity,
+    /// Texels per side of its map.
+    pub size: u32,
+    /// Caster triangles rasterized into the map (CPU pipeline).
+    pub triangles: u64,
+    /// Texels that reached the depth test (CPU pipeline).
+    pub fragments: u64,
+    /// Busy time of the workers projecting its casters, nanoseconds (CPU pipeline).
+    pub projection_ns: u64,
+    /// Busy time of the workers rasterizing its map, nanoseconds (CPU pipeline).
+    pub rasterization_ns: u64,
 }
 
 /// A stage's share of one frame.
@@ -102,8 +147,10 @@ pub struct FrameProfile {
     pub total_ns: u64,
     /// Every system that ran, in schedule order.
     pub systems: Vec<SystemSample>,
-    /// Per-stage rollup, indexed like [`Stage::ALL`].
+    /// Per-stage rollup, indexed like [`Stage::ALL`]: summed over the view passes.
     pub stages: [StageSample; 8],
+    /// The view passes, in the order they ran (the frame's camera last).
+    pub views: Vec<ViewProfile>,
     /// Work items of the parallel stages.
     pub tasks: Vec<TaskSample>,
     /// The stages' counters for this frame.
@@ -140,6 +187,10 @@ struct Shared {
     enabled: AtomicBool,
     systems: Mutex<Vec<(SystemInfo, Arc<Slot>)>>,
     tasks: Mutex<Vec<TaskSample>>,
+    /// System timings of the frame's finished passes.
+    passes: Mutex<Vec<SystemSample>>,
+    /// The pass now running.
+    pass: AtomicU32,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -157,6 +208,8 @@ impl Default for Profiler {
             enabled: AtomicBool::new(true),
             systems: Mutex::new(Vec::new()),
             tasks: Mutex::new(Vec::new()),
+            passes: Mutex::new(Vec::new()),
+            pass: AtomicU32::new(0),
         }))
     }
 }
@@ -203,10 +256,23 @@ impl Profiler {
     /// Starts timing a work item of a parallel stage; it is recorded when the guard drops.
     #[inline]
     pub fn task(&self, stage: Stage) -> TaskGuard<'_> {
+        self.guard(stage, None)
+    }
+
+    /// Starts timing a work item done for shadow view `view` (an index into the pass's
+    /// `ShadowViews::views`), so the profile shows each shadow view's cost.
+    #[inline]
+    pub fn shadow_task(&self, stage: Stage, view: u32) -> TaskGuard<'_> {
+        self.guard(stage, Some(view))
+    }
+
+    #[inline]
+    fn guard(&self, stage: Stage, shadow_view: Option<u32>) -> TaskGuard<'_> {
         let start = if self.enabled() { self.now_ns() } else { 0 };
         TaskGuard {
             profiler: self,
             stage,
+            shadow_view,
             start,
             _span: tracing::trace_span!("task", stage = stage.name()).entered(),
         }
@@ -218,49 +284,113 @@ impl Profiler {
             slot.start.store(0, Ordering::Relaxed);
         }
         lock(&self.0.tasks).clear();
+        lock(&self.0.passes).clear();
+        self.0.pass.store(0, Ordering::Relaxed);
         self.now_ns()
     }
 
-    /// Collects the frame's timings (called by `App::render` after the schedule).
-    pub fn end_frame(&self, frame: u64, start_ns: u64, counters: RenderStats) -> FrameProfile {
-        let end_ns = self.now_ns();
-        let mut stages = [StageSample::default(); 8];
-        let mut ends = [0u64; 8];
-        let mut systems = Vec::new();
-        for (index, (info, slot)) in lock(&self.0.systems).iter().enumerate() {
-            let start = slot.start.load(Ordering::Relaxed);
+    /// Ends a view pass (called by `App::render` after each): its systems' timings move out
+    /// of the slots, tagged with the pass, and the next pass begins.
+    pub fn end_pass(&self) {
+        let pass = self.0.pass.load(Ordering::Relaxed);
+        let mut passes = lock(&self.0.passes);
+        for (index, (_, slot)) in lock(&self.0.systems).iter().enumerate() {
+            let start = slot.start.swap(0, Ordering::Relaxed);
             if start == 0 {
                 continue;
             }
             let end = slot.end.load(Ordering::Relaxed).max(start);
-            systems.push(SystemSample {
+            passes.push(SystemSample {
                 system: index as u32,
                 start_ns: start,
                 duration_ns: end - start,
                 thread: slot.thread.load(Ordering::Relaxed),
+                view: pass,
             });
-            let s = &mut stages[info.stage as usize];
-            s.start_ns = if s.start_ns == 0 {
-                start
-            } else {
-                s.start_ns.min(start)
-            };
-            s.busy_ns += end - start;
-            ends[info.stage as usize] = ends[info.stage as usize].max(end);
         }
-        for (s, end) in stages.iter_mut().zip(ends) {
-            if s.start_ns != 0 {
-                s.span_ns = end - s.start_ns;
+        self.0.pass.store(pass + 1, Ordering::Relaxed);
+    }
+
+    /// Collects the frame's timings (called by `App::render` after the last pass; a pass
+    /// not ended by [`end_pass`](Self::end_pass) is ended here). `views` are the passes'
+    /// descriptions; their stage times and shadow views' times are filled in here.
+    pub fn end_frame(
+        &self,
+        frame: u64,
+        start_ns: u64,
+        counters: RenderStats,
+        mut views: Vec<ViewProfile>,
+    ) -> FrameProfile {
+        if lock(&self.0.systems)
+            .iter()
+            .any(|(_, slot)| slot.start.load(Ordering::Relaxed) != 0)
+        {
+            self.end_pass();
+        }
+        let end_ns = self.now_ns();
+        let mut systems = std::mem::take(&mut *lock(&self.0.passes));
+        systems.sort_by_key(|s| (s.start_ns, s.system));
+        let infos = lock(&self.0.systems);
+        let stage_of = |s: &SystemSample| infos[s.system as usize].0.stage as usize;
+        // Per pass and stage: the span of its systems; a frame's stage is the sum.
+        let passes = systems.iter().map(|s| s.view + 1).max().unwrap_or(0) as usize;
+        views.resize_with(passes.max(views.len()), || ViewProfile {
+            camera: None,
+            target: crate::camera::CameraTarget::Frame,
+            time_ns: 0,
+            counters: RenderStats::default(),
+            stages: Default::default(),
+            shadow_views: Vec::new(),
+        });
+        let mut ends = vec![[0u64; 8]; views.len()];
+        for s in &systems {
+            let (view, stage) = (s.view as usize, stage_of(s));
+            let sample = &mut views[view].stages[stage];
+            sample.start_ns = match sample.start_ns {
+                0 => s.start_ns,
+                t => t.min(s.start_ns),
+            };
+            sample.busy_ns += s.duration_ns;
+            ends[view][stage] = ends[view][stage].max(s.start_ns + s.duration_ns);
+        }
+        drop(infos);
+        let mut stages = [StageSample::default(); 8];
+        for (view, ends) in views.iter_mut().zip(&ends) {
+            for ((sample, end), total) in view.stages.iter_mut().zip(ends).zip(&mut stages) {
+                if sample.start_ns == 0 {
+                    continue;
+                }
+                sample.span_ns = end - sample.start_ns;
+                total.span_ns += sample.span_ns;
+                total.busy_ns += sample.busy_ns;
+                if total.start_ns == 0 {
+                    total.start_ns = sample.start_ns;
+                }
             }
         }
-        systems.sort_by_key(|s| (s.start_ns, s.system));
         let tasks = std::mem::take(&mut *lock(&self.0.tasks));
+        for t in &tasks {
+            let Some(shadow) = t.shadow_view else {
+                continue;
+            };
+            let Some(s) = views
+                .get_mut(t.view as usize)
+                .and_then(|v| v.shadow_views.get_mut(shadow as usize))
+            else {
+                continue;
+            };
+            match t.stage {
+                Stage::Projection => s.projection_ns += t.duration_ns,
+                _ => s.rasterization_ns += t.duration_ns,
+            }
+        }
         FrameProfile {
             frame,
             start_ns,
             total_ns: end_ns - start_ns,
             systems,
             stages,
+            views,
             tasks,
             counters,
         }
@@ -271,6 +401,7 @@ impl Profiler {
 pub struct TaskGuard<'a> {
     profiler: &'a Profiler,
     stage: Stage,
+    shadow_view: Option<u32>,
     start: u64,
     _span: tracing::span::EnteredSpan,
 }
@@ -286,6 +417,8 @@ impl Drop for TaskGuard<'_> {
             start_ns: self.start,
             duration_ns: end - self.start,
             thread: current_thread(),
+            view: self.profiler.0.pass.load(Ordering::Relaxed),
+            shadow_view: self.shadow_view,
         });
     }
 }

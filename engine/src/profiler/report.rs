@@ -21,6 +21,18 @@ fn write_file(path: &Path, contents: &[u8]) -> Result<()> {
     })
 }
 
+/// How the reports name view pass `index`: its camera and target.
+fn view_label(index: usize, view: &super::ViewProfile) -> String {
+    let camera = view
+        .camera
+        .map_or_else(|| "no camera".to_string(), |c| format!("camera {c}"));
+    let target = match view.target {
+        crate::camera::CameraTarget::Frame => "frame".to_string(),
+        crate::camera::CameraTarget::Texture(t) => format!("texture {}", t.index()),
+    };
+    format!("view {index}: {camera} -> {target}")
+}
+
 /// Track ids for the synthetic frame and stage tracks (real threads use small ids).
 const FRAME_TRACK: u32 = 1_000_000;
 const STAGE_TRACK: u32 = 1_000_001;
@@ -64,8 +76,65 @@ impl ProfileSummary<'_> {
         out
     }
 
-    /// CSV with one row per frame total, stage, system and worker task:
-    /// `frame,kind,stage,name,thread,start_ms,duration_ms` (start relative to the frame's).
+    /// Per view pass (by its index in the frame) and its shadow views: mean wall time, mean
+    /// triangles rasterized and fragments tested; for shadow views the workers' busy time
+    /// projecting and rasterizing them and their triangles and texels tested. Empty for
+    /// frames of one view without shadows.
+    pub fn views_table(&self) -> String {
+        let frames: Vec<_> = self.frames().collect();
+        let passes = frames.iter().map(|f| f.views.len()).max().unwrap_or(0);
+        let shadowed = frames
+            .iter()
+            .any(|f| f.views.iter().any(|v| !v.shadow_views.is_empty()));
+        let mut out = String::new();
+        if passes < 2 && !shadowed {
+            return out;
+        }
+        let _ = writeln!(
+            out,
+            "{:<44} {:>9} {:>12} {:>12}",
+            "view", "mean ms", "triangles", "fragments"
+        );
+        let mean = |values: &mut dyn Iterator<Item = u64>| {
+            let (sum, n) = values.fold((0u128, 0u64), |(s, n), v| (s + u128::from(v), n + 1));
+            if n == 0 { 0.0 } else { sum as f64 / n as f64 }
+        };
+        for i in 0..passes {
+            let views: Vec<_> = frames.iter().filter_map(|f| f.views.get(i)).collect();
+            let Some(last) = views.last() else { continue };
+            let _ = writeln!(
+                out,
+                "{:<44} {:>9.3} {:>12.0} {:>12.0}",
+                view_label(i, last),
+                mean(&mut views.iter().map(|v| v.time_ns)) / 1e6,
+                mean(&mut views.iter().map(|v| v.counters.triangles_rasterized)),
+                mean(&mut views.iter().map(|v| v.counters.fragments_tested)),
+            );
+            let shadows = views
+                .iter()
+                .map(|v| v.shadow_views.len())
+                .max()
+                .unwrap_or(0);
+            for k in 0..shadows {
+                let of: Vec<_> = views.iter().filter_map(|v| v.shadow_views.get(k)).collect();
+                let Some(s) = of.last() else { continue };
+                let name = format!("  shadow {k}: light {} ({}²)", s.light, s.size);
+                let _ = writeln!(
+                    out,
+                    "{name:<44} {:>9.3} {:>12.0} {:>12.0}",
+                    mean(&mut of.iter().map(|s| s.projection_ns + s.rasterization_ns)) / 1e6,
+                    mean(&mut of.iter().map(|s| s.triangles)),
+                    mean(&mut of.iter().map(|s| s.fragments)),
+                );
+            }
+        }
+        out
+    }
+
+    /// CSV with one row per frame total, view pass, shadow view, stage (per view), system and
+    /// worker task: `frame,kind,stage,name,thread,start_ms,duration_ms` (start relative to
+    /// the frame's; views and shadow views have none, their duration is the pass's wall
+    /// time and the shadow view's busy time).
     pub fn csv(&self) -> String {
         let mut out = String::from("frame,kind,stage,name,thread,start_ms,duration_ms\n");
         let rel = |frame_start: u64, t: u64| t.saturating_sub(frame_start) as f64 / 1e6;
@@ -76,18 +145,36 @@ impl ProfileSummary<'_> {
                 f.frame,
                 f.total_ns as f64 / 1e6
             );
-            for stage in Stage::ALL {
-                let s = f.stages[stage as usize];
-                if s.start_ns != 0 {
+            for (i, view) in f.views.iter().enumerate() {
+                let _ = writeln!(
+                    out,
+                    "{},view,,{},,,{:.6}",
+                    f.frame,
+                    view_label(i, view).replace(',', ";"),
+                    view.time_ns as f64 / 1e6
+                );
+                for (k, shadow) in view.shadow_views.iter().enumerate() {
                     let _ = writeln!(
                         out,
-                        "{},stage,{},{},,{:.6},{:.6}",
+                        "{},shadow_view,,view {i} shadow {k} (light {}),,,{:.6}",
                         f.frame,
-                        stage.name(),
-                        stage.name(),
-                        rel(f.start_ns, s.start_ns),
-                        s.span_ns as f64 / 1e6
+                        shadow.light,
+                        (shadow.projection_ns + shadow.rasterization_ns) as f64 / 1e6
                     );
+                }
+                for stage in Stage::ALL {
+                    let s = view.stages[stage as usize];
+                    if s.start_ns != 0 {
+                        let _ = writeln!(
+                            out,
+                            "{},stage,{},{},,{:.6},{:.6}",
+                            f.frame,
+                            stage.name(),
+                            stage.name(),
+                            rel(f.start_ns, s.start_ns),
+                            s.span_ns as f64 / 1e6
+                        );
+                    }
                 }
             }
             for s in &f.systems {
@@ -131,14 +218,16 @@ impl ProfileSummary<'_> {
                 "ts": us(f.start_ns), "dur": us(f.total_ns), "pid": 1, "tid": FRAME_TRACK,
                 "args": { "frame": f.frame, "counters": format!("{:?}", f.counters) },
             }));
-            for stage in Stage::ALL {
-                let s = f.stages[stage as usize];
-                if s.start_ns != 0 {
-                    events.push(json!({
-                        "name": stage.name(), "cat": "stage", "ph": "X",
-                        "ts": us(s.start_ns), "dur": us(s.span_ns), "pid": 1, "tid": STAGE_TRACK,
-                        "args": { "frame": f.frame },
-                    }));
+            for (i, view) in f.views.iter().enumerate() {
+                for stage in Stage::ALL {
+                    let s = view.stages[stage as usize];
+                    if s.start_ns != 0 {
+                        events.push(json!({
+                            "name": stage.name(), "cat": "stage", "ph": "X",
+                            "ts": us(s.start_ns), "dur": us(s.span_ns), "pid": 1, "tid": STAGE_TRACK,
+                            "args": { "frame": f.frame, "view": view_label(i, view) },
+                        }));
+                    }
                 }
             }
             for s in &f.systems {

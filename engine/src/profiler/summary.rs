@@ -103,13 +103,17 @@ impl<'a> ProfileSummary<'a> {
         Some(self.system_at(index))
     }
 
-    /// The system with registration index `index`, summarized.
+    /// The system with registration index `index`, summarized: per frame the sum of its
+    /// runs (one per view pass for the view stages' systems).
     pub fn system_at(&self, index: usize) -> Summary {
         let samples = self
             .history
             .frames()
-            .flat_map(|f| f.systems.iter().filter(|s| s.system as usize == index))
-            .map(|s| s.duration_ns)
+            .filter_map(|f| {
+                let mut runs = f.systems.iter().filter(|s| s.system as usize == index);
+                let first = runs.next()?.duration_ns;
+                Some(first + runs.map(|s| s.duration_ns).sum::<u64>())
+            })
             .collect();
         Summary::from_ns(samples, self.frame_mean_ns)
     }

@@ -81,7 +81,7 @@ pub fn project_shadow_casters(
         jobs.par_iter()
             .zip(outputs.par_iter_mut())
             .for_each(|(job, (clip, triangles))| {
-                let _timing = profiler.task(Stage::Projection);
+                let _timing = profiler.shadow_task(Stage::Projection, job.view as u32);
                 project_caster(job, clip, triangles);
             });
     });

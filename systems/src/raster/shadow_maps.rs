@@ -24,11 +24,12 @@ pub fn rasterize_shadow_maps(
     let maps = &mut *maps;
     maps.maps.resize_with(views.views.len(), Default::default);
     let mut tested = 0;
-    for ((view, triangles), map) in views
+    for (v, ((view, triangles), map)) in views
         .views
         .iter()
         .zip(&geometry.views)
         .zip(maps.maps.iter_mut())
+        .enumerate()
     {
         let size = view.size;
         map.size = size;
@@ -49,7 +50,7 @@ pub fn rasterize_shadow_maps(
                 .par_chunks_mut(band_len)
                 .enumerate()
                 .map(|(band, depth)| {
-                    let _timing = profiler.task(Stage::Rasterization);
+                    let _timing = profiler.shadow_task(Stage::Rasterization, v as u32);
                     let y0 = band as u32 * BAND_ROWS;
                     let rect = PixelRect {
                         y0,
