@@ -105,6 +105,13 @@ enum Command {
         /// Worker threads for the CPU pipeline (default: one per core; frames are the same).
         #[arg(long)]
         threads: Option<usize>,
+        /// Tone curve before the sRGB encode: none (clamp), reinhard (x/(1+x)), aces
+        /// (Narkowicz's ACES fit) or neutral (Khronos PBR Neutral).
+        #[arg(long, default_value = "none")]
+        tonemap: limner::engine::ToneMapper,
+        /// Exposure in EV: linear color is multiplied by 2^EV before the tone curve.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
     },
     /// Merge and verify a render directory's shard manifests (missing, duplicate and
     /// tampered frames); with --check, re-render a sample here and compare the hashes;
@@ -349,6 +356,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             resume,
             triangles,
             threads,
+            tonemap,
+            exposure,
         } => {
             let settings = limner::farm::scene::Settings {
                 source: source(file.as_deref(), &scene, triangles)?,
@@ -359,6 +368,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 fps,
                 frames,
                 shadows: scene.shadows.then_some(scene.shadow_size),
+                tonemap: (tonemap != limner::engine::ToneMapper::None).then(|| tonemap.to_string()),
+                exposure,
             };
             let sharding = Sharding {
                 shard,

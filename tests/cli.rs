@@ -345,3 +345,88 @@ fn render_with_shadows_darkens_the_picture_and_checks_the_map_size() {
     assert!(!ok && stderr.contains("shadows.map_size"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `render --tonemap NAME --exposure EV` changes the picture, is recorded in the farm's
+/// manifests (so `assemble --check` re-renders the same bytes) and refuses unknown names
+/// and absurd exposures with a typed error.
+#[test]
+fn render_tone_maps_records_it_for_assemble_and_checks_the_flags() {
+    let dir = std::env::temp_dir().join(format!("limner-cli-tone-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plain = dir.join("plain.png");
+    let mapped = dir.join("mapped.png");
+    for (out, extra) in [
+        (&plain, &[][..]),
+        (&mapped, &["--tonemap", "aces", "--exposure", "-1.5"][..]),
+    ] {
+        let mut args = vec![
+            "render",
+            "--scene",
+            "spinning_cube",
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "64x48",
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, stderr) = limner(&args);
+        assert!(ok, "{stderr}");
+    }
+    let bytes = |p: &std::path::Path| image::open(p).unwrap().to_rgba8().into_raw();
+    assert_ne!(bytes(&plain), bytes(&mapped));
+
+    let frames = dir.join("frames");
+    let frames_arg = format!("{}/", frames.display());
+    let (ok, _, stderr) = limner(&[
+        "render",
+        "--scene",
+        "spinning_cube",
+        "-o",
+        &frames_arg,
+        "--size",
+        "32x24",
+        "--frames",
+        "3",
+        "--tonemap",
+        "neutral",
+        "--exposure",
+        "0.5",
+    ]);
+    assert!(ok, "{stderr}");
+    let manifest: String = std::fs::read_dir(&frames)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap())
+        .collect();
+    assert!(
+        manifest.contains("\"tonemap\"") && manifest.contains("neutral"),
+        "{manifest}"
+    );
+    let (ok, stdout, stderr) = limner(&["assemble", frames.to_str().unwrap(), "--check"]);
+    assert!(ok, "{stdout}{stderr}");
+
+    let out = dir.join("bad.png");
+    let out = out.to_str().unwrap();
+    let (ok, _, stderr) = limner(&[
+        "render",
+        "--scene",
+        "spinning_cube",
+        "-o",
+        out,
+        "--tonemap",
+        "filmic",
+    ]);
+    assert!(!ok && stderr.contains("filmic"), "{stderr}");
+    let (ok, _, stderr) = limner(&[
+        "render",
+        "--scene",
+        "spinning_cube",
+        "-o",
+        out,
+        "--exposure",
+        "100",
+    ]);
+    assert!(!ok && stderr.contains("exposure"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}

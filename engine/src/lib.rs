@@ -6,8 +6,10 @@ pub mod app;
 pub mod assets;
 pub mod authoring;
 pub mod camera;
+pub mod color;
 pub mod easing;
 pub mod error;
+pub mod fog;
 pub mod frame;
 pub mod geometry;
 pub mod light;
@@ -20,6 +22,7 @@ pub mod stage;
 pub mod texture;
 pub mod threads;
 pub mod time;
+pub mod tone_mapping;
 pub mod tracks;
 pub mod transform;
 
@@ -30,8 +33,10 @@ pub use animation::{
 pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, CameraTarget, Projection, Viewport};
+pub use color::{hsv_to_rgb, rgb_to_hsv};
 pub use easing::Ease;
 pub use error::{LimnerError, Result};
+pub use fog::{Fog, FogFalloff};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
 pub use material::{
@@ -44,6 +49,7 @@ pub use stage::{BuiltIn, FrameSchedule, Stage};
 pub use texture::{ColorSpace, FilterMode, Sampler, Texture, WrapMode};
 pub use threads::WorkerPool;
 pub use time::Time;
+pub use tone_mapping::{ToneMapper, ToneMapping};
 pub use tracks::{
     Animatable, Animator, Clip, FollowPath, Interp, Layer, LookAt, Property, Repeat, Track,
 };
@@ -53,10 +59,10 @@ pub use transform::{GlobalTransform, Transform};
 pub mod prelude {
     pub use crate::{
         AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, CameraTarget,
-        ColorSpace, FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError,
-        Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget,
-        Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt,
-        SystemExecution, Texture, Time, Transform, Viewport, WrapMode,
+        ColorSpace, FilterMode, Fog, FogFalloff, Frame, GlobalTransform, Handle, Light, LightKind,
+        LimnerError, Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection,
+        RenderTarget, Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt,
+        SystemExecution, Texture, Time, ToneMapper, ToneMapping, Transform, Viewport, WrapMode,
     };
     pub use crate::{
         Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, MorphTarget, MorphWeights, Repeat,

@@ -73,6 +73,17 @@ pub struct Settings {
     /// --shadows`); `None`: the scene's own shadow settings.
     #[serde(default)]
     pub shadows: Option<u32>,
+    /// Output's tone curve, a [`ToneMapper`](crate::engine::ToneMapper) name (`render
+    /// --tonemap`); `None`: none. Left out of manifests without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tonemap: Option<String>,
+    /// Exposure in EV before the tone curve (`render --exposure`). Left out when 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub exposure: f32,
+}
+
+fn is_zero(ev: &f32) -> bool {
+    *ev == 0.0
 }
 
 impl Settings {
@@ -95,7 +106,17 @@ impl Settings {
             .into());
         }
         self.backend.parse::<crate::Backend>()?;
+        self.tone_mapping()?;
         Ok(())
+    }
+
+    /// The exposure and tone curve these settings ask for.
+    pub fn tone_mapping(&self) -> Result<crate::engine::ToneMapping> {
+        let operator = match &self.tonemap {
+            Some(name) => name.parse()?,
+            None => crate::engine::ToneMapper::None,
+        };
+        crate::engine::ToneMapping::new(operator, self.exposure).map_err(Into::into)
     }
 
     /// Builds the scene into a new app, ready to render any frame through the returned
@@ -134,6 +155,10 @@ impl Settings {
         if let Some(size) = self.shadows {
             let settings = crate::engine::ShadowSettings::with_map_size(size);
             crate::systems::io::gltf::cast_shadows(&mut app, settings)?;
+        }
+        let tone = self.tone_mapping()?;
+        if !tone.is_identity() {
+            app.world_mut().insert_resource(tone);
         }
         app.update(self.time)?;
         let world = app.world_mut();
@@ -207,6 +232,8 @@ mod tests {
             fps: 10.0,
             frames: FrameRange { start: 0, end: 8 },
             shadows: None,
+            tonemap: None,
+            exposure: 0.0,
         }
     }
 

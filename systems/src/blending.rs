@@ -3,19 +3,21 @@
 //! opaque image back to front. Each fragment in front of the opaque depth is shaded and
 //! textured like any other pixel and composed with the "over" operator
 //! (`rgb = src·a + dst·(1 − a)`, `a = a + dst.a·(1 − a)`); depth is tested, not written.
+//! With a [`Fog`], each fragment is fogged by its own distance before it is composed.
 //!
 //! Order: [`crate::blend_order`] (shared with the GPU backend). Bands of rows are composed
 //! in parallel; each walks the same order, so the result does not depend on the thread count.
 
 use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
+use crate::shading::fog::fog_fragment;
 use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
-use limner_engine::{AlphaMode, Profiler, Stage, WorkerPool};
+use limner_engine::{AlphaMode, Fog, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
 
 /// Draws the blended triangles over the [`ColorBuffer`].
@@ -31,6 +33,7 @@ pub fn blend_transparent(
     assets: DrawAssets,
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
+    fog: Option<Res<Fog>>,
     mut order: Local<Vec<u32>>,
 ) {
     let Some(view) = view.0 else { return };
@@ -67,6 +70,7 @@ pub fn blend_transparent(
     let width = vis.width as usize;
     let band_len = BAND_ROWS as usize * width;
     let (vis, order, geometry) = (&*vis, &*order, &*geometry);
+    let fog = fog.map(|f| *f);
     let out = &mut *out;
     let (fragments, samples) = pool.install(|| {
         out.color
@@ -100,7 +104,10 @@ pub fn blend_transparent(
                         let Some(surface) = surface_of(geometry, &draws, t, b) else {
                             return;
                         };
-                        let (src, reads) = ctx.surface_color(&shader, b, &surface);
+                        let (mut src, reads) = ctx.surface_color(&shader, b, &surface);
+                        if let Some(fog) = &fog {
+                            src = fog_fragment(fog, geometry, &surface, view.eye, src);
+                        }
                         let a = src.w.clamp(0.0, 1.0);
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);

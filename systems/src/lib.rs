@@ -91,7 +91,10 @@ impl Plugin for CpuPipeline {
             )
                 .chained(),
         )
-        .add_builtin_systems(Stage::Shading, shading::shade_pixels)
+        .add_builtin_systems(
+            Stage::Shading,
+            (shading::shade_pixels, shading::fog::fog_surfaces).chained(),
+        )
         .add_builtin_systems(Stage::Texturing, blending::blend_transparent)
         .add_builtin_systems(Stage::Output, output::encode_frame);
     }

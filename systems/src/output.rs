@@ -4,7 +4,9 @@ use crate::ROWS_PER_TASK;
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
-use limner_engine::{Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
+use limner_engine::{
+    Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, ToneMapping, WorkerPool,
+};
 use rayon::prelude::*;
 use std::sync::LazyLock;
 use wide::f32x8;
@@ -109,7 +111,8 @@ pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
 }
 
 /// Encodes the [`ColorBuffer`] into the [`Frame`] as the [`OutputEncoding`] says (alpha
-/// stays linear) and trades the [`VisibilityBuffer`]'s depth buffer for the frame's (no copy:
+/// stays linear), after the [`ToneMapping`]'s exposure and curve where there is one that
+/// changes anything and trades the [`VisibilityBuffer`]'s depth buffer for the frame's (no copy:
 /// Rasterization clears the older one next frame where it was drawn). Only the columns
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
 /// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
@@ -117,6 +120,7 @@ pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
 pub fn encode_frame(
     target: Res<RenderTarget>,
     encoding: Res<OutputEncoding>,
+    tone_mapping: Option<Res<ToneMapping>>,
     pool: Res<WorkerPool>,
     profiler: Res<Profiler>,
     color: Res<ColorBuffer>,
@@ -131,7 +135,13 @@ pub fn encode_frame(
     let vis = &mut *vis;
     frame.swap_depth(&mut vis.depth);
     let srgb = srgb_encoder();
+    // Without a curve or exposure the encoders' own clamp is the whole mapping.
+    let tone = tone_mapping.map(|t| *t).filter(|t| !t.is_identity());
     let encode = |c: Vec4| {
+        let c = match tone {
+            None => c,
+            Some(t) => t.apply(c.truncate()).extend(c.w),
+        };
         let rgb = match *encoding {
             OutputEncoding::Srgb => [srgb.encode(c.x), srgb.encode(c.y), srgb.encode(c.z)],
             OutputEncoding::Linear => [
@@ -178,7 +188,7 @@ pub fn encode_frame(
                     let span = drawn.range();
                     let colors = &color.color[at..][span.clone()];
                     let out = &mut out[span.start * 4..span.end * 4];
-                    if *encoding == OutputEncoding::Linear {
+                    if *encoding == OutputEncoding::Linear && tone.is_none() {
                         encode_unorm8(colors, out);
                         continue;
                     }

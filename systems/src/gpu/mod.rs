@@ -16,6 +16,7 @@ mod materials;
 mod meshes;
 mod pipelines;
 mod shadows;
+mod tonemap;
 
 use crate::add_scene_stages;
 use crate::blend_order;
@@ -28,8 +29,9 @@ use limner_engine::pipeline::{
     ActiveView, Draw, FrameErrors, RenderStats, ShadowViews, View, VisibleSet, normal_matrix,
 };
 use limner_engine::{
-    AmbientLight, Assets, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError, Material,
-    Mesh, OutputEncoding, Plugin, RenderTarget, ShadingModel, Stage, Texture, Topology,
+    AmbientLight, Assets, Fog, FogFalloff, Frame, GlobalTransform, Handle, Light, LightKind,
+    LimnerError, Material, Mesh, OutputEncoding, Plugin, RenderTarget, ShadingModel, Stage,
+    Texture, ToneMapping, Topology,
 };
 use materials::{BASE_COLOR_BIT, GpuMaterial, MaterialCache};
 use meshes::{MeshCache, MeshKey};
@@ -82,6 +84,11 @@ struct FrameUniform {
     ambient: [f32; 4],
     /// The viewport's width and height in pixels (wide lines are expanded in pixels).
     viewport: [f32; 4],
+    /// Falloff (0 none, 1 linear, 2 exponential, 3 exponential squared), start or
+    /// density, end, unused ([`Fog`]).
+    fog: [f32; 4],
+    /// The fog color, unused.
+    fog_color: [f32; 4],
 }
 
 #[repr(C)]
@@ -119,6 +126,8 @@ struct Targets {
     color_readback: wgpu::Buffer,
     depth_readback: wgpu::Buffer,
     padded_row: u32,
+    /// The linear target the frame draws into while tone mapping (made on first use).
+    hdr: Option<tonemap::HdrTarget>,
 }
 
 /// A batch of instances of one mesh with one material and pipeline.
@@ -233,6 +242,11 @@ pub struct GpuState {
     shadow_group: Option<wgpu::BindGroup>,
     /// The casters' draws, view by view.
     shadow_draws: Vec<shadows::ShadowDraw>,
+    /// Output's tone mapping pass.
+    tone: tonemap::TonePass,
+    /// The format the draw pipelines write: `color_format`, or [`tonemap::HDR_FORMAT`]
+    /// while tone mapping.
+    draw_format: wgpu::TextureFormat,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -335,6 +349,8 @@ impl GpuState {
             shadow_pipeline,
             shadow_group: None,
             shadow_draws: Vec::new(),
+            tone: tonemap::TonePass::new(ctx),
+            draw_format: wgpu::TextureFormat::Rgba8UnormSrgb,
         }
     }
 
@@ -345,7 +361,7 @@ impl GpuState {
                 device: &ctx.device,
                 shader: &self.shader,
                 layout: &self.pipeline_layout,
-                color_format: self.color_format,
+                color_format: self.draw_format,
             };
             self.pipelines.insert(key, pipelines::create(&inputs, key));
         }
@@ -412,6 +428,7 @@ impl GpuState {
             color_readback: readback("limner color readback"),
             depth_readback: readback("limner depth readback"),
             padded_row,
+            hdr: None,
         });
     }
 }
@@ -491,6 +508,7 @@ pub fn extract(
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_views: Res<ShadowViews>,
+    (fog, tone_mapping): (Option<Res<Fog>>, Option<Res<ToneMapping>>),
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
 ) {
@@ -505,7 +523,23 @@ pub fn extract(
         state.targets = None;
         state.spare_targets.clear();
     }
+    state.tone.prepare(&ctx, tone_mapping.map(|t| *t), format);
+    let draw_format = if state.tone.active {
+        tonemap::HDR_FORMAT
+    } else {
+        format
+    };
+    if draw_format != state.draw_format {
+        state.draw_format = draw_format;
+        state.pipelines.clear();
+    }
     state.ensure_targets(&ctx, target.width(), target.height());
+    if state.tone.active
+        && let Some(targets) = state.targets.as_mut()
+        && targets.hdr.is_none()
+    {
+        targets.hdr = Some(state.tone.target(&ctx, targets.width, targets.height));
+    }
     state.batches.clear();
     state.material_groups.clear();
     let Some(view) = view.0 else {
@@ -589,7 +623,7 @@ pub fn extract(
     write_frame_buffers(
         &ctx,
         state,
-        &view,
+        (&view, fog.as_deref()),
         &ambient,
         gpu_lights,
         &instances,
@@ -745,7 +779,7 @@ fn batch(view: &View, keyed: Vec<Keyed>, batches: &mut Vec<Batch>) -> Vec<GpuIns
 fn write_frame_buffers(
     ctx: &GpuContext,
     state: &mut GpuState,
-    view: &View,
+    (view, fog): (&View, Option<&Fog>),
     ambient: &AmbientLight,
     mut gpu_lights: Vec<GpuLight>,
     instances: &[GpuInstance],
@@ -776,6 +810,13 @@ fn write_frame_buffers(
             0.0,
             0.0,
         ],
+        fog: match fog.map(Fog::falloff) {
+            None => [0.0; 4],
+            Some(FogFalloff::Linear { start, end }) => [1.0, start, end, 0.0],
+            Some(FogFalloff::Exponential { density }) => [2.0, density, 0.0, 0.0],
+            Some(FogFalloff::ExponentialSquared { density }) => [3.0, density, 0.0, 0.0],
+        },
+        fog_color: fog.map_or([0.0; 4], |f| f.color().extend(0.0).to_array()),
     };
     ctx.queue
         .write_buffer(&state.frame_uniform, 0, bytemuck::bytes_of(&frame));
@@ -864,11 +905,13 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
     if state.viewport.is_some() {
         shadows::record_passes(&mut encoder, state, &state.shadow_sizes);
     }
+    // While tone mapping, the frame is drawn in linear HDR and tone mapped into the target.
+    let hdr = targets.hdr.as_ref().filter(|_| state.tone.active);
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("limner draw"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.color_view,
+                view: hdr.map_or(&targets.color_view, |h| &h.view),
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
@@ -920,6 +963,9 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
                 );
             }
         }
+    }
+    if let Some(hdr) = hdr {
+        state.tone.record(&mut encoder, hdr, &targets.color_view);
     }
     let size = wgpu::Extent3d {
         width: targets.width,

@@ -8,6 +8,8 @@ struct FrameUniform {
     forward: vec4<f32>,  // xyz: camera forward (unit)
     ambient: vec4<f32>,  // rgb: ambient color × intensity; w: light count
     viewport: vec4<f32>, // xy: viewport size in pixels
+    fog: vec4<f32>,       // x: falloff (0 none, 1 linear, 2 exponential, 3 exp²), y: start or density, z: end
+    fog_color: vec4<f32>, // rgb: the fog color
 };
 
 struct Light {
@@ -475,6 +477,26 @@ fn metallic_roughness(in: VertexOut, base: vec3<f32>, facing: f32) -> vec3<f32> 
     return shade_pbr(inputs, in.world, n, view_vector(in.world));
 }
 
+// `Fog::apply`: the color seen through the fog at `p`, by its distance from the eye.
+fn fog(rgb: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+    let falloff = u32(frame.fog.x);
+    if falloff == 0u {
+        return rgb;
+    }
+    let d = length(p - frame.eye.xyz);
+    var f: f32;
+    if falloff == 1u {
+        f = (frame.fog.z - d) / (frame.fog.z - frame.fog.y);
+    } else if falloff == 2u {
+        f = exp(-(frame.fog.y * d));
+    } else {
+        let x = frame.fog.y * d;
+        f = exp(-(x * x));
+    }
+    f = clamp(f, 0.0, 1.0);
+    return rgb * f + frame.fog_color.rgb * (1.0 - f);
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     // Base color × vertex color × base texture (`DrawInputs::base_color`).
@@ -515,5 +537,5 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if ALPHA_MODE == 2u {
         alpha = base.a;
     }
-    return vec4<f32>(rgb, alpha);
+    return vec4<f32>(fog(rgb, in.world), alpha);
 }

@@ -5,6 +5,7 @@
 //! metallic-roughness BRDF ([`pbr`]), whose material textures are inputs to the lighting and
 //! are therefore sampled here rather than in Texturing.
 
+pub mod fog;
 pub mod lanes;
 pub mod pbr;
 pub mod shadows;

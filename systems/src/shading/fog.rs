@@ -1,0 +1,86 @@
+//! Fog ([`Fog`], the book's 9.5.1) on the CPU: the last system of Shading blends every
+//! opaque and alpha-tested pixel it shaded towards the fog color by its distance from the
+//! eye; the blend pass fogs each transparent fragment itself ([`fog_fragment`]) before
+//! composing it. The GPU's fragment shader applies the same formula (`fog` in
+//! `shader.wgsl`). Without a `Fog` resource nothing runs.
+
+use crate::ROWS_PER_TASK;
+use crate::surface::{DrawAssets, Surface, surface_of};
+use bevy_ecs::prelude::*;
+use glam::{Vec3, Vec4};
+use limner_engine::pipeline::{
+    ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer,
+};
+use limner_engine::{Fog, Profiler, Stage, WorkerPool};
+use rayon::prelude::*;
+
+/// The world-space position of a surface point (its draw's vertices are stored from
+/// `first_vertex` on in the frame's world positions).
+#[inline]
+pub fn world_position(geometry: &ProjectedGeometry, surface: &Surface) -> Vec3 {
+    let first = geometry.draws[surface.draw].first_vertex;
+    Surface {
+        vertices: surface.vertices.map(|i| i + first),
+        ..*surface
+    }
+    .interpolate(&geometry.world_positions)
+}
+
+/// A shaded fragment's color at `surface`, seen from `eye` through `fog`.
+#[inline]
+pub fn fog_fragment(
+    fog: &Fog,
+    geometry: &ProjectedGeometry,
+    surface: &Surface,
+    eye: Vec3,
+    color: Vec4,
+) -> Vec4 {
+    fog.apply(color, (world_position(geometry, surface) - eye).length())
+}
+
+/// Blends the pixels Shading drew in the [`ColorBuffer`] towards the fog color (the clear
+/// color where no triangle is stays as it is).
+#[allow(clippy::too_many_arguments)]
+pub fn fog_surfaces(
+    fog: Option<Res<Fog>>,
+    pool: Res<WorkerPool>,
+    profiler: Res<Profiler>,
+    view: Res<ActiveView>,
+    vis: Res<VisibilityBuffer>,
+    geometry: Res<ProjectedGeometry>,
+    assets: DrawAssets,
+    mut color: ResMut<ColorBuffer>,
+) {
+    let (Some(fog), Some(view)) = (fog, view.0) else {
+        return;
+    };
+    let fog = *fog;
+    let draws = assets.inputs();
+    let width = vis.width as usize;
+    let (vis, geometry, draws) = (&*vis, &*geometry, &draws);
+    let eye = view.eye;
+    let out = &mut *color;
+    pool.install(|| {
+        out.color
+            .par_chunks_mut(width * ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(task, rows)| {
+                let _timing = profiler.task(Stage::Shading);
+                for (row, pixels) in rows.chunks_exact_mut(width).enumerate() {
+                    let y = task * ROWS_PER_TASK + row;
+                    for x in vis.spans[y].range() {
+                        let i = y * width + x;
+                        let id = vis.triangle[i];
+                        if id == NO_TRIANGLE {
+                            continue;
+                        }
+                        let Some(surface) = surface_of(geometry, draws, id, vis.barycentrics[i])
+                        else {
+                            continue;
+                        };
+                        pixels[x] = fog_fragment(&fog, geometry, &surface, eye, pixels[x]);
+                    }
+                }
+            })
+    });
+}
