@@ -3,13 +3,15 @@
 //! front into the [`BlendLayer`], which Output lays over Shading's opaque image. Each
 //! fragment in front of the opaque depth is shaded and textured like any other pixel and
 //! composed with the "over" operator (`rgb = src·a + dst·(1 − a)`, transmittance
-//! `t = t·(1 − a)`); depth is tested, not written.
+//! `t = t·(1 − a)`); depth is tested, not written. With a [`Fog`], each fragment is fogged
+//! by its own distance before it is composed.
 //!
 //! Order: [`crate::blend_order`] (shared with the GPU backend). Bands of rows are composed
 //! in parallel; each walks the same order, so the result does not depend on the thread count.
 
 use crate::blend_order;
 use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
+use crate::shading::fog::fog_fragment;
 use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
@@ -17,7 +19,7 @@ use glam::Vec4;
 use limner_engine::pipeline::{
     ActiveView, BlendLayer, ProjectedGeometry, RenderStats, RowSpan, VisibilityBuffer,
 };
-use limner_engine::{AlphaMode, Profiler, Stage, WorkerPool};
+use limner_engine::{AlphaMode, Fog, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
 
 /// Composes the blended triangles into the [`BlendLayer`] (cleared where the last frame
@@ -34,6 +36,7 @@ pub fn blend_transparent(
     assets: DrawAssets,
     mut out: ResMut<BlendLayer>,
     mut stats: ResMut<RenderStats>,
+    fog: Option<Res<Fog>>,
     mut order: Local<Vec<u32>>,
 ) {
     let blends = |i: &usize| assets.table.draws[*i].material.alpha_mode == AlphaMode::Blend;
@@ -78,6 +81,7 @@ pub fn blend_transparent(
     let vp = view.viewport;
     let band_len = BAND_ROWS as usize * width;
     let (depth, order, geometry) = (vis.depth(), &*order, &*geometry);
+    let fog = fog.map(|f| *f);
     let (fragments, samples) = pool.install(|| {
         out.layer
             .par_chunks_mut(band_len)
@@ -111,7 +115,10 @@ pub fn blend_transparent(
                         let Some(surface) = surface_of(geometry, &draws, t, b) else {
                             return;
                         };
-                        let (src, reads) = ctx.surface_color(&shader, b, &surface);
+                        let (mut src, reads) = ctx.surface_color(&shader, b, &surface);
+                        if let Some(fog) = &fog {
+                            src = fog_fragment(fog, geometry, &surface, view.eye, src);
+                        }
                         let dst = &mut pixels[i - y0 as usize * width];
                         *dst = BlendLayer::in_front(*dst, src.truncate(), src.w.clamp(0.0, 1.0));
                         let span = &mut spans[(y - y0) as usize];

@@ -5,7 +5,9 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::Vec4;
 use limner_engine::pipeline::{BlendLayer, ColorBuffer, RowSpan, VisibilityBuffer};
-use limner_engine::{Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
+use limner_engine::{
+    Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, ToneMapping, WorkerPool,
+};
 use rayon::prelude::*;
 use std::sync::LazyLock;
 use wide::f32x8;
@@ -119,14 +121,17 @@ pub struct FinishedImage<'w> {
 }
 
 /// Encodes the [`ColorBuffer`], with the [`BlendLayer`] laid over it, into the [`Frame`] as
-/// the [`OutputEncoding`] says (alpha stays linear) and shows the [`VisibilityBuffer`]'s depth buffer in it (shared, not
-/// copied: Rasterization draws the next frame into its other buffer). Only the columns
+/// the [`OutputEncoding`] says (alpha stays linear), after the [`ToneMapping`]'s exposure
+/// and curve where there is one that changes anything, and shows the
+/// [`VisibilityBuffer`]'s depth buffer in it (shared, not copied: Rasterization draws the
+/// next frame into its other buffer). Only the columns
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
 /// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
 /// records.
 pub fn encode_frame(
     target: Res<RenderTarget>,
     encoding: Res<OutputEncoding>,
+    tone_mapping: Option<Res<ToneMapping>>,
     pool: Res<WorkerPool>,
     profiler: Res<Profiler>,
     image: FinishedImage,
@@ -142,7 +147,13 @@ pub fn encode_frame(
     let frame = &mut *frame;
     frame.show_depth(vis.shared_depth());
     let srgb = srgb_encoder();
+    // Without a curve or exposure the encoders' own clamp is the whole mapping.
+    let tone = tone_mapping.map(|t| *t).filter(|t| !t.is_identity());
     let encode = |c: Vec4| {
+        let c = match tone {
+            None => c,
+            Some(t) => t.apply(c.truncate()).extend(c.w),
+        };
         let rgb = match *encoding {
             OutputEncoding::Srgb => [srgb.encode(c.x), srgb.encode(c.y), srgb.encode(c.z)],
             OutputEncoding::Linear => [
@@ -198,7 +209,7 @@ pub fn encode_frame(
                         }
                         continue;
                     }
-                    if *encoding == OutputEncoding::Linear {
+                    if *encoding == OutputEncoding::Linear && tone.is_none() {
                         encode_unorm8(colors, out);
                         continue;
                     }
