@@ -40,6 +40,14 @@ struct SceneArgs {
     /// Shadow map size in texels per side (with --shadows).
     #[arg(long, default_value_t = 2048)]
     shadow_size: u32,
+    /// Light the scene with this equirectangular environment map (Radiance .hdr or
+    /// OpenEXR .exr): image-based lighting of metallic-roughness materials, extra ambient
+    /// light for the classic models.
+    #[arg(long)]
+    environment: Option<PathBuf>,
+    /// With --environment: draw the map behind the scene instead of the clear color.
+    #[arg(long, requires = "environment")]
+    environment_background: bool,
 }
 
 #[derive(Subcommand)]
@@ -359,6 +367,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 fps,
                 frames,
                 shadows: scene.shadows.then_some(scene.shadow_size),
+                environment: scene.environment.clone(),
+                environment_background: scene.environment_background,
             };
             let sharding = Sharding {
                 shard,
@@ -416,6 +426,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                         animation: AnimationArg::Index(0),
                         shadows: false,
                         shadow_size: 2048,
+                        environment: None,
+                        environment_background: false,
                     };
                     load(&mut app, path, &args)?;
                     (
@@ -482,6 +494,9 @@ fn load(
     if args.shadows {
         let settings = limner::engine::ShadowSettings::with_map_size(args.shadow_size);
         limner::systems::io::gltf::cast_shadows(app, settings)?;
+    }
+    if let Some(path) = &args.environment {
+        limner::farm::scene::light_with_environment(app, path, args.environment_background)?;
     }
     Ok(())
 }

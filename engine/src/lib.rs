@@ -7,6 +7,7 @@ pub mod assets;
 pub mod authoring;
 pub mod camera;
 pub mod easing;
+pub mod environment;
 pub mod error;
 pub mod frame;
 pub mod geometry;
@@ -31,6 +32,7 @@ pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, CameraTarget, Projection, Viewport};
 pub use easing::Ease;
+pub use environment::{Environment, EnvironmentMap};
 pub use error::{LimnerError, Result};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
@@ -53,10 +55,10 @@ pub use transform::{GlobalTransform, Transform};
 pub mod prelude {
     pub use crate::{
         AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, CameraTarget,
-        ColorSpace, FilterMode, Frame, GlobalTransform, Handle, Light, LightKind, LimnerError,
-        Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget,
-        Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt,
-        SystemExecution, Texture, Time, Transform, Viewport, WrapMode,
+        ColorSpace, Environment, EnvironmentMap, FilterMode, Frame, GlobalTransform, Handle, Light,
+        LightKind, LimnerError, Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin,
+        Projection, RenderTarget, Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage,
+        StageSystemsExt, SystemExecution, Texture, Time, Transform, Viewport, WrapMode,
     };
     pub use crate::{
         Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, MorphTarget, MorphWeights, Repeat,

@@ -73,6 +73,24 @@ pub struct Settings {
     /// --shadows`); `None`: the scene's own shadow settings.
     #[serde(default)]
     pub shadows: Option<u32>,
+    /// An equirectangular HDR or EXR map lighting the scene (`render --environment`).
+    #[serde(default)]
+    pub environment: Option<std::path::PathBuf>,
+    /// Whether that map is drawn as the background (`--environment-background`).
+    #[serde(default)]
+    pub environment_background: bool,
+}
+
+/// Lights `app`'s scene with the environment map in `path` (replacing a default one),
+/// drawn as the background or not.
+pub fn light_with_environment(
+    app: &mut App,
+    path: &std::path::Path,
+    background: bool,
+) -> crate::Result<()> {
+    let environment = crate::engine::Environment::open(path)?.with_background(background);
+    app.world_mut().insert_resource(environment);
+    Ok(())
 }
 
 impl Settings {
@@ -134,6 +152,9 @@ impl Settings {
         if let Some(size) = self.shadows {
             let settings = crate::engine::ShadowSettings::with_map_size(size);
             crate::systems::io::gltf::cast_shadows(&mut app, settings)?;
+        }
+        if let Some(path) = &self.environment {
+            light_with_environment(&mut app, path, self.environment_background)?;
         }
         app.update(self.time)?;
         let world = app.world_mut();
@@ -207,6 +228,8 @@ mod tests {
             fps: 10.0,
             frames: FrameRange { start: 0, end: 8 },
             shadows: None,
+            environment: None,
+            environment_background: false,
         }
     }
 

@@ -12,6 +12,7 @@
 //! - Output: [`read_back`] maps them into the same [`Frame`] the CPU path fills.
 
 pub mod context;
+mod environment;
 mod materials;
 mod meshes;
 mod pipelines;
@@ -233,6 +234,10 @@ pub struct GpuState {
     shadow_group: Option<wgpu::BindGroup>,
     /// The casters' draws, view by view.
     shadow_draws: Vec<shadows::ShadowDraw>,
+    /// The image-based light's tables and uniform, and the background pipeline.
+    environment: environment::EnvironmentBuffers,
+    /// Whether this frame draws the environment as the background.
+    background: bool,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -280,6 +285,8 @@ impl GpuState {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
                 },
+                buffer_entry(7, storage),
+                buffer_entry(8, wgpu::BufferBindingType::Uniform),
             ],
         });
         let shadow_layout = shadows::pass_layout(ctx);
@@ -296,7 +303,10 @@ impl GpuState {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let environment = environment::EnvironmentBuffers::new(ctx, &frame_layout);
         Self {
+            environment,
+            background: false,
             shader,
             frame_layout,
             pipeline_layout,
@@ -493,6 +503,7 @@ pub fn extract(
     shadow_views: Res<ShadowViews>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
+    mut environment: crate::shading::ibl::EnvironmentInputs,
 ) {
     let state = &mut *state;
     let format = match *encoding {
@@ -586,15 +597,38 @@ pub fn extract(
     for key in keys {
         state.pipeline(&ctx, key);
     }
+    // The same environment lighting as the CPU's Shading (`shade_pixels`).
+    let env = environment.lighting().unwrap_or_else(|e| {
+        errors.push(e);
+        None
+    });
+    let pbr_ambient = ambient.color * ambient.intensity;
+    let classic_ambient = pbr_ambient
+        + env
+            .as_ref()
+            .map_or(Vec3::ZERO, |e| e.map.mean * e.intensity);
+    let env_remade = state.environment.prepare(
+        &ctx,
+        env.as_ref(),
+        pbr_ambient,
+        view.view_projection,
+        view.viewport,
+    );
+    state.background = env.as_ref().is_some_and(|e| e.background);
+    if state.background {
+        state
+            .environment
+            .background_pipeline(&ctx, &state.shader, state.color_format);
+    }
     write_frame_buffers(
         &ctx,
         state,
         &view,
-        &ambient,
+        classic_ambient,
         gpu_lights,
         &instances,
         &frame_materials.packed,
-        shadows_changed,
+        shadows_changed || env_remade,
         &mut errors,
     );
 }
@@ -746,7 +780,7 @@ fn write_frame_buffers(
     ctx: &GpuContext,
     state: &mut GpuState,
     view: &View,
-    ambient: &AmbientLight,
+    ambient: Vec3,
     mut gpu_lights: Vec<GpuLight>,
     instances: &[GpuInstance],
     gpu_materials: &[GpuMaterial],
@@ -767,9 +801,7 @@ fn write_frame_buffers(
             .extend(if view.orthographic { 1.0 } else { 0.0 })
             .to_array(),
         forward: view.forward.extend(0.0).to_array(),
-        ambient: (ambient.color * ambient.intensity)
-            .extend(gpu_lights.len() as f32)
-            .to_array(),
+        ambient: ambient.extend(gpu_lights.len() as f32).to_array(),
         viewport: [
             view.viewport.width as f32,
             view.viewport.height as f32,
@@ -827,6 +859,14 @@ fn write_frame_buffers(
                     wgpu::BindGroupEntry {
                         binding: 6,
                         resource: wgpu::BindingResource::Sampler(&state.shadow_sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: state.environment.texels.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: state.environment.uniform.as_entire_binding(),
                     },
                 ],
             }),
@@ -899,6 +939,12 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
             );
             pass.set_scissor_rect(vp.x, vp.y, vp.width, vp.height);
             pass.set_bind_group(0, frame_group, &[]);
+            if state.background
+                && let Some(background) = state.environment.background()
+            {
+                pass.set_pipeline(background);
+                pass.draw(0..3, 0..1);
+            }
             for batch in &state.batches {
                 let (Some(mesh), Some(pipeline)) = (
                     state.meshes.get(&batch.mesh),

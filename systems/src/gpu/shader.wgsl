@@ -59,6 +59,17 @@ const HAS_EMISSIVE: u32 = 16u;
 
 const PI: f32 = 3.14159265358979323846;
 
+// Image-based lighting (systems/src/shading/ibl.rs, gpu/environment.rs).
+struct EnvironmentUniform {
+    levels: array<vec4<u32>, 5>, // per specular level: width, height, first texel
+    lut: vec4<u32>,              // x: the BRDF table's first texel, y: its side
+    sh: array<vec4<f32>, 9>,     // diffuse harmonics (irradiance / π)
+    params: vec4<f32>,           // x: intensity, y: 1 when lit, z: 1 when the background
+    pbr_ambient: vec4<f32>,      // the metallic-roughness model's ambient light
+    viewport: vec4<f32>,         // x, y, width, height
+    inverse_view_proj: mat4x4<f32>,
+};
+
 // Each pipeline is specialized for one material kind, so the shading branches fold away.
 override SHADING: u32 = 2u;    // 0 flat, 1 gouraud, 2 phong, 3 unlit, 4 metallic-roughness
 override SPECULAR: u32 = 1u;   // 0 phong, 1 blinn-phong
@@ -73,6 +84,8 @@ override WIDE_LINES: bool = false; // lines wider than a pixel, as screen-space 
 @group(0) @binding(4) var<uniform> shadow_views: array<ShadowView, 64>;
 @group(0) @binding(5) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(6) var shadow_sampler: sampler_comparison;
+@group(0) @binding(7) var<storage, read> env_texels: array<vec4<f32>>;
+@group(0) @binding(8) var<uniform> environment: EnvironmentUniform;
 @group(1) @binding(0) var base_texture: texture_2d<f32>;
 @group(1) @binding(1) var base_sampler: sampler;
 @group(1) @binding(2) var mr_texture: texture_2d<f32>;
@@ -317,6 +330,123 @@ fn fresnel_schlick(f0: vec3<f32>, v_dot_h: f32) -> vec3<f32> {
     return f0 + (vec3<f32>(1.0) - f0) * (k2 * k2 * k);
 }
 
+// glam's lerp, `a + (b − a)·t` (WGSL's mix rounds differently).
+fn lerp3(a: vec3<f32>, b: vec3<f32>, t: f32) -> vec3<f32> {
+    return a + (b - a) * t;
+}
+
+fn env_texel(offset: u32, w: i32, x: i32, y: i32) -> vec3<f32> {
+    return env_texels[offset + u32(y * w + x)].rgb;
+}
+
+// `PrefilteredEnvironment::sample`: level `k` at unit direction `d`, bilinear, wrapping in u.
+fn env_sample(k: u32, d: vec3<f32>) -> vec3<f32> {
+    let level = environment.levels[k];
+    let u = 0.5 + atan2(d.x, -d.z) / (2.0 * PI);
+    let v = acos(clamp(d.y, -1.0, 1.0)) / PI;
+    let w = i32(level.x);
+    let h = i32(level.y);
+    let x = u * f32(level.x) - 0.5;
+    let y = v * f32(level.y) - 0.5;
+    let xf = floor(x);
+    let yf = floor(y);
+    let fx = x - xf;
+    let fy = y - yf;
+    var x0 = i32(xf) % w;
+    if x0 < 0 {
+        x0 = x0 + w;
+    }
+    let x1 = (x0 + 1) % w;
+    let y0 = clamp(i32(yf), 0, h - 1);
+    let y1 = clamp(i32(yf) + 1, 0, h - 1);
+    let top = lerp3(env_texel(level.z, w, x0, y0), env_texel(level.z, w, x1, y0), fx);
+    let bottom = lerp3(env_texel(level.z, w, x0, y1), env_texel(level.z, w, x1, y1), fx);
+    return lerp3(top, bottom, fy);
+}
+
+// `PrefilteredEnvironment::specular`.
+fn env_specular(r: vec3<f32>, roughness: f32) -> vec3<f32> {
+    let at = clamp(roughness, 0.0, 1.0) * 4.0;
+    let k = min(u32(at), 3u);
+    let t = at - f32(k);
+    let low = env_sample(k, r);
+    if t > 0.0 {
+        return lerp3(low, env_sample(k + 1u, r), t);
+    }
+    return low;
+}
+
+// `PrefilteredEnvironment::diffuse`.
+fn env_diffuse(n: vec3<f32>) -> vec3<f32> {
+    let c = environment.sh;
+    let e = c[0].rgb + c[1].rgb * n.y + c[2].rgb * n.z + c[3].rgb * n.x
+        + c[4].rgb * (n.x * n.y) + c[5].rgb * (n.y * n.z) + c[6].rgb * (3.0 * n.z * n.z - 1.0)
+        + c[7].rgb * (n.x * n.z) + c[8].rgb * (n.x * n.x - n.y * n.y);
+    return max(e, vec3<f32>(0.0));
+}
+
+// `ibl::brdf`: the split-sum table, bilinear.
+fn env_brdf(n_dot_v: f32, roughness: f32) -> vec2<f32> {
+    let side = environment.lut.y;
+    let last = f32(side - 1u);
+    let x = clamp(n_dot_v, 0.0, 1.0) * last;
+    let y = clamp(roughness, 0.0, 1.0) * last;
+    let x0 = min(u32(x), side - 2u);
+    let y0 = min(u32(y), side - 2u);
+    let fx = x - f32(x0);
+    let fy = y - f32(y0);
+    let base = environment.lut.x;
+    let a = env_texels[base + y0 * side + x0].xy;
+    let b = env_texels[base + y0 * side + x0 + 1u].xy;
+    let c = env_texels[base + (y0 + 1u) * side + x0].xy;
+    let d = env_texels[base + (y0 + 1u) * side + x0 + 1u].xy;
+    let top = a + (b - a) * fx;
+    let bottom = c + (d - c) * fx;
+    return top + (bottom - top) * fy;
+}
+
+// `EnvironmentLighting::reflect`: Fdez-Agüera's split sum.
+fn env_reflect(n: vec3<f32>, v: vec3<f32>, n_dot_v: f32, roughness: f32, c_diff: vec3<f32>, f0: vec3<f32>) -> vec3<f32> {
+    let ab = env_brdf(n_dot_v, roughness);
+    let fr = max(vec3<f32>(1.0 - roughness), f0) - f0;
+    let k = 1.0 - n_dot_v;
+    let k_s = f0 + fr * (k * k * k * k * k);
+    let fss_ess = k_s * ab.x + vec3<f32>(ab.y);
+    let ems = 1.0 - (ab.x + ab.y);
+    let f_avg = f0 + (vec3<f32>(1.0) - f0) / 21.0;
+    let fms_ems = fss_ess * f_avg * ems / (vec3<f32>(1.0) - f_avg * ems);
+    let k_d = c_diff * (vec3<f32>(1.0) - fss_ess - fms_ems);
+    let r = 2.0 * dot(n, v) * n - v;
+    let specular = env_specular(r, roughness);
+    let diffuse = env_diffuse(n);
+    return (fss_ess * specular + (fms_ems + k_d) * diffuse) * environment.params.x;
+}
+
+// The environment as the background: a full-screen triangle, each pixel's ray unprojected
+// from its center (`Background::at` in systems/src/shading/mod.rs).
+@vertex
+fn vs_background(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let x = f32(i32(i & 1u) * 4 - 1);
+    let y = f32(i32(i >> 1u) * 4 - 1);
+    return vec4<f32>(x, y, 1.0, 1.0);
+}
+
+@fragment
+fn fs_background(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
+    let vp = environment.viewport;
+    let ndc_x = (pos.x - vp.x) / vp.z * 2.0 - 1.0;
+    let ndc_y = 1.0 - (pos.y - vp.y) / vp.w * 2.0;
+    let near = environment.inverse_view_proj * vec4<f32>(ndc_x, ndc_y, 0.0, 1.0);
+    let mid = environment.inverse_view_proj * vec4<f32>(ndc_x, ndc_y, 0.5, 1.0);
+    var d = mid.xyz / mid.w - near.xyz / near.w;
+    if dot(d, d) > 0.0 {
+        d = normalize(d);
+    } else {
+        d = vec3<f32>(0.0, 0.0, -1.0);
+    }
+    return vec4<f32>(env_sample(0u, d) * environment.params.x, 1.0);
+}
+
 fn shade_pbr(inputs: PbrInputs, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let metallic = clamp(inputs.metallic, 0.0, 1.0);
     let r = clamp(inputs.roughness, 0.0, 1.0);
@@ -326,6 +456,11 @@ fn shade_pbr(inputs: PbrInputs, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec
     let f0 = vec3<f32>(0.04) + (inputs.base_color - vec3<f32>(0.04)) * metallic;
     let n_dot_v = max(abs(dot(n, v)), 1e-4);
     var color = frame.ambient.rgb * inputs.base_color * inputs.occlusion + inputs.emissive;
+    if environment.params.y > 0.5 {
+        // The classic models' ambient includes the environment's mean; this one's does not.
+        color = environment.pbr_ambient.rgb * inputs.base_color * inputs.occlusion + inputs.emissive;
+        color = color + env_reflect(n, v, n_dot_v, r, c_diff, f0) * inputs.occlusion;
+    }
     let count = u32(frame.ambient.w);
     for (var i = 0u; i < count; i = i + 1u) {
         let inc = incidence(i, p);

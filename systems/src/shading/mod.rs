@@ -5,6 +5,7 @@
 //! metallic-roughness BRDF ([`pbr`]), whose material textures are inputs to the lighting and
 //! are therefore sampled here rather than in Texturing.
 
+pub mod ibl;
 pub mod lanes;
 pub mod pbr;
 pub mod shadows;
@@ -264,8 +265,14 @@ pub fn whole_power<T: Copy + std::ops::MulAssign>(mut base: T, mut n: u32, one: 
 pub struct LightingInputs {
     /// Valid lights, in entity order.
     pub lights: Vec<LightSample>,
-    /// Ambient radiance (`color · intensity`).
+    /// Ambient radiance of the classic models (`color · intensity`, plus the environment's
+    /// mean radiance when there is one).
     pub ambient: Vec3,
+    /// Ambient radiance of the metallic-roughness model (`AmbientLight` only: the
+    /// environment lights it through [`ibl`]).
+    pub pbr_ambient: Vec3,
+    /// The frame's image-based light ([`limner_engine::Environment`]), prefiltered.
+    pub environment: Option<ibl::EnvironmentLighting>,
     /// Gouraud lighting per world vertex (empty when no draw is Gouraud; only the Gouraud
     /// draws' vertices are filled).
     pub vertex_lighting: Vec<Lighting>,
@@ -372,6 +379,7 @@ pub fn shade_pixels(
     mut errors: ResMut<FrameErrors>,
     mut scratch: ResMut<LightingInputs>,
     mut cache: Local<PreparedCache>,
+    mut environment: ibl::EnvironmentInputs,
 ) {
     let out = &mut *color;
     let clear = view
@@ -404,8 +412,21 @@ pub fn shade_pixels(
         }
     }
     let draws = assets.inputs();
-    let ambient = ambient.color * ambient.intensity;
+    let mut ambient = ambient.color * ambient.intensity;
+    scratch.pbr_ambient = ambient;
+    scratch.environment = environment.lighting().unwrap_or_else(|e| {
+        errors.push(e);
+        None
+    });
+    if let Some(env) = &scratch.environment {
+        ambient += env.map.mean * env.intensity;
+    }
     scratch.ambient = ambient;
+    let background = scratch
+        .environment
+        .as_ref()
+        .filter(|env| env.background)
+        .map(|env| Background::new(env, &view));
     let shadows = shadow_maps.lookup(&view);
 
     // Gouraud: light every vertex of Gouraud draws once.
@@ -484,6 +505,13 @@ pub fn shade_pixels(
                 // Only the columns of each row that Rasterization drew.
                 let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
                 for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
+                    // With the environment as background every column of the viewport is
+                    // drawn.
+                    let y = (task * ROWS_PER_TASK + row) as u32;
+                    let drawn = match &background {
+                        Some(bg) => bg.columns(y).union(drawn),
+                        None => drawn,
+                    };
                     // Of the columns the last frame drew, the rest goes back to clear.
                     for stale in span.outside(drawn) {
                         out.color[row * width..][stale].fill(clear);
@@ -495,9 +523,18 @@ pub fn shade_pixels(
                     while k < end {
                         let id = ids[k];
                         if id == NO_TRIANGLE {
-                            // A gap between surfaces: the clear color, run by run.
+                            // A gap between surfaces: the clear color (or the background),
+                            // run by run.
                             let run = k + run_length(&ids[k..end], id);
-                            out.color[k..run].fill(clear);
+                            match &background {
+                                Some(bg) => {
+                                    for (i, c) in out.color[k..run].iter_mut().enumerate() {
+                                        let x = (k - row * width + i) as u32;
+                                        *c = bg.at(x, y);
+                                    }
+                                }
+                                None => out.color[k..run].fill(clear),
+                            }
                             k = run;
                             continue;
                         }
@@ -524,6 +561,45 @@ pub fn shade_pixels(
     });
     stats.pixels_shaded += count;
     stats.texture_samples += samples;
+}
+
+/// The environment drawn behind the surfaces: each viewport pixel's view ray, unprojected
+/// from its center (`shader.wgsl`'s `fs_background` does the same).
+struct Background<'a> {
+    env: &'a ibl::EnvironmentLighting,
+    inverse: glam::Mat4,
+    viewport: limner_engine::Viewport,
+}
+
+impl<'a> Background<'a> {
+    fn new(env: &'a ibl::EnvironmentLighting, view: &View) -> Self {
+        Self {
+            env,
+            inverse: view.view_projection.inverse(),
+            viewport: view.viewport,
+        }
+    }
+
+    /// The viewport's columns in row `y` (none outside it).
+    fn columns(&self, y: u32) -> RowSpan {
+        let vp = self.viewport;
+        if y < vp.y || y >= vp.y + vp.height {
+            return RowSpan::EMPTY;
+        }
+        RowSpan::between(vp.x, vp.x + vp.width)
+    }
+
+    /// The environment's radiance seen through pixel `(x, y)`.
+    #[inline]
+    fn at(&self, x: u32, y: u32) -> Vec4 {
+        let vp = self.viewport;
+        let ndc_x = (x as f32 + 0.5 - vp.x as f32) / vp.width as f32 * 2.0 - 1.0;
+        let ndc_y = 1.0 - (y as f32 + 0.5 - vp.y as f32) / vp.height as f32 * 2.0;
+        let near = self.inverse * Vec4::new(ndc_x, ndc_y, 0.0, 1.0);
+        let mid = self.inverse * Vec4::new(ndc_x, ndc_y, 0.5, 1.0);
+        let d = (mid.truncate() / mid.w - near.truncate() / near.w).normalize_or(Vec3::NEG_Z);
+        self.env.background(d).extend(1.0)
+    }
 }
 
 /// How many ids from the first on equal `id`: compared sixteen at a time, four per
@@ -1041,7 +1117,8 @@ impl ShadeContext<'_> {
                 occlusion,
                 emissive,
             },
-            self.lighting.ambient,
+            self.lighting.pbr_ambient,
+            self.lighting.environment.as_ref(),
             &self.lighting.lights,
             &self.shadows,
             p,

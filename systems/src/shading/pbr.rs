@@ -25,7 +25,7 @@ pub struct PbrInputs {
 pub const DIELECTRIC_F0: f32 = 0.04;
 
 /// Smallest `α` used, so that a perfectly smooth surface keeps a finite highlight.
-const MIN_ALPHA: f32 = 1e-3;
+pub const MIN_ALPHA: f32 = 1e-3;
 
 /// GGX normal distribution `D = α² / (π ((N·H)² (α² − 1) + 1)²)`.
 #[inline]
@@ -55,10 +55,13 @@ pub fn fresnel_schlick(f0: Vec3, v_dot_h: f32) -> Vec3 {
 
 /// Outgoing linear radiance at point `p` with unit normal `n`, unit view vector `v`:
 /// the BRDF times `N·L` and the radiance of every light, plus ambient light × base color ×
-/// occlusion, plus emission.
+/// occlusion, plus the environment's image-based light × occlusion when there is one,
+/// plus emission.
+#[allow(clippy::too_many_arguments)]
 pub fn shade(
     inputs: &PbrInputs,
     ambient: Vec3,
+    environment: Option<&super::ibl::EnvironmentLighting>,
     lights: &[LightSample],
     shadows: &super::ShadowLookup,
     p: Vec3,
@@ -71,6 +74,10 @@ pub fn shade(
     let f0 = Vec3::splat(DIELECTRIC_F0).lerp(inputs.base_color, metallic);
     let n_dot_v = n.dot(v).abs().max(1e-4);
     let mut color = ambient * inputs.base_color * inputs.occlusion + inputs.emissive;
+    if let Some(env) = environment {
+        let roughness = inputs.roughness.clamp(0.0, 1.0);
+        color += env.reflect(n, v, n_dot_v, roughness, c_diff, f0) * inputs.occlusion;
+    }
     for (l, radiance, n_dot_l) in super::lights_above(lights, shadows, p, n) {
         let h = (l + v).normalize_or(n);
         let fresnel = fresnel_schlick(f0, v.dot(h).max(0.0));
@@ -132,6 +139,7 @@ mod tests {
         let got = shade(
             &inputs,
             Vec3::ZERO,
+            None,
             &[light],
             &super::super::ShadowLookup::NONE,
             Vec3::ZERO,

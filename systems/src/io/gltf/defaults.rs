@@ -1,76 +1,146 @@
 //! What a scene gets when its file brings no camera or no light.
 //!
-//! - **Camera**: perspective, 45° vertical field of view, looking at the center of the
-//!   scene's bounds from the front (+Z, glTF's "front") and a little above (15°), far
-//!   enough back that the bounding sphere fills the view.
-//! - **Lights**: a key directional light from the camera's upper left (intensity 3), a
-//!   fill light from the right (intensity 1) and ambient light 0.2, all white. With the
-//!   metallic-roughness BRDF's `1/π` diffuse term this lights a white surface facing the
-//!   key light to about 1.
+//! - **Camera**: perspective, 45° vertical field of view, looking at the scene's bounds
+//!   from the front (+Z, glTF's "front") and a little above (15°), at the distance where
+//!   the projected corners of the bounds span [`FRAME_FILL`] (90 %) of the frame in its
+//!   limiting dimension, aimed so that they are centered.
+//! - **Lights**: a key directional light from the camera's upper left (intensity 3) and
+//!   the neutral environment ([`Environment::neutral`], generated: a soft grey gradient
+//!   brighter overhead), no other ambient light. With the metallic-roughness BRDF's `1/π`
+//!   diffuse term the key light lights a white surface facing it to about 1; the
+//!   environment gives every side about 0.3 more, and metals something to reflect.
 
 use bevy_ecs::prelude::*;
 use glam::{Quat, Vec3};
-use limner_engine::{Aabb, AmbientLight, App, Camera, Light, Result, ShadowSettings, Transform};
+use limner_engine::{
+    Aabb, AmbientLight, App, Camera, Environment, Light, RenderTarget, Result, ShadowSettings,
+    Transform,
+};
 
 /// Vertical field of view of the default camera.
 pub const DEFAULT_FOV_Y: f32 = std::f32::consts::FRAC_PI_4;
 
-/// A camera framing `bounds` (or the unit cube around the origin when there are none).
-pub fn default_camera(bounds: Option<Aabb>) -> Result<(Camera, Transform)> {
+/// The share of the frame the default camera fills with the scene's bounds, in the
+/// limiting dimension (width or height).
+pub const FRAME_FILL: f32 = 0.9;
+
+/// A camera framing `bounds` (or the unit cube around the origin when there are none) in
+/// a frame of `aspect` = width / height (see the module docs).
+pub fn default_camera(bounds: Option<Aabb>, aspect: f32) -> Result<(Camera, Transform)> {
     let bounds = bounds.unwrap_or(Aabb {
         min: Vec3::splat(-1.0),
         max: Vec3::splat(1.0),
     });
+    let aspect = if aspect.is_finite() && aspect > 0.0 {
+        aspect
+    } else {
+        1.0
+    };
     let center = bounds.center();
-    let radius = bounds.half_extents().length().max(1e-4);
-    let distance = radius / (DEFAULT_FOV_Y * 0.5).sin() * 1.05;
-    let direction = Quat::from_rotation_x(-15f32.to_radians()) * Vec3::Z;
-    let eye = center + direction * distance;
-    let near = (distance - radius * 1.5).max(distance * 1e-3);
-    let far = distance + radius * 1.5;
+    let half = bounds.half_extents().max(Vec3::splat(1e-4));
+    let radius = half.length();
+    // From the target towards the eye, and the view's basis.
+    let back = Quat::from_rotation_x(-15f32.to_radians()) * Vec3::Z;
+    let forward = -back;
+    let right = forward.cross(Vec3::Y).normalize();
+    let up = right.cross(forward);
+    let tan = (DEFAULT_FOV_Y * 0.5).tan();
+    let corners: [Vec3; 8] = std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { -half.x } else { half.x },
+            if i & 2 == 0 { -half.y } else { half.y },
+            if i & 4 == 0 { -half.z } else { half.z },
+        )
+    });
+    // The corners' extent in normalized device coordinates, seen from `distance` along
+    // `back` from `target`: (min x, max x, min y, max y).
+    let extent = |target: Vec3, distance: f32| {
+        let eye = target + back * distance;
+        let mut e = [f32::MAX, f32::MIN, f32::MAX, f32::MIN];
+        for c in corners {
+            let d = center + c - eye;
+            let depth = d.dot(forward).max(1e-6);
+            let x = d.dot(right) / (depth * tan * aspect);
+            let y = d.dot(up) / (depth * tan);
+            e = [e[0].min(x), e[1].max(x), e[2].min(y), e[3].max(y)];
+        }
+        e
+    };
+    let fill = |e: [f32; 4]| ((e[1] - e[0]) * 0.5).max((e[3] - e[2]) * 0.5);
+    // The nearest distance that keeps every corner in front of the eye.
+    let closest = corners.iter().map(|c| c.dot(back)).fold(f32::MIN, f32::max) + radius * 1e-3;
+    // The distance where the fill is FRAME_FILL (it shrinks as the distance grows), by
+    // bisection.
+    let fit = |target: Vec3| {
+        let (mut lo, mut hi) = (closest - (target - center).dot(back), radius / tan);
+        while fill(extent(target, hi)) > FRAME_FILL {
+            hi *= 2.0;
+        }
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            if fill(extent(target, mid)) > FRAME_FILL {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
+    };
+    // The aim moved sideways so that the projected bounds are centered.
+    let recenter = |target: Vec3, distance: f32| {
+        let e = extent(target, distance);
+        let depth = (center - (target + back * distance)).dot(forward);
+        target
+            + right * (0.5 * (e[0] + e[1]) * depth * tan * aspect)
+            + up * (0.5 * (e[2] + e[3]) * depth * tan)
+    };
+    let mut target = center;
+    let mut distance = fit(target);
+    // Centering changes the fill a little, and the fill the centering: a few rounds.
+    for _ in 0..8 {
+        target = recenter(target, distance);
+        distance = fit(target);
+    }
+    let eye = target + back * distance;
+    let depths = corners.map(|c| (center + c - eye).dot(forward));
+    let nearest = depths.iter().copied().fold(f32::MAX, f32::min);
+    let farthest = depths.iter().copied().fold(f32::MIN, f32::max);
+    let near = (nearest * 0.5).max(distance * 1e-3);
+    let far = farthest * 1.5 + radius;
     let camera = Camera::perspective(DEFAULT_FOV_Y, near, far)?;
     Ok((
         camera,
-        Transform::from_translation(eye).looking_at(center, Vec3::Y),
+        Transform::from_translation(eye).looking_to(forward, Vec3::Y),
     ))
 }
 
 /// Adds the default light rig, aimed relative to the camera at `camera` (a transform
-/// looking at the scene); returns the light entities.
-pub fn add_default_lights(app: &mut App, camera: &Transform) -> Vec<Entity> {
+/// looking at the scene): the key light, and the neutral environment unless the scene
+/// has an [`Environment`] already. Returns the key light's entity.
+pub fn add_default_lights(app: &mut App, camera: &Transform) -> Entity {
     let forward = camera.forward();
     let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
     let up = right.cross(forward).normalize_or(Vec3::Y);
     let key = (forward - right * 0.6 - up * 0.8).normalize();
-    let fill = (forward + right * 0.9 - up * 0.2).normalize();
     app.world_mut().insert_resource(AmbientLight {
         color: Vec3::ONE,
-        intensity: 0.2,
+        intensity: 0.0,
     });
-    let key = app.spawn((
+    if !app.world().contains_resource::<Environment>() {
+        app.world_mut().insert_resource(Environment::neutral());
+    }
+    app.spawn((
         Light::directional(3.0),
         Transform::default().looking_to(key, Vec3::Y),
-    ));
-    let fill = app.spawn((
-        Light::directional(1.0),
-        Transform::default().looking_to(fill, Vec3::Y),
-        FillLight,
-    ));
-    vec![key, fill]
+    ))
 }
 
-/// Marks the default rig's fill light: it only softens the key light's shading, so
-/// [`cast_shadows`] leaves it without shadows (two shadows of every object would look wrong
-/// and cost twice as much).
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct FillLight;
-
-/// Turns shadows on, with `settings`, for every light of the scene except default fill
-/// lights ([`FillLight`]); returns how many lights now cast shadows.
+/// Turns shadows on, with `settings`, for every light of the scene; returns how many
+/// lights now cast shadows.
 pub fn cast_shadows(app: &mut App, settings: ShadowSettings) -> Result<usize> {
     settings.validate()?;
     let world = app.world_mut();
-    let mut query = world.query_filtered::<&mut Light, Without<FillLight>>();
+    let mut query = world.query::<&mut Light>();
     let mut count = 0;
     for mut light in query.iter_mut(world) {
         light.shadows = Some(settings);
@@ -140,7 +210,9 @@ pub fn set_up_view(
             (entity, world)
         }
         None => {
-            let (camera, transform) = default_camera(scene.bounds)?;
+            let target = app.world().resource::<RenderTarget>();
+            let aspect = target.width() as f32 / target.height() as f32;
+            let (camera, transform) = default_camera(scene.bounds, aspect)?;
             (app.spawn((camera, transform)), transform)
         }
     };

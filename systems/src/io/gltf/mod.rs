@@ -13,9 +13,7 @@ mod meshes;
 mod morph;
 mod scene;
 
-pub use defaults::{
-    CameraChoice, FillLight, add_default_lights, cast_shadows, default_camera, set_up_view,
-};
+pub use defaults::{CameraChoice, add_default_lights, cast_shadows, default_camera, set_up_view};
 pub use info::{FileInfo, MeshSummary};
 pub use scene::{SceneChoice, SpawnOptions, SpawnedScene};
 
