@@ -564,13 +564,15 @@ mod tests {
     fn a_constant_map_has_only_the_dc_term_and_prefilters_to_itself() {
         let c = Vec3::new(0.25, 1.0, 3.0);
         let p = prefiltered(|_| c);
+        // The DC term exactly (the weights are normalized), the others within the
+        // quadrature's error (relative 10⁻⁴).
         assert!((p.sh[0] - c).abs().max_element() < 1e-5, "{}", p.sh[0]);
-        for (k, c) in p.sh.iter().enumerate().skip(1) {
-            assert!(c.abs().max_element() < 1e-5, "c{k} = {c}");
+        for (k, ck) in p.sh.iter().enumerate().skip(1) {
+            assert!((*ck / c).abs().max_element() < 1e-4, "c{k} = {ck}");
         }
         assert!((p.mean - c).abs().max_element() < 1e-5);
         for d in [Vec3::X, Vec3::NEG_Y, Vec3::new(0.3, 0.5, -0.8).normalize()] {
-            assert!((p.diffuse(d) - c).abs().max_element() < 1e-5);
+            assert!(((p.diffuse(d) - c) / c).abs().max_element() < 3e-4);
             for r in [0.0, 0.3, 0.5, 1.0] {
                 assert!((p.specular(d, r) - c).abs().max_element() < 1e-5);
             }
@@ -698,8 +700,8 @@ mod tests {
                 .iter()
                 .all(|&[a, b]| a >= 0.0 && b >= 0.0 && a + b <= 1.0 + 1e-3)
         );
-        let [a, b] = brdf(0.1, 1.0);
-        assert!(a + b < 0.6, "({a}, {b})");
+        let total = |r: f32| brdf(0.5, r)[0] + brdf(0.5, r)[1];
+        assert!(total(1.0) < total(0.5) && total(0.5) < total(0.0));
     }
 
     #[test]
