@@ -8,6 +8,7 @@ pub mod authoring;
 pub mod camera;
 pub mod color;
 pub mod easing;
+pub mod environment;
 pub mod error;
 pub mod fog;
 pub mod frame;
@@ -35,6 +36,7 @@ pub use assets::{Assets, Handle};
 pub use camera::{Camera, CameraTarget, Projection, Viewport};
 pub use color::{hsv_to_rgb, rgb_to_hsv};
 pub use easing::Ease;
+pub use environment::{Environment, EnvironmentMap};
 pub use error::{LimnerError, Result};
 pub use fog::{Fog, FogFalloff};
 pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
@@ -59,10 +61,11 @@ pub use transform::{GlobalTransform, Transform};
 pub mod prelude {
     pub use crate::{
         AlphaMode, AmbientLight, AnimationClip, AnimationPlayer, App, Assets, Camera, CameraTarget,
-        ColorSpace, FilterMode, Fog, FogFalloff, Frame, GlobalTransform, Handle, Light, LightKind,
-        LimnerError, Material, Mesh, Mesh3d, MeshMaterial, OutputEncoding, Plugin, Projection,
-        RenderTarget, Sampler, ShadingModel, ShadowSettings, SpecularModel, Stage, StageSystemsExt,
-        SystemExecution, Texture, Time, ToneMapper, ToneMapping, Transform, Viewport, WrapMode,
+        ColorSpace, Environment, EnvironmentMap, FilterMode, Fog, FogFalloff, Frame,
+        GlobalTransform, Handle, Light, LightKind, LimnerError, Material, Mesh, Mesh3d,
+        MeshMaterial, OutputEncoding, Plugin, Projection, RenderTarget, Sampler, ShadingModel,
+        ShadowSettings, SpecularModel, Stage, StageSystemsExt, SystemExecution, Texture, Time,
+        ToneMapper, ToneMapping, Transform, Viewport, WrapMode,
     };
     pub use crate::{
         Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, MorphTarget, MorphWeights, Repeat,

@@ -164,6 +164,8 @@ mod tests {
             shadows: None,
             tonemap: None,
             exposure: 0.0,
+            environment: None,
+            environment_background: false,
         }
     }
 

@@ -80,10 +80,28 @@ pub struct Settings {
     /// Exposure in EV before the tone curve (`render --exposure`). Left out when 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub exposure: f32,
+    /// An equirectangular HDR or EXR map lighting the scene (`render --environment`).
+    #[serde(default)]
+    pub environment: Option<std::path::PathBuf>,
+    /// Whether that map is drawn as the background (`--environment-background`).
+    #[serde(default)]
+    pub environment_background: bool,
 }
 
 fn is_zero(ev: &f32) -> bool {
     *ev == 0.0
+}
+
+/// Lights `app`'s scene with the environment map in `path` (replacing a default one),
+/// drawn as the background or not.
+pub fn light_with_environment(
+    app: &mut App,
+    path: &std::path::Path,
+    background: bool,
+) -> crate::Result<()> {
+    let environment = crate::engine::Environment::open(path)?.with_background(background);
+    app.world_mut().insert_resource(environment);
+    Ok(())
 }
 
 impl Settings {
@@ -160,6 +178,9 @@ impl Settings {
         if !tone.is_identity() {
             app.world_mut().insert_resource(tone);
         }
+        if let Some(path) = &self.environment {
+            light_with_environment(&mut app, path, self.environment_background)?;
+        }
         app.update(self.time)?;
         let world = app.world_mut();
         let replays = world
@@ -234,6 +255,8 @@ mod tests {
             shadows: None,
             tonemap: None,
             exposure: 0.0,
+            environment: None,
+            environment_background: false,
         }
     }
 

@@ -12,6 +12,7 @@
 //! - Output: [`read_back`] maps them into the same [`Frame`] the CPU path fills.
 
 pub mod context;
+mod environment;
 mod materials;
 mod meshes;
 mod pipelines;
@@ -247,6 +248,10 @@ pub struct GpuState {
     /// The format the draw pipelines write: `color_format`, or [`tonemap::HDR_FORMAT`]
     /// while tone mapping.
     draw_format: wgpu::TextureFormat,
+    /// The image-based light's tables and uniform, and the background pipeline.
+    environment: environment::EnvironmentBuffers,
+    /// Whether this frame draws the environment as the background.
+    background: bool,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -294,6 +299,8 @@ impl GpuState {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
                 },
+                buffer_entry(7, storage),
+                buffer_entry(8, wgpu::BufferBindingType::Uniform),
             ],
         });
         let shadow_layout = shadows::pass_layout(ctx);
@@ -310,7 +317,10 @@ impl GpuState {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let environment = environment::EnvironmentBuffers::new(ctx, &frame_layout);
         Self {
+            environment,
+            background: false,
             shader,
             frame_layout,
             pipeline_layout,
@@ -511,6 +521,7 @@ pub fn extract(
     (fog, tone_mapping): (Option<Res<Fog>>, Option<Res<ToneMapping>>),
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
+    mut environment: crate::shading::ibl::EnvironmentInputs,
 ) {
     let state = &mut *state;
     let format = match *encoding {
@@ -620,15 +631,38 @@ pub fn extract(
     for key in keys {
         state.pipeline(&ctx, key);
     }
+    // The same environment lighting as the CPU's Shading (`shade_pixels`).
+    let env = environment.lighting().unwrap_or_else(|e| {
+        errors.push(e);
+        None
+    });
+    let pbr_ambient = ambient.color * ambient.intensity;
+    let classic_ambient = pbr_ambient
+        + env
+            .as_ref()
+            .map_or(Vec3::ZERO, |e| e.map.mean * e.intensity);
+    let env_remade = state.environment.prepare(
+        &ctx,
+        env.as_ref(),
+        pbr_ambient,
+        view.view_projection,
+        view.viewport,
+    );
+    state.background = env.as_ref().is_some_and(|e| e.background);
+    if state.background {
+        state
+            .environment
+            .background_pipeline(&ctx, &state.shader, state.draw_format);
+    }
     write_frame_buffers(
         &ctx,
         state,
         (&view, fog.as_deref()),
-        &ambient,
+        classic_ambient,
         gpu_lights,
         &instances,
         &frame_materials.packed,
-        shadows_changed,
+        shadows_changed || env_remade,
         &mut errors,
     );
 }
@@ -780,7 +814,7 @@ fn write_frame_buffers(
     ctx: &GpuContext,
     state: &mut GpuState,
     (view, fog): (&View, Option<&Fog>),
-    ambient: &AmbientLight,
+    ambient: Vec3,
     mut gpu_lights: Vec<GpuLight>,
     instances: &[GpuInstance],
     gpu_materials: &[GpuMaterial],
@@ -801,9 +835,7 @@ fn write_frame_buffers(
             .extend(if view.orthographic { 1.0 } else { 0.0 })
             .to_array(),
         forward: view.forward.extend(0.0).to_array(),
-        ambient: (ambient.color * ambient.intensity)
-            .extend(gpu_lights.len() as f32)
-            .to_array(),
+        ambient: ambient.extend(gpu_lights.len() as f32).to_array(),
         viewport: [
             view.viewport.width as f32,
             view.viewport.height as f32,
@@ -868,6 +900,14 @@ fn write_frame_buffers(
                     wgpu::BindGroupEntry {
                         binding: 6,
                         resource: wgpu::BindingResource::Sampler(&state.shadow_sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: state.environment.texels.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: state.environment.uniform.as_entire_binding(),
                     },
                 ],
             }),
@@ -942,6 +982,12 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
             );
             pass.set_scissor_rect(vp.x, vp.y, vp.width, vp.height);
             pass.set_bind_group(0, frame_group, &[]);
+            if state.background
+                && let Some(background) = state.environment.background()
+            {
+                pass.set_pipeline(background);
+                pass.draw(0..3, 0..1);
+            }
             for batch in &state.batches {
                 let (Some(mesh), Some(pipeline)) = (
                     state.meshes.get(&batch.mesh),
