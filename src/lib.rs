@@ -17,6 +17,11 @@
 //! # Ok::<(), limner::LimnerError>(())
 //! ```
 
+// Every `unsafe` block states why it is sound; inside an `unsafe fn` each operation still
+// needs its own block (and reason).
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod farm;
 pub mod output;
 pub mod scenes;

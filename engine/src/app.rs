@@ -52,6 +52,9 @@ pub struct App {
     world: World,
     schedule: Schedule,
     execution: SystemExecution,
+    /// The cameras, for [`App::offscreen_views`] (kept: a new query state every frame
+    /// would allocate every frame).
+    cameras: QueryState<(Entity, &'static crate::Camera)>,
 }
 
 impl App {
@@ -109,10 +112,12 @@ impl App {
         // The scene changes once per frame; the view stages run once per view.
         let first_pass = |pass: Res<crate::pipeline::ViewPass>| pass.is_first();
         schedule.configure_sets((Stage::Modeling, Stage::Transform).run_if(first_pass));
+        let cameras = world.query::<(Entity, &crate::Camera)>();
         Ok(Self {
             world,
             schedule,
             execution: SystemExecution::Sequential,
+            cameras,
         })
     }
 
@@ -235,8 +240,9 @@ impl App {
         Ok(())
     }
 
-    /// Runs the frame schedule and returns the finished frame, or the first error a stage
-    /// reported: Modeling and Transform once, the view stages once per view (every active
+    /// Runs the frame schedule and returns the finished frame, or the errors the stages
+    /// reported (one as itself, several as [`LimnerError::Several`], in the order they were
+    /// reported): Modeling and Transform once, the view stages once per view (every active
     /// camera with a texture target first, by order, each copied into its texture; then the
     /// frame's camera). The counters add up over the views; the profiler's system rows show
     /// the frame's own view.
@@ -317,8 +323,23 @@ impl App {
             self.world.resource_mut::<FrameStats>().0 = Some(profile);
         }
         self.world.resource_mut::<Time>().end_frame();
-        if let Some(error) = self.world.resource_mut::<FrameErrors>().0.drain(..).next() {
-            return Err(error);
+        // What bevy's App::update does once per update: forget the removals and changes
+        // recorded before last frame (else every despawn's removal events stay forever, a
+        // leak in long runs; tests/soak.rs).
+        self.world.clear_trackers();
+        let mut errors = self.world.resource_mut::<FrameErrors>();
+        if !errors.0.is_empty() {
+            // Each view pass reports what it finds: the same error once, in first order.
+            let mut unique: Vec<LimnerError> = Vec::with_capacity(errors.0.len());
+            for e in errors.0.drain(..) {
+                if !unique.contains(&e) {
+                    unique.push(e);
+                }
+            }
+            return Err(match unique.len() {
+                1 => unique.remove(0),
+                _ => LimnerError::Several(unique),
+            });
         }
         Ok(self.world.resource::<Frame>())
     }
@@ -353,8 +374,8 @@ impl App {
 
     /// The active cameras with a texture target, in the order they render.
     fn offscreen_views(&mut self) -> Vec<(Entity, Handle<Texture>)> {
-        let mut query = self.world.query::<(Entity, &crate::Camera)>();
-        let mut views: Vec<_> = query
+        let mut views: Vec<_> = self
+            .cameras
             .iter(&self.world)
             .filter_map(|(entity, camera)| match camera.target {
                 crate::CameraTarget::Texture(t) if camera.active => Some((camera.order, entity, t)),

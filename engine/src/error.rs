@@ -229,6 +229,35 @@ pub enum LimnerError {
         /// `axiom` or `rule for 'X'`.
         place: String,
     },
+    /// Several errors reported in one frame ([`crate::App::render`] returns a lone error as
+    /// itself), in the order the stages reported them.
+    #[error("{} errors in this frame: {}", .0.len(), numbered(.0))]
+    Several(Vec<LimnerError>),
+    /// A frame, texture or scene larger than the stated limit (see docs/RELIABILITY.md):
+    /// refused before anything of that size is allocated.
+    #[error("{what} needs {needed} {unit}, more than the limit of {limit} {unit}")]
+    LimitExceeded {
+        /// What was too large (`render target color+depth`, `image images[2]`, ...).
+        what: String,
+        /// How much it needs.
+        needed: u64,
+        /// The limit.
+        limit: u64,
+        /// The unit of both (`bytes`, `triangles`, `pixels`).
+        unit: &'static str,
+    },
+}
+
+/// `1) first; 2) second; ...`, for [`LimnerError::Several`].
+fn numbered(errors: &[LimnerError]) -> String {
+    let mut out = String::new();
+    for (i, e) in errors.iter().enumerate() {
+        if i > 0 {
+            out.push_str("; ");
+        }
+        out.push_str(&format!("{}) {e}", i + 1));
+    }
+    out
 }
 
 /// `Result` with [`LimnerError`].

@@ -16,7 +16,8 @@ pub struct RenderTarget {
 }
 
 impl RenderTarget {
-    /// A target of `width × height` pixels; both sides in `1..=MAX_TARGET_SIDE`.
+    /// A target of `width × height` pixels; both sides in `1..=MAX_TARGET_SIDE`, and its
+    /// buffers within [`crate::limits::MAX_FRAME_BYTES`] (checked before any is allocated).
     pub fn new(width: u32, height: u32) -> Result<Self> {
         if width == 0 || height == 0 || width > MAX_TARGET_SIDE || height > MAX_TARGET_SIDE {
             return Err(LimnerError::InvalidSize {
@@ -25,6 +26,7 @@ impl RenderTarget {
                 max: MAX_TARGET_SIDE,
             });
         }
+        crate::limits::check_frame(width, height, 1)?;
         Ok(Self { width, height })
     }
 

@@ -1,6 +1,11 @@
 //! limner's data model and frame schedule: components, assets, resources, the stage
 //! `SystemSet`s and the [`App`]. No stage algorithms live here (they are in `limner-systems`).
 
+// Every `unsafe` block states why it is sound; inside an `unsafe fn` each operation still
+// needs its own block (and reason).
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod animation;
 pub mod app;
 pub mod assets;
@@ -11,6 +16,7 @@ pub mod error;
 pub mod frame;
 pub mod geometry;
 pub mod light;
+pub mod limits;
 pub mod material;
 pub mod mesh;
 pub mod morph;

@@ -2,6 +2,7 @@
 //! glTF's metallic-roughness inputs (textures, alpha mode, emission).
 
 use crate::assets::Handle;
+use crate::error::{LimnerError, Result};
 use crate::texture::Texture;
 use bevy_ecs::prelude::*;
 use glam::{Vec2, Vec3, Vec4};
@@ -216,6 +217,56 @@ impl Material {
             shading: ShadingModel::Unlit,
             ..Self::default()
         }
+    }
+
+    /// Checks every numeric field: colors and coefficients finite and `>= 0` (colors may
+    /// exceed 1: linear HDR), alpha, metalness, roughness and occlusion strength in
+    /// `[0, 1]`, the mask cutoff finite and `>= 0`, the normal scale and every texture
+    /// slot's transform finite. Both backends check each drawn material every frame and
+    /// fail the frame with the first field that is wrong (a
+    /// [`LimnerError::InvalidParameter`] named `material.<field>`). A slot's `tex_coord`
+    /// beyond the mesh's sets reads set 0 ([`crate::Mesh::uv_set`]): not an error.
+    pub fn validate(&self) -> Result<()> {
+        fn check(name: &'static str, v: f32, ok: bool, expected: &'static str) -> Result<()> {
+            if ok {
+                Ok(())
+            } else {
+                Err(LimnerError::InvalidParameter {
+                    name,
+                    value: v.to_string(),
+                    expected,
+                })
+            }
+        }
+        let non_negative =
+            |name, v: f32| check(name, v, v.is_finite() && v >= 0.0, "finite and >= 0");
+        let unit = |name, v: f32| check(name, v, (0.0..=1.0).contains(&v), "in [0, 1]");
+        let finite = |name, v: f32| check(name, v, v.is_finite(), "finite");
+        for v in self.base_color.truncate().to_array() {
+            non_negative("material.base_color", v)?;
+        }
+        unit("material.base_color.a", self.base_color.w)?;
+        non_negative("material.ambient", self.ambient)?;
+        non_negative("material.diffuse", self.diffuse)?;
+        non_negative("material.specular", self.specular)?;
+        non_negative("material.shininess", self.shininess)?;
+        if let AlphaMode::Mask { cutoff } = self.alpha_mode {
+            non_negative("material.alpha_mode.cutoff", cutoff)?;
+        }
+        unit("material.metallic", self.metallic)?;
+        unit("material.roughness", self.roughness)?;
+        finite("material.normal_scale", self.normal_scale)?;
+        unit("material.occlusion_strength", self.occlusion_strength)?;
+        for v in self.emissive.to_array() {
+            non_negative("material.emissive", v)?;
+        }
+        for slot in self.texture_slots() {
+            let t = slot.transform;
+            for v in [t.offset.x, t.offset.y, t.rotation, t.scale.x, t.scale.y] {
+                finite("material texture slot transform", v)?;
+            }
+        }
+        Ok(())
     }
 }
 

@@ -114,10 +114,7 @@ impl Texture {
     /// Loads a PNG (or other format the `image` crate was built with) as an sRGB texture.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let img = image::open(path).map_err(|e| LimnerError::Image {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
+        let img = crate::limits::open_image(path)?;
         let rgba = img.to_rgba8();
         Self::from_rgba8(rgba.width(), rgba.height(), rgba.as_raw(), ColorSpace::Srgb)
     }

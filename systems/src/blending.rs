@@ -32,6 +32,7 @@ pub fn blend_transparent(
     mut out: ResMut<ColorBuffer>,
     mut stats: ResMut<RenderStats>,
     mut order: Local<Vec<u32>>,
+    mut ranked: Local<(Vec<usize>, Vec<u32>)>,
 ) {
     let Some(view) = view.0 else { return };
     let blends = |i: &usize| assets.table.draws[*i].material.alpha_mode == AlphaMode::Blend;
@@ -39,13 +40,16 @@ pub fn blend_transparent(
         return;
     }
     let draws = assets.inputs();
-    let mut blended: Vec<usize> = (0..draws.len()).filter(blends).collect();
+    let (blended, rank) = &mut *ranked;
+    blended.clear();
+    blended.extend((0..draws.len()).filter(blends));
     let center = |&i: &usize| match draws[i].mesh {
         Some(mesh) => blend_order::world_center(mesh, &geometry.draws[i].world),
         None => geometry.draws[i].world.translation.into(),
     };
-    blend_order::sort_back_to_front(&view, &mut blended, center);
-    let mut rank = vec![u32::MAX; geometry.draws.len()];
+    blend_order::sort_back_to_front(&view, blended, center);
+    rank.clear();
+    rank.resize(geometry.draws.len(), u32::MAX);
     for (r, &d) in blended.iter().enumerate() {
         rank[d] = r as u32;
     }
@@ -54,7 +58,8 @@ pub fn blend_transparent(
         (0..geometry.sources.len() as u32)
             .filter(|&t| rank[geometry.sources[t as usize].draw as usize] != u32::MAX),
     );
-    order.sort_by_key(|&t| (rank[geometry.sources[t as usize].draw as usize], t));
+    // The keys are unique (t is): an unstable sort gives the same order, in place.
+    order.sort_unstable_by_key(|&t| (rank[geometry.sources[t as usize].draw as usize], t));
 
     let ctx = ShadeContext {
         view: &view,

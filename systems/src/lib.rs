@@ -2,6 +2,11 @@
 //! [`modeling`], [`transform`], [`visibility`], [`projection`], [`raster`], [`shading`],
 //! [`texturing`], [`output`]. [`CpuPipeline`] adds them all to an `App`.
 
+// Every `unsafe` block states why it is sound; inside an `unsafe fn` each operation still
+// needs its own block (and reason).
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod blend_order;
 pub mod blending;
 #[cfg(feature = "gpu")]
@@ -13,6 +18,7 @@ pub mod output;
 pub mod planar_shadows;
 pub mod projection;
 pub mod raster;
+pub(crate) mod recycle;
 pub mod sampling;
 pub mod shading;
 pub mod streaming;

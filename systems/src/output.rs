@@ -191,7 +191,6 @@ pub fn encode_frame(
                         px.copy_from_slice(&last.1);
                     }
                 }
-                crate::streaming::fence();
             })
     });
     *background = Some(Background {

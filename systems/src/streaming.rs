@@ -1,8 +1,10 @@
 //! Stores that bypass the caches (x86-64's non-temporal stores) for frame-sized outputs that
 //! nothing reads again in the same stage: a normal store first reads each cache line it
 //! does not hold (a frame's worth of reads for nothing) and then evicts data still in use.
-//! Other targets use plain stores. Writers call [`fence`] when their part is done, so that
-//! the stores are visible before another thread reads them.
+//! Other targets use plain stores. Each function fences its own streaming stores
+//! (`_mm_sfence`) before it returns: they are weakly ordered, and Rust's model of them
+//! requires the fence before any later access (by this thread or, through a later
+//! synchronization, by another) may observe them. Callers need no fence of their own.
 
 use glam::Vec4;
 use limner_engine::pipeline::ScreenTriangle;
@@ -45,6 +47,8 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
                 let hi = _mm_packs_epi32(unorm(q[2]), unorm(q[3]));
                 _mm_stream_si128(b.as_mut_ptr().cast::<__m128i>(), _mm_packus_epi16(lo, hi));
             }
+            // The streaming stores above are ordered before everything after this point.
+            _mm_sfence();
         }
         crate::output::encode_unorm8_plain(quads.remainder(), bytes.into_remainder());
     }
@@ -74,20 +78,12 @@ pub fn copy_triangles(dst: &mut [ScreenTriangle], src: &[ScreenTriangle]) {
                 }
             }
         }
+        // SAFETY: SSE is part of the x86-64 baseline. The fence orders the streaming stores
+        // above before every later access.
+        unsafe { std::arch::x86_64::_mm_sfence() };
         return;
     }
     dst.copy_from_slice(src);
-}
-
-/// Orders this thread's streaming stores before its later stores (and so before the
-/// synchronization that hands its output to another thread).
-#[inline]
-pub fn fence() {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: SSE is part of the x86-64 baseline.
-    unsafe {
-        std::arch::x86_64::_mm_sfence()
-    };
 }
 
 #[cfg(test)]

@@ -165,24 +165,64 @@ pub static DEFAULT_MATERIAL: LazyLock<Material> = LazyLock::new(Material::defaul
 /// What per-pixel stages read about the frame's draws: Projection's [`DrawTable`] and the
 /// stores its handles point into.
 #[derive(SystemParam)]
-pub struct DrawAssets<'w> {
+pub struct DrawAssets<'w, 's> {
     /// Each visible draw's mesh and resolved material.
     pub table: Res<'w, DrawTable>,
     /// Meshes.
     pub meshes: Res<'w, Assets<Mesh>>,
     /// Textures.
     pub textures: Res<'w, Assets<Texture>>,
+    /// The allocation of [`DrawAssets::inputs`]' list between frames (empty;
+    /// [`crate::recycle`]).
+    spare: Local<'s, Spare>,
 }
 
-impl DrawAssets<'_> {
+impl DrawAssets<'_, '_> {
     /// Every draw's inputs, by reference into the table and the stores (no lookup fails:
-    /// Projection resolved and reported everything).
-    pub fn inputs(&self) -> Vec<DrawInputs<'_>> {
-        self.table
-            .draws
-            .iter()
-            .map(|entry| draw_inputs(entry, &self.meshes, &self.textures))
-            .collect()
+    /// Projection resolved and reported everything). The list's allocation is the last
+    /// frame's: it goes back when the list is dropped.
+    pub fn inputs(&self) -> Inputs<'_> {
+        let spare = self.spare.lock().map(|mut v| std::mem::take(&mut *v));
+        let mut list = crate::recycle::recycle(spare.unwrap_or_default());
+        list.extend(
+            self.table
+                .draws
+                .iter()
+                .map(|entry| draw_inputs(entry, &self.meshes, &self.textures)),
+        );
+        Inputs {
+            list,
+            home: Some(&self.spare),
+        }
+    }
+}
+
+/// The frame's draw inputs ([`DrawAssets::inputs`]), a slice of [`DrawInputs`] by draw.
+/// `Default` is an empty list.
+#[derive(Default)]
+pub struct Inputs<'a> {
+    list: Vec<DrawInputs<'a>>,
+    home: Option<&'a Spare>,
+}
+
+/// Where [`Inputs`] leaves its allocation (a lock only so that the list can be shared
+/// by the workers: it is taken once and given back once per frame).
+type Spare = std::sync::Mutex<Vec<DrawInputs<'static>>>;
+
+impl<'a> std::ops::Deref for Inputs<'a> {
+    type Target = [DrawInputs<'a>];
+    fn deref(&self) -> &Self::Target {
+        &self.list
+    }
+}
+
+impl Drop for Inputs<'_> {
+    fn drop(&mut self) {
+        if let Some(home) = self.home
+            && let Ok(mut spare) = home.lock()
+        {
+            *spare = crate::recycle::recycle(std::mem::take(&mut self.list));
+        }
     }
 }
 

@@ -216,8 +216,16 @@ impl MaterialCache {
 
     /// Drops the bind groups no material used since the last call (their textures changed
     /// or their materials went away).
-    pub(super) fn end_frame(&mut self) {
+    pub(super) fn end_frame(&mut self, textures: &Assets<Texture>) {
         self.groups.retain(|_, (_, used)| std::mem::take(used));
+        // Textures removed from the store leave the device (a long run that adds and
+        // removes textures keeps only the live ones).
+        self.textures.retain(|h, _| textures.contains(*h));
+    }
+
+    /// Textures and bind groups held on the device.
+    pub(super) fn resident(&self) -> (usize, usize) {
+        (self.textures.len(), self.groups.len())
     }
 
     /// Uploads the slot's texture if stale; its handle and version, or `None` on an error.

@@ -5,7 +5,7 @@
 use super::GpuContext;
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec3, Vec4};
-use limner_engine::{Handle, Mesh, Topology};
+use limner_engine::{Assets, Handle, Mesh, Topology};
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
@@ -64,6 +64,16 @@ impl MeshCache {
         if self.meshes.get(&key).is_none_or(|m| m.version != version) {
             self.meshes.insert(key, upload(ctx, mesh, key.1, version));
         }
+    }
+
+    /// Drops the uploads of meshes no longer in the store.
+    pub(super) fn evict_removed(&mut self, meshes: &Assets<Mesh>) {
+        self.meshes.retain(|key, _| meshes.contains(key.0));
+    }
+
+    /// Meshes held on the device.
+    pub(super) fn len(&self) -> usize {
+        self.meshes.len()
     }
 
     /// The uploaded mesh, if any.

@@ -191,6 +191,20 @@ pub const MAX_LIGHTS: usize = 64;
 
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// What the GPU backend holds on the device ([`GpuState::resident`]): in a long run these
+/// stay bounded by the scene, whatever assets come and go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GpuResidency {
+    /// Uploaded meshes (one per mesh asset and flat/smooth variant drawn).
+    pub meshes: usize,
+    /// Uploaded textures.
+    pub textures: usize,
+    /// Material bind groups kept (those the last frame used).
+    pub bind_groups: usize,
+    /// Bytes of the growable per-frame storage buffers (instances, materials).
+    pub storage_bytes: u64,
+}
+
 /// Everything the GPU backend keeps between frames.
 #[derive(Resource)]
 pub struct GpuState {
@@ -249,6 +263,17 @@ fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLay
 }
 
 impl GpuState {
+    /// What is held on the device now.
+    pub fn resident(&self) -> GpuResidency {
+        let (textures, bind_groups) = self.material_cache.resident();
+        GpuResidency {
+            meshes: self.meshes.len(),
+            textures,
+            bind_groups,
+            storage_bytes: self.instances.capacity + self.materials.capacity,
+        }
+    }
+
     fn new(ctx: &GpuContext) -> Self {
         let device = &ctx.device;
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -535,6 +560,7 @@ pub fn extract(
         let material = match draw
             .material
             .map(|h| materials.require(h, "material", draw.entity))
+            .map(|m| m.and_then(|m| m.validate().map(|()| m)))
         {
             None => &default_material,
             Some(Ok(m)) => m,
@@ -572,7 +598,8 @@ pub fn extract(
             textured,
         ));
     }
-    state.material_cache.end_frame();
+    state.material_cache.end_frame(&textures);
+    state.meshes.evict_removed(&meshes);
     let mut instances = batch(&view, keyed, &mut state.batches);
     let shadows_changed = prepare_shadows(
         &ctx,

@@ -12,9 +12,10 @@ use limner_engine::{
 
 /// Sets every [`Animator`] entity's animated properties to the weighted blend of its
 /// layers at `Time::elapsed`. Exclusive: custom tracks write any component.
-pub fn play_clips(world: &mut World) {
+pub fn play_clips(world: &mut World, animated: &mut QueryState<(Entity, &Animator)>) {
     let elapsed = world.resource::<Time>().elapsed_f32();
-    let mut animated = world.query::<(Entity, &Animator)>();
+    // The query's state is the system's own (kept between frames: making it anew costs
+    // allocations every frame).
     let jobs: Vec<(Entity, Vec<limner_engine::Layer>)> = animated
         .iter(world)
         .map(|(e, a)| (e, a.layers.clone()))

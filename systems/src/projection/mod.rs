@@ -167,11 +167,27 @@ struct Job<'a> {
     key: TriangleKey,
 }
 
-/// Reusable per-frame scratch memory: one output per draw.
+/// Reusable per-frame scratch memory: one output per draw, and the allocations of the
+/// frame's job lists (empty between frames, see [`crate::recycle`]).
 #[derive(Default)]
 pub struct ProjectionScratch {
     outputs: Vec<DrawOutput>,
+    jobs: Vec<Job<'static>>,
+    slices: Vec<VertexSlices<'static>>,
+    pieces: Vec<Piece<'static>>,
 }
+
+/// One draw's world-space positions and normals.
+type VertexSlices<'a> = (&'a mut [Vec3], &'a mut [Vec3]);
+
+/// One draw's output and its part of the merged stream (triangles, sources, the first of
+/// its clipped weights).
+type Piece<'a> = (
+    &'a DrawOutput,
+    &'a mut [ScreenTriangle],
+    &'a mut [TriangleSource],
+    u32,
+);
 
 /// Projects every visible draw into [`ProjectedGeometry`], draws in parallel; the results
 /// are concatenated in draw order, so the stream does not depend on the thread count.
@@ -205,8 +221,9 @@ pub fn project_triangles(
     };
     let guard = guard_band(&view.viewport);
 
+    let scratch = &mut *scratch;
     // Validate the draws and lay out their vertices (sequential, cheap).
-    let mut jobs = Vec::with_capacity(visible.draws.len());
+    let mut jobs: Vec<Job<'_>> = crate::recycle::recycle(std::mem::take(&mut scratch.jobs));
     let mut vertex_count = 0usize;
     for draw in &visible.draws {
         let Some(mesh) = meshes.get(draw.mesh) else {
@@ -215,6 +232,7 @@ pub fn project_triangles(
         let material = match draw
             .material
             .map(|h| materials.require(h, "material", draw.entity))
+            .map(|m| m.and_then(|m| m.validate().map(|()| m)))
         {
             None => &*crate::surface::DEFAULT_MATERIAL,
             Some(Ok(m)) => m,
@@ -263,7 +281,8 @@ pub fn project_triangles(
     // Each draw's slice of the world-space vertex arrays.
     let mut positions = out.world_positions.as_mut_slice();
     let mut normals = out.world_normals.as_mut_slice();
-    let mut slices = Vec::with_capacity(jobs.len());
+    let mut slices: Vec<VertexSlices<'_>> =
+        crate::recycle::recycle(std::mem::take(&mut scratch.slices));
     for job in &jobs {
         let n = job.mesh.positions().len();
         let (p, rest_p) = positions.split_at_mut(n);
@@ -276,7 +295,7 @@ pub fn project_triangles(
     // One hand-over to the workers: projection, then the merge of its streams.
     pool.install(|| {
         jobs.par_iter()
-            .zip(slices.into_par_iter())
+            .zip(slices.par_iter_mut())
             .zip(scratch.outputs.par_iter_mut())
             .for_each(|((job, (world_positions, world_normals)), output)| {
                 let _timing = profiler.task(Stage::Projection);
@@ -296,7 +315,8 @@ pub fn project_triangles(
         let total: usize = outputs.iter().map(|o| o.stream.triangles.len()).sum();
         out.triangles.resize(total, UNUSED_TRIANGLE);
         out.sources.resize(total, UNUSED_SOURCE);
-        let mut pieces = Vec::with_capacity(outputs.len());
+        let mut pieces: Vec<Piece<'_>> =
+            crate::recycle::recycle(std::mem::take(&mut scratch.pieces));
         let (mut triangles, mut sources) =
             (out.triangles.as_mut_slice(), out.sources.as_mut_slice());
         for output in outputs {
@@ -314,9 +334,9 @@ pub fn project_triangles(
             stats.triangles_clipped += c.clipped;
         }
         pieces
-            .into_par_iter()
+            .par_iter_mut()
             .for_each(|(output, triangles, sources, base)| {
-                let stream = &output.stream;
+                let (stream, base) = (&output.stream, *base);
                 crate::streaming::copy_triangles(triangles, &stream.triangles);
                 for (to, from) in sources.iter_mut().zip(&stream.sources) {
                     *to = match from.corners {
@@ -327,9 +347,11 @@ pub fn project_triangles(
                         _ => *from,
                     };
                 }
-                crate::streaming::fence();
             });
+        scratch.pieces = crate::recycle::recycle(pieces);
     });
+    scratch.slices = crate::recycle::recycle(slices);
+    scratch.jobs = crate::recycle::recycle(jobs);
     stats.triangles_rasterized += out.triangles.len() as u64;
 }
 

@@ -25,6 +25,8 @@ struct Job<'a> {
 #[derive(Default)]
 pub struct ShadowScratch {
     outputs: Vec<(Vec<Vec4>, Vec<ScreenTriangle>)>,
+    /// The job list's allocation, empty between frames ([`crate::recycle`]).
+    jobs: Vec<Job<'static>>,
 }
 
 /// Projects every shadow view's casters into [`ShadowGeometry`]; casters in parallel,
@@ -46,7 +48,8 @@ pub fn project_shadow_casters(
     if views.views.is_empty() {
         return;
     }
-    let mut jobs = Vec::new();
+    let scratch = &mut *scratch;
+    let mut jobs: Vec<Job<'_>> = crate::recycle::recycle(std::mem::take(&mut scratch.jobs));
     for (v, view) in views.views.iter().enumerate() {
         let viewport = Viewport {
             x: 0,
@@ -89,6 +92,7 @@ pub fn project_shadow_casters(
         out.views[job.view].extend_from_slice(triangles);
         stats.shadow_triangles += triangles.len() as u64;
     }
+    scratch.jobs = crate::recycle::recycle(jobs);
 }
 
 /// One caster's triangles in its view's map.

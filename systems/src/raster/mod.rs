@@ -81,7 +81,7 @@ pub fn rasterize(
     let draws = if any_alpha {
         assets.inputs()
     } else {
-        Vec::new()
+        Default::default()
     };
     let alpha = any_alpha.then_some(AlphaContext {
         geometry: &geometry,

@@ -249,9 +249,23 @@ mod avx {
     use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
     use wide::f32x4;
 
+    /// Proof that the processor has AVX: its field is private to this module, so the only
+    /// way to get one is [`AvxToken::detect`], which asks `is_x86_feature_detected!`. The
+    /// functions compiled for AVX ([`super::shade_blocks_avx`], `PhongBatch::flush_avx`)
+    /// take one as an argument, so they cannot be called where AVX was not found.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub(super) struct AvxToken(());
+
+    impl AvxToken {
+        /// A token where the processor has AVX (`std` caches the answer).
+        pub(super) fn detect() -> Option<Self> {
+            std::arch::is_x86_feature_detected!("avx").then_some(AvxToken(()))
+        }
+    }
+
     /// Eight `f32` lanes. They are operated on only inside the functions compiled for AVX
-    /// ([`super::shade_blocks_avx`] and `PhongBatch::flush_avx`), which run only where
-    /// [`super::PhongScene`] found AVX: that is what makes every `unsafe` block below sound.
+    /// ([`super::shade_blocks_avx`] and `PhongBatch::flush_avx`), which take an
+    /// [`AvxToken`]: that is what makes every `unsafe` block below sound.
     #[derive(Clone, Copy)]
     pub(super) struct Avx8(__m256);
 
@@ -376,6 +390,21 @@ mod avx {
         #[inline(always)]
         fn from_pairs(pairs: &[[f32; 2]]) -> (Self, Self) {
             super::octet_from_pairs(pairs)
+        }
+    }
+}
+
+/// Off x86-64 there is no AVX: no token can exist.
+#[cfg(not(target_arch = "x86_64"))]
+mod avx {
+    /// Uninhabited: [`AvxToken::detect`] always answers `None`.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub(super) enum AvxToken {}
+
+    impl AvxToken {
+        /// `None`: no AVX on this target.
+        pub(super) fn detect() -> Option<Self> {
+            None
         }
     }
 }
@@ -616,9 +645,9 @@ pub struct PhongScene<'a> {
     /// Some light casts a shadow: only then does the kernel look shadows up (a kernel
     /// without the lookup for scenes without shadows, whose code is as it was before).
     shadowed: bool,
-    /// The blocks run on AVX registers (the processor has AVX).
+    /// The blocks run on AVX registers (the processor has AVX: the token proves it).
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    avx: bool,
+    avx: Option<avx::AvxToken>,
 }
 
 impl<'a> PhongScene<'a> {
@@ -632,7 +661,7 @@ impl<'a> PhongScene<'a> {
             shadows: super::ShadowLookup::NONE,
             gray: gray(ambient) && lights.iter().all(|l| gray(l.radiance)),
             shadowed: lights.iter().any(|l| l.shadow.is_some()),
-            avx: has_avx(),
+            avx: avx::AvxToken::detect(),
         }
     }
 
@@ -645,7 +674,7 @@ impl<'a> PhongScene<'a> {
     /// default), or on SSE registers only (`false`); the results are identical.
     pub fn with_avx(self, avx: bool) -> Self {
         Self {
-            avx: avx && has_avx(),
+            avx: avx::AvxToken::detect().filter(|_| avx),
             ..self
         }
     }
@@ -654,14 +683,6 @@ impl<'a> PhongScene<'a> {
     pub fn is_gray(&self) -> bool {
         self.gray
     }
-}
-
-/// Whether the processor has AVX (checked once: `std` caches the answer).
-fn has_avx() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    return std::arch::is_x86_feature_detected!("avx");
-    #[cfg(not(target_arch = "x86_64"))]
-    false
 }
 
 /// The material constants of the lighting equation (pixels of one batch share them).
@@ -798,20 +819,19 @@ impl PhongBatch {
     /// [`super::ShadeContext::shade_triangle`] would (unused lanes compute on zeros).
     pub fn flush(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
         #[cfg(target_arch = "x86_64")]
-        if scene.avx {
-            // SAFETY: `scene.avx` is only set where the processor has AVX.
-            return unsafe { self.flush_avx(scene, out) };
+        if let Some(token) = scene.avx {
+            // SAFETY: the token exists only where the processor has AVX.
+            return unsafe { self.flush_avx(token, scene, out) };
         }
         self.light_gathered::<f32x8>(scene, out);
     }
 
-    /// [`Self::flush`] on AVX registers.
-    ///
-    /// # Safety
-    /// The processor must have AVX.
+    /// [`Self::flush`] on AVX registers; `_avx` proves the processor has them (calling
+    /// it still takes an `unsafe` block: a function compiled for AVX is called from code
+    /// that is not).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    unsafe fn flush_avx(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
+    fn flush_avx(&mut self, _avx: avx::AvxToken, scene: &PhongScene, out: &mut ShadedPixels) {
         self.light_gathered::<avx::Avx8>(scene, out);
     }
 
@@ -864,20 +884,18 @@ pub fn shade_blocks(
     out: &mut ShadedPixels,
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
-    if scene.avx {
-        // SAFETY: `scene.avx` is only set where the processor has AVX.
-        return unsafe { shade_blocks_avx(scene, params, corners, bary, at, out) };
+    if let Some(token) = scene.avx {
+        // SAFETY: the token exists only where the processor has AVX.
+        return unsafe { shade_blocks_avx(token, scene, params, corners, bary, at, out) };
     }
     blocks::<Pair<f32x8>, f32x8>(scene, params, corners, bary, at, out)
 }
 
-/// [`shade_blocks`] with AVX's eight-lane registers.
-///
-/// # Safety
-/// The processor must have AVX.
+/// [`shade_blocks`] with AVX's eight-lane registers; `_avx` proves the processor has them.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn shade_blocks_avx(
+fn shade_blocks_avx(
+    _avx: avx::AvxToken,
     scene: &PhongScene,
     params: &PhongParams,
     corners: &PhongCorners,
@@ -1322,7 +1340,11 @@ mod tests {
             let scene = PhongScene::new(&view, ambient, &scene_lights)
                 .with_avx(avx)
                 .with_shadows(shadows);
-            assert_eq!(scene.avx, avx && has_avx(), "case {case}");
+            assert_eq!(
+                scene.avx.is_some(),
+                avx && avx::AvxToken::detect().is_some(),
+                "case {case}"
+            );
             let gray = gray_lights && case % 8 != 7;
             assert_eq!(scene.is_gray(), gray, "case {case}");
             let material = Material {

@@ -372,6 +372,7 @@ pub fn shade_pixels(
     mut errors: ResMut<FrameErrors>,
     mut scratch: ResMut<LightingInputs>,
     mut cache: Local<PreparedCache>,
+    mut sorted_lights: Local<Vec<(Entity, &'static Light, &'static GlobalTransform)>>,
 ) {
     let out = &mut *color;
     let clear = view
@@ -389,9 +390,12 @@ pub fn shade_pixels(
     let scratch = &mut *scratch;
 
     scratch.lights.clear();
-    let mut sorted: Vec<_> = lights.iter().collect();
-    sorted.sort_by_key(|(e, _, _)| *e); // a fixed order keeps sums bit-identical
-    for (entity, light, global) in sorted {
+    // Last frame's allocation (crate::recycle), refilled.
+    let mut sorted: Vec<(Entity, &Light, &GlobalTransform)> =
+        crate::recycle::recycle(std::mem::take(&mut *sorted_lights));
+    sorted.extend(lights.iter());
+    sorted.sort_unstable_by_key(|(e, _, _)| *e); // a fixed order keeps sums bit-identical
+    for &(entity, light, global) in &sorted {
         match light.validate() {
             Ok(()) if global.is_finite() => scratch.lights.push(LightSample {
                 shadow: shadow_maps.views.of(entity),
@@ -403,6 +407,7 @@ pub fn shade_pixels(
             Err(e) => errors.push(e),
         }
     }
+    *sorted_lights = crate::recycle::recycle(sorted);
     let draws = assets.inputs();
     let ambient = ambient.color * ambient.intensity;
     scratch.ambient = ambient;

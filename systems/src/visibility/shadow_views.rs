@@ -42,6 +42,15 @@ pub const CUBE_FACES: [(Vec3, Vec3); 6] = [
 /// A caster candidate: its draw and world bounding sphere.
 type Caster = (Draw, Vec3, f32);
 
+/// The allocations of [`fit_shadow_views`]' per-frame lists, kept empty between frames.
+#[derive(Default)]
+pub struct ShadowLists {
+    casting: Vec<(Entity, &'static Light, &'static GlobalTransform)>,
+    casters: Vec<Caster>,
+    /// The vector of views that held the frame before last's.
+    views: Vec<ShadowView>,
+}
+
 /// Builds the frame's [`ShadowViews`]: the views of every valid shadow-casting light, in
 /// entity order, and their casters. Lights without casters, or frames without a camera
 /// view, have none. Invalid lights are skipped here and reported by Shading.
@@ -51,47 +60,56 @@ pub fn fit_shadow_views(
     meshes: Query<MeshInstance>,
     mut shadows: ResMut<ShadowViews>,
     mut stats: ResMut<RenderStats>,
+    mut lists: Local<ShadowLists>,
 ) {
     let shadows = &mut *shadows;
     shadows.lights.clear();
-    // Keep the views' caster vectors between frames.
-    let mut old_views = std::mem::take(&mut shadows.views);
+    // Keep the views' caster vectors between frames, and the vector of views: this frame's
+    // go into last frame's spare one.
+    let lists = &mut *lists;
+    let mut old_views = std::mem::replace(&mut shadows.views, std::mem::take(&mut lists.views));
     let Some(camera) = active.0 else {
         return;
     };
-    let mut casting: Vec<_> = lights
-        .iter()
-        .filter(|(_, light, global)| {
-            light.shadows.is_some() && light.validate().is_ok() && global.is_finite()
-        })
-        .collect();
+    // Last frame's allocations (crate::recycle), refilled.
+    let mut casting: Vec<(Entity, &Light, &GlobalTransform)> =
+        crate::recycle::recycle(std::mem::take(&mut lists.casting));
+    casting.extend(lights.iter().filter(|(_, light, global)| {
+        light.shadows.is_some() && light.validate().is_ok() && global.is_finite()
+    }));
     if casting.is_empty() {
+        lists.casting = crate::recycle::recycle(casting);
         return;
     }
-    casting.sort_by_key(|(entity, _, _)| *entity);
-    let mut casters: Vec<Caster> = meshes
-        .iter()
-        .filter_map(|(entity, mesh, material, global, bounds)| {
-            let sphere = bounds.0?;
-            (global.is_finite() && sphere.center.is_finite() && sphere.radius.is_finite()).then(
-                || {
-                    let draw = Draw {
-                        entity,
-                        mesh: mesh.0,
-                        material: material.map(|m| m.0),
-                        world: global.0,
-                    };
-                    (draw, sphere.center, sphere.radius)
-                },
-            )
-        })
-        .collect();
+    // Entities are unique: an unstable sort gives the same order, in place.
+    casting.sort_unstable_by_key(|(entity, _, _)| *entity);
+    let casters = &mut lists.casters;
+    casters.clear();
+    casters.extend(
+        meshes
+            .iter()
+            .filter_map(|(entity, mesh, material, global, bounds)| {
+                let sphere = bounds.0?;
+                (global.is_finite() && sphere.center.is_finite() && sphere.radius.is_finite()).then(
+                    || {
+                        let draw = Draw {
+                            entity,
+                            mesh: mesh.0,
+                            material: material.map(|m| m.0),
+                            world: global.0,
+                        };
+                        (draw, sphere.center, sphere.radius)
+                    },
+                )
+            }),
+    );
     if casters.is_empty() {
+        lists.casting = crate::recycle::recycle(casting);
         return;
     }
-    casters.sort_by_key(|c| c.0.entity);
+    casters.sort_unstable_by_key(|c| c.0.entity);
     old_views.reverse();
-    for (entity, light, global) in casting {
+    for &(entity, light, global) in &casting {
         let settings = light.shadows.expect("filtered");
         let first_view = shadows.views.len() as u32;
         let mut add = |view_projection: Mat4, shape: ViewShape| {
@@ -116,7 +134,7 @@ pub fn fit_shadow_views(
         };
         let kind = match light.kind {
             LightKind::Directional => {
-                let Some(cascades) = fit_cascades(&camera, global.forward(), &settings, &casters)
+                let Some(cascades) = fit_cascades(&camera, global.forward(), &settings, casters)
                 else {
                     continue;
                 };
@@ -132,7 +150,7 @@ pub fn fit_shadow_views(
             } => {
                 let position = global.translation();
                 let forward = global.forward();
-                let Some((near, far)) = depth_range(position, range, &casters) else {
+                let Some((near, far)) = depth_range(position, range, casters) else {
                     continue;
                 };
                 let half = widened(outer_angle.tan(), &settings)
@@ -152,7 +170,7 @@ pub fn fit_shadow_views(
             }
             LightKind::Point { range } => {
                 let position = global.translation();
-                let Some((near, far)) = depth_range(position, range, &casters) else {
+                let Some((near, far)) = depth_range(position, range, casters) else {
                     continue;
                 };
                 let half = widened(1.0, &settings).atan();
@@ -173,6 +191,9 @@ pub fn fit_shadow_views(
             view_count,
         });
     }
+    lists.casting = crate::recycle::recycle(casting);
+    old_views.clear();
+    lists.views = old_views;
     stats.shadow_views += shadows.views.len() as u64;
 }
 

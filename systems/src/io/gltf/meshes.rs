@@ -19,9 +19,15 @@ pub(crate) fn check_accessor(
 ) -> Result<()> {
     let location = format!("accessors[{}]", accessor.index());
     let fail = |message: String| Err(scene_error(path, &location, message));
+    // Every sum and product below is checked: the numbers come from the file, and an
+    // overflow would wrap (release) or panic (debug) instead of failing the check.
     let view_fits = |view: &gltf::buffer::View, what: &str| -> std::result::Result<(), String> {
         let buffer_len = buffers.get(view.buffer().index()).map_or(0, |b| b.len());
-        if view.offset() + view.length() > buffer_len {
+        if view
+            .offset()
+            .checked_add(view.length())
+            .is_none_or(|end| end > buffer_len)
+        {
             return Err(format!(
                 "{what}: bufferViews[{}] (offset {}, length {}) runs past buffers[{}] ({} bytes)",
                 view.index(),
@@ -33,6 +39,13 @@ pub(crate) fn check_accessor(
         }
         Ok(())
     };
+    let count = accessor.count();
+    let limit = limner_engine::limits::MAX_ACCESSOR_ELEMENTS;
+    if (count as u64) > limit {
+        return fail(format!(
+            "declares {count} elements, more than the limit of {limit}"
+        ));
+    }
     let size = accessor.size();
     if let Some(view) = accessor.view() {
         if let Err(m) = view_fits(&view, "data") {
@@ -44,23 +57,29 @@ pub(crate) fn check_accessor(
                 "byteStride {stride} is smaller than an element ({size} bytes)"
             ));
         }
-        let count = accessor.count();
-        let end = if count == 0 {
-            0
-        } else {
-            accessor.offset() + stride * (count - 1) + size
+        let end = match count {
+            0 => Some(0),
+            _ => stride
+                .checked_mul(count - 1)
+                .and_then(|n| n.checked_add(accessor.offset()))
+                .and_then(|n| n.checked_add(size)),
         };
-        if end > view.length() {
+        if end.is_none_or(|end| end > view.length()) {
             return fail(format!(
-                "{count} elements of {size} bytes (stride {stride}, offset {}) need {end} bytes but bufferViews[{}] has {}",
+                "{count} elements of {size} bytes (stride {stride}, offset {}) need more than the {} bytes of bufferViews[{}]",
                 accessor.offset(),
+                view.length(),
                 view.index(),
-                view.length()
             ));
         }
     }
     if let Some(sparse) = accessor.sparse() {
         let n = sparse.count();
+        if n > count {
+            return fail(format!(
+                "sparse.count {n} exceeds the accessor's count {count}"
+            ));
+        }
         let indices = sparse.indices();
         let index_size = match indices.index_type() {
             gltf::accessor::sparse::IndexType::U8 => 1,
@@ -84,7 +103,8 @@ pub(crate) fn check_accessor(
             if let Err(m) = view_fits(&view, what) {
                 return fail(m);
             }
-            if offset + elem * n > view.length() {
+            let end = elem.checked_mul(n).and_then(|b| b.checked_add(offset));
+            if end.is_none_or(|end| end > view.length()) {
                 return fail(format!(
                     "{what}: {n} entries of {elem} bytes at offset {offset} run past bufferViews[{}] ({} bytes)",
                     view.index(),

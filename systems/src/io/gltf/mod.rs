@@ -69,6 +69,29 @@ pub(crate) fn scene_error(
     }
 }
 
+/// Runs `f`, turning a panic inside it into a [`LimnerError::Scene`]: the `gltf` crate
+/// panics on some malformed files instead of reporting them (its validation, mesh and
+/// animation readers; gltf-rs/gltf#359), and a panic in a dependency must not reach the
+/// user. limner's own code must not panic at all: the fuzz tests fail on any panic outside
+/// the `gltf` crates (tests/fuzz_gltf.rs).
+fn guarded<T>(path: &Path, doing: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(result) => result,
+        Err(payload) => {
+            let reason = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            Err(scene_error(
+                path,
+                "(file)",
+                format!("malformed file: the glTF reader failed while {doing} ({reason})"),
+            ))
+        }
+    }
+}
+
 /// Maps the `gltf` crate's errors to ours, keeping the JSON path where it gives one.
 fn from_gltf_error(path: &Path, error: gltf::Error) -> LimnerError {
     match error {
@@ -113,6 +136,11 @@ impl GltfFile {
     /// or `data:` URIs), checks every accessor against its buffer and decodes every image.
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
+        guarded(path, "reading it", || Self::open_unguarded(path))
+    }
+
+    /// [`Self::open`] without the guard against the `gltf` crate's panics.
+    fn open_unguarded(path: &Path) -> Result<Self> {
         let bytes = std::fs::read(path)
             .map_err(|e| scene_error(path, "(file)", format!("cannot read: {e}")))?;
         let (json, blob) = if bytes.starts_with(b"glTF") {
@@ -168,8 +196,12 @@ impl GltfFile {
     }
 
     /// Builds a scene of the file into `app` (see [`SpawnOptions`]).
+    /// A panic of the `gltf` crate's readers comes back as an error; what was spawned
+    /// until then stays in `app`.
     pub fn spawn(&self, app: &mut App, options: &SpawnOptions) -> Result<SpawnedScene> {
-        scene::spawn(self, app, options)
+        guarded(&self.path, "building its scene", || {
+            scene::spawn(self, app, options)
+        })
     }
 }
 
@@ -250,7 +282,9 @@ fn drop_untargeted_channels(json: &mut serde_json::Value) {
     }
 }
 
-/// Decodes one image (PNG or JPEG, from a file, a `data:` URI or a buffer view) to RGBA8.
+/// Decodes one image (PNG or JPEG, from a file, a `data:` URI or a buffer view) to RGBA8,
+/// through [`limner_engine::limits::decode_image`]: a header claiming more than the image
+/// limits is refused before the pixels are decoded.
 fn decode_image(
     path: &Path,
     base: &Path,
@@ -258,54 +292,98 @@ fn decode_image(
     buffers: &[gltf::buffer::Data],
 ) -> Result<DecodedImage> {
     let location = format!("images[{}]", image.index());
-    let data = gltf::image::Data::from_source(image.source(), Some(base), buffers)
-        .map_err(|e| scene_error(path, &location, format!("cannot decode image: {e}")))?;
-    let (w, h) = (data.width, data.height);
-    let n = w as usize * h as usize;
-    use gltf::image::Format;
-    let rgba = match data.format {
-        Format::R8G8B8A8 => data.pixels,
-        Format::R8G8B8 => data
-            .pixels
+    let fail = |message: String| scene_error(path, &location, message);
+    let format = |mime: &str| match mime {
+        "image/png" => Some(image::ImageFormat::Png),
+        "image/jpeg" => Some(image::ImageFormat::Jpeg),
+        _ => None,
+    };
+    let (bytes, format): (std::borrow::Cow<[u8]>, _) = match image.source() {
+        gltf::image::Source::View { view, mime_type } => {
+            let data = buffers
+                .get(view.buffer().index())
+                .and_then(|b| {
+                    let end = view.offset().checked_add(view.length())?;
+                    b.get(view.offset()..end)
+                })
+                .ok_or_else(|| {
+                    fail(format!(
+                        "bufferViews[{}] runs past its buffer",
+                        view.index()
+                    ))
+                })?;
+            (data.into(), format(mime_type))
+        }
+        gltf::image::Source::Uri { uri, mime_type } => {
+            if let Some(rest) = uri.strip_prefix("data:") {
+                let (meta, data) = rest
+                    .split_once(',')
+                    .ok_or_else(|| fail("data: URI without a ','".into()))?;
+                let mime = meta
+                    .strip_suffix(";base64")
+                    .ok_or_else(|| fail("data: URI is not base64-encoded".into()))?;
+                let data = base64::decode(data)
+                    .map_err(|e| fail(format!("data: URI is not valid base64: {e}")))?;
+                (data.into(), mime_type.and_then(format).or(format(mime)))
+            } else {
+                let decoded =
+                    urlencoding::decode(uri).map_or_else(|_| uri.into(), |d| d.into_owned());
+                let file = base.join(decoded);
+                let data = std::fs::read(&file)
+                    .map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?;
+                let format = mime_type
+                    .and_then(format)
+                    .or_else(|| image::ImageFormat::from_path(&file).ok());
+                (data.into(), format)
+            }
+        }
+    };
+    let decoded = limner_engine::limits::decode_image(path, &location, &bytes, format).map_err(
+        |e| match e {
+            LimnerError::Image { message, .. } => fail(format!("cannot decode image: {message}")),
+            other => other,
+        },
+    )?;
+    let (w, h) = (decoded.width(), decoded.height());
+    use image::DynamicImage as D;
+    // 16-bit channels keep their high byte (what the importer always did).
+    let high = |v: &[u16]| -> Vec<u8> { v.iter().map(|&c| (c >> 8) as u8).collect() };
+    let rgba: Vec<u8> = match decoded {
+        D::ImageRgba8(img) => img.into_raw(),
+        D::ImageRgb8(img) => img
             .chunks_exact(3)
             .flat_map(|c| [c[0], c[1], c[2], 255])
             .collect(),
-        Format::R8G8 => data
-            .pixels
+        D::ImageLumaA8(img) => img
             .chunks_exact(2)
             .flat_map(|c| [c[0], c[0], c[0], c[1]])
             .collect(),
-        Format::R8 => data.pixels.iter().flat_map(|&c| [c, c, c, 255]).collect(),
-        Format::R16G16B16A16 => high_bytes(&data.pixels, 4, |c| [c[0], c[1], c[2], c[3]]),
-        Format::R16G16B16 => high_bytes(&data.pixels, 3, |c| [c[0], c[1], c[2], 255]),
-        Format::R16G16 => high_bytes(&data.pixels, 2, |c| [c[0], c[0], c[0], c[1]]),
-        Format::R16 => high_bytes(&data.pixels, 1, |c| [c[0], c[0], c[0], 255]),
+        D::ImageLuma8(img) => img.iter().flat_map(|&c| [c, c, c, 255]).collect(),
+        D::ImageRgba16(img) => high(&img),
+        D::ImageRgb16(img) => high(&img)
+            .chunks_exact(3)
+            .flat_map(|c| [c[0], c[1], c[2], 255])
+            .collect(),
+        D::ImageLumaA16(img) => high(&img)
+            .chunks_exact(2)
+            .flat_map(|c| [c[0], c[0], c[0], c[1]])
+            .collect(),
+        D::ImageLuma16(img) => high(&img).iter().flat_map(|&c| [c, c, c, 255]).collect(),
         other => {
-            return Err(scene_error(
-                path,
-                location,
-                format!("unsupported image pixel format {other:?}"),
-            ));
+            return Err(fail(format!(
+                "unsupported image pixel format {:?}",
+                other.color()
+            )));
         }
     };
-    if rgba.len() != n * 4 {
-        return Err(scene_error(
-            path,
-            location,
-            "decoded image has the wrong size",
-        ));
+    if rgba.len() != w as usize * h as usize * 4 {
+        return Err(fail("decoded image has the wrong size".into()));
     }
     Ok(DecodedImage {
         width: w,
         height: h,
         rgba,
     })
-}
-
-/// 16-bit channels (little endian, as the image decoder gives them) to their high bytes.
-fn high_bytes(pixels: &[u8], channels: usize, pack: impl Fn(&[u8]) -> [u8; 4]) -> Vec<u8> {
-    let highs: Vec<u8> = pixels.chunks_exact(2).map(|c| c[1]).collect();
-    highs.chunks_exact(channels).flat_map(pack).collect()
 }
 
 /// Opens `path`, spawns the chosen scene into `app` and sets up its view (camera and, when
