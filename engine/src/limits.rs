@@ -1,6 +1,6 @@
 //! The sizes limner accepts, checked before anything of that size is allocated, so that a
 //! hostile or broken input (an image header claiming 60 000² pixels, a glTF accessor of 10⁹
-//! vertices, a frame of 8192² pixels × 4 samples) fails with a typed error instead of
+//! vertices, a frame of 8192² pixels) fails with a typed error instead of
 //! exhausting memory. docs/RELIABILITY.md lists them.
 //!
 //! Every image decoder goes through [`decode_image`]: the header's dimensions are read and
@@ -26,7 +26,7 @@ pub const MAX_DECODER_ALLOC: u64 = MAX_IMAGE_PIXELS * 8;
 pub const FRAME_BYTES_PER_SAMPLE: u64 = 48;
 
 /// Most bytes of one frame's per-pixel buffers ([`check_frame`]): 2 GiB, e.g. 8192 × 4096
-/// pixels at one sample, or 4096² at four.
+/// pixels at one sample, or 4096² at two.
 pub const MAX_FRAME_BYTES: u64 = 2 << 30;
 
 /// Most triangles one view may submit (the visibility buffer names a triangle by a `u32`,
@@ -106,21 +106,23 @@ pub fn decode_image(
         },
         other => other,
     };
-    let (width, height) = reader(path, what, bytes, format)?
+    let (width, height) = reader(path, what, bytes, format, false)?
         .into_dimensions()
         .map_err(image_error)?;
     check_image_size(what, width, height)?;
-    reader(path, what, bytes, format)?
+    reader(path, what, bytes, format, true)?
         .decode()
         .map_err(image_error)
 }
 
-/// A reader of `bytes` under the image limits, its format given or guessed.
+/// A reader of `bytes`, its format given or guessed; under the image limits when
+/// `limited` (the header is read without them, so that its size gets our typed error).
 fn reader<'a>(
     path: &Path,
     what: &str,
     bytes: &'a [u8],
     format: Option<image::ImageFormat>,
+    limited: bool,
 ) -> Result<image::ImageReader<Cursor<&'a [u8]>>> {
     let mut reader = image::ImageReader::new(Cursor::new(bytes));
     match format {
@@ -134,11 +136,15 @@ fn reader<'a>(
                 })?
         }
     }
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_IMAGE_SIDE);
-    limits.max_image_height = Some(MAX_IMAGE_SIDE);
-    limits.max_alloc = Some(MAX_DECODER_ALLOC);
-    reader.limits(limits);
+    if limited {
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_IMAGE_SIDE);
+        limits.max_image_height = Some(MAX_IMAGE_SIDE);
+        limits.max_alloc = Some(MAX_DECODER_ALLOC);
+        reader.limits(limits);
+    } else {
+        reader.no_limits();
+    }
     Ok(reader)
 }
 
@@ -216,7 +222,8 @@ mod tests {
     #[test]
     fn frame_and_triangle_budgets() {
         assert!(check_frame(8192, 4096, 1).is_ok());
-        assert!(check_frame(4096, 4096, 4).is_ok());
+        assert!(check_frame(4096, 4096, 2).is_ok());
+        assert!(check_frame(4096, 4096, 4).is_err());
         assert!(matches!(
             check_frame(8192, 8192, 1),
             Err(LimnerError::LimitExceeded { unit: "bytes", .. })

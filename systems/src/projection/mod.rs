@@ -272,6 +272,15 @@ pub fn project_triangles(
             },
         });
     }
+    // The frame's arrays are sized from these counts: refuse absurd ones before that.
+    let submitted: u64 = jobs.iter().map(|j| j.mesh.triangle_count() as u64).sum();
+    if let Err(e) = limner_engine::limits::check_triangles(submitted) {
+        errors.push(e);
+        jobs.clear();
+        vertex_count = 0;
+        out.draws.clear();
+        table.draws.clear();
+    }
     out.world_positions.resize(vertex_count, Vec3::ZERO);
     out.world_normals.resize(vertex_count, Vec3::ZERO);
     if scratch.outputs.len() < jobs.len() {
