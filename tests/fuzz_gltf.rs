@@ -475,7 +475,7 @@ fn split_glb(bytes: &[u8]) -> (Vec<u8>, Option<Vec<u8>>) {
 /// A GLB from its parts, chunks padded to 4 bytes as the format asks.
 fn join_glb(json: &[u8], bin: Option<&[u8]>) -> Vec<u8> {
     let pad = |mut v: Vec<u8>, with: u8| {
-        while v.len() % 4 != 0 {
+        while !v.len().is_multiple_of(4) {
             v.push(with);
         }
         v

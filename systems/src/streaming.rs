@@ -27,7 +27,7 @@ pub fn encode_unorm8(colors: &[Vec4], out: &mut [u8]) {
         let (colors, out) = (&colors[head..], &mut out[head * 4..]);
         let mut quads = colors.chunks_exact(4);
         let mut bytes = out.chunks_exact_mut(16);
-        // SAFETY (all below): SSE2 is part of the x86-64 baseline; `Vec4` is a 16-byte
+        // SAFETY: (all below) SSE2 is part of the x86-64 baseline; `Vec4` is a 16-byte
         // aligned `__m128` on this target; `b` is 16-byte aligned (after `head`) and holds 16
         // bytes.
         unsafe {
