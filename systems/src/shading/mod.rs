@@ -381,6 +381,7 @@ pub fn shade_pixels(
     mut scratch: ResMut<LightingInputs>,
     mut cache: Local<PreparedCache>,
     mut environment: ibl::EnvironmentInputs,
+    mut sorted_lights: Local<Vec<(Entity, &'static Light, &'static GlobalTransform)>>,
 ) {
     let out = &mut *color;
     let clear = view
@@ -398,9 +399,12 @@ pub fn shade_pixels(
     let scratch = &mut *scratch;
 
     scratch.lights.clear();
-    let mut sorted: Vec<_> = lights.iter().collect();
-    sorted.sort_by_key(|(e, _, _)| *e); // a fixed order keeps sums bit-identical
-    for (entity, light, global) in sorted {
+    // Last frame's allocation (crate::recycle), refilled.
+    let mut sorted: Vec<(Entity, &Light, &GlobalTransform)> =
+        crate::recycle::recycle(std::mem::take(&mut *sorted_lights));
+    sorted.extend(lights.iter());
+    sorted.sort_unstable_by_key(|(e, _, _)| *e); // a fixed order keeps sums bit-identical
+    for &(entity, light, global) in &sorted {
         match light.validate() {
             Ok(()) if global.is_finite() => scratch.lights.push(LightSample {
                 shadow: shadow_maps.views.of(entity),
@@ -412,6 +416,7 @@ pub fn shade_pixels(
             Err(e) => errors.push(e),
         }
     }
+    *sorted_lights = crate::recycle::recycle(sorted);
     let draws = assets.inputs();
     let mut ambient = ambient.color * ambient.intensity;
     scratch.pbr_ambient = ambient;
