@@ -105,6 +105,10 @@ enum Command {
         /// Worker threads for the CPU pipeline (default: one per core; frames are the same).
         #[arg(long)]
         threads: Option<usize>,
+        /// Mip-mapped texture sampling: on (trilinear, as each sampler says) or off (level
+        /// 0 only).
+        #[arg(long, default_value = "on", value_parser = parse_on_off)]
+        mipmaps: bool,
     },
     /// Merge and verify a render directory's shard manifests (missing, duplicate and
     /// tampered frames); with --check, re-render a sample here and compare the hashes;
@@ -221,6 +225,14 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("expected on or off, got {s:?}")),
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -349,6 +361,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             resume,
             triangles,
             threads,
+            mipmaps,
         } => {
             let settings = limner::farm::scene::Settings {
                 source: source(file.as_deref(), &scene, triangles)?,
@@ -359,6 +372,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 fps,
                 frames,
                 shadows: scene.shadows.then_some(scene.shadow_size),
+                mipmaps,
             };
             let sharding = Sharding {
                 shard,

@@ -151,6 +151,7 @@ fn checker_texels_land_on_the_expected_pixels() {
                 wrap_u: filter_wrap,
                 wrap_v: filter_wrap,
                 filter: FilterMode::Nearest,
+                ..Sampler::default()
             });
         let texture = app.add_texture(texture);
         let material = app.add_material(Material {
@@ -194,6 +195,7 @@ fn wrap_modes_and_bilinear_filtering() {
                 wrap_u: wrap,
                 wrap_v: wrap,
                 filter,
+                ..Sampler::default()
             });
         let texture = app.add_texture(texture);
         let material = app.add_material(Material {
@@ -603,6 +605,7 @@ fn textured_and_untextured_draws_in_one_frame_shade_as_they_do_alone() {
                 wrap_u: WrapMode::Repeat,
                 wrap_v: WrapMode::Repeat,
                 filter: FilterMode::Nearest,
+                ..Sampler::default()
             });
         let texture = app.add_texture(texture);
         let lit = Material {

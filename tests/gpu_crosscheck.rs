@@ -380,6 +380,7 @@ fn sampler(wrap: WrapMode, filter: FilterMode) -> Sampler {
         wrap_u: wrap,
         wrap_v: wrap,
         filter,
+        ..Sampler::default()
     }
 }
 

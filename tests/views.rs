@@ -54,6 +54,7 @@ fn monitor_scene(app: &mut App) -> Handle<Texture> {
             wrap_u: WrapMode::ClampToEdge,
             wrap_v: WrapMode::ClampToEdge,
             filter: FilterMode::Nearest,
+            ..Sampler::default()
         });
     let screen = app.add_texture(screen);
     app.spawn((

@@ -65,6 +65,7 @@ impl App {
         world.init_resource::<Assets<Mesh>>();
         world.init_resource::<Assets<Material>>();
         world.init_resource::<Assets<Texture>>();
+        world.init_resource::<crate::TextureFiltering>();
         world.init_resource::<Assets<crate::animation::AnimationClip>>();
         world.init_resource::<AmbientLight>();
         world.init_resource::<RenderStats>();
@@ -185,6 +186,20 @@ impl App {
     pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
         let target = RenderTarget::new(width, height)?;
         self.world.insert_resource(target);
+        Ok(())
+    }
+
+    /// Sets the texture filtering both backends use (mipmaps on or off, anisotropy);
+    /// an anisotropy above 16 is an error.
+    pub fn set_texture_filtering(&mut self, filtering: crate::TextureFiltering) -> Result<()> {
+        if !(1..=16).contains(&filtering.anisotropy) {
+            return Err(LimnerError::InvalidParameter {
+                name: "anisotropy",
+                value: filtering.anisotropy.to_string(),
+                expected: "1 to 16",
+            });
+        }
+        self.world.insert_resource(filtering);
         Ok(())
     }
 

@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod light;
 pub mod material;
 pub mod mesh;
+pub mod mipmap;
 pub mod morph;
 pub mod pipeline;
 pub mod profiler;
@@ -38,10 +39,13 @@ pub use material::{
     AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,
 };
 pub use mesh::{Aabb, BoundingSphere, Mesh, Mesh3d, SkinWeights, Topology, WorldBounds};
+pub use mipmap::MipLevel;
 pub use morph::{MorphTarget, MorphTargets, MorphWeights};
 pub use profiler::{FrameStats, ProfileSummary, Profiler, StageSystemsExt, Summary};
 pub use stage::{BuiltIn, FrameSchedule, Stage};
-pub use texture::{ColorSpace, FilterMode, Sampler, Texture, WrapMode};
+pub use texture::{
+    ColorSpace, FilterMode, MipmapMode, Sampler, Texture, TextureFiltering, WrapMode,
+};
 pub use threads::WorkerPool;
 pub use time::Time;
 pub use tracks::{
@@ -62,6 +66,7 @@ pub mod prelude {
         Animator, Clip, Ease, FollowPath, Interp, Layer, LookAt, MorphTarget, MorphWeights, Repeat,
         Track,
     };
+    pub use crate::{MipmapMode, TextureFiltering};
     pub use bevy_ecs::prelude::{
         ChildOf, Children, Commands, Component, Entity, Query, Res, ResMut, Resource, With, Without,
     };

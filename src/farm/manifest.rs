@@ -162,6 +162,7 @@ mod tests {
             fps: 24.0,
             frames: FrameRange { start: 0, end: 10 },
             shadows: None,
+            mipmaps: true,
         }
     }
 

@@ -73,6 +73,14 @@ pub struct Settings {
     /// --shadows`); `None`: the scene's own shadow settings.
     #[serde(default)]
     pub shadows: Option<u32>,
+    /// Mip-mapped texture sampling (`render --mipmaps on|off`; a manifest without the
+    /// field reads as on, the default).
+    #[serde(default = "mipmaps_on")]
+    pub mipmaps: bool,
+}
+
+fn mipmaps_on() -> bool {
+    true
 }
 
 impl Settings {
@@ -135,6 +143,10 @@ impl Settings {
             let settings = crate::engine::ShadowSettings::with_map_size(size);
             crate::systems::io::gltf::cast_shadows(&mut app, settings)?;
         }
+        app.set_texture_filtering(crate::engine::TextureFiltering {
+            mipmaps: self.mipmaps,
+            ..Default::default()
+        })?;
         app.update(self.time)?;
         let world = app.world_mut();
         let replays = world
@@ -207,6 +219,7 @@ mod tests {
             fps: 10.0,
             frames: FrameRange { start: 0, end: 8 },
             shadows: None,
+            mipmaps: true,
         }
     }
 

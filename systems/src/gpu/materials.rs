@@ -1,15 +1,19 @@
 //! Material upload: each material's factors packed into a [`GpuMaterial`] (a storage buffer
 //! entry per material used in the frame) and its five texture slots bound in one bind group.
-//! Textures upload once and again only when their asset's version changes; a slot without a
-//! texture binds a white 1×1 texel and clears its bit in the material's texture mask.
+//! Textures upload once and again only when their asset's version changes (or the app's
+//! `TextureFiltering` asks for other levels or anisotropy); a slot without a texture binds a
+//! white 1×1 texel and clears its bit in the material's texture mask. A mipmapped texture
+//! uploads every level of the CPU's chain (`Texture::mip_levels`), so both backends sample
+//! the same level data; samplers follow `limner_engine::Sampler` (both filters, mipmap
+//! mode, anisotropy).
 
 use super::GpuContext;
 use bevy_ecs::entity::Entity;
 use bytemuck::{Pod, Zeroable};
 use limner_engine::pipeline::FrameErrors;
 use limner_engine::{
-    AlphaMode, Assets, ColorSpace, FilterMode, Handle, LimnerError, Material, ShadingModel,
-    SpecularModel, Texture, TextureSlot, WrapMode,
+    AlphaMode, Assets, ColorSpace, FilterMode, Handle, LimnerError, Material, MipmapMode,
+    ShadingModel, SpecularModel, Texture, TextureFiltering, TextureSlot, WrapMode,
 };
 use std::collections::HashMap;
 
@@ -132,12 +136,17 @@ pub(super) fn pack(material: &Material, bound: [bool; SLOTS]) -> GpuMaterial {
 /// An uploaded texture and its sampler.
 struct GpuTexture {
     version: u32,
+    /// Mip levels uploaded and the sampler's anisotropy (what `TextureFiltering` decides).
+    levels: u32,
+    anisotropy: u8,
+    /// Which upload this is (bind groups name it, so a re-upload never reuses a stale one).
+    upload: u64,
     view: wgpu::TextureView,
     sampler: wgpu::Sampler,
 }
 
-/// The textures bound to a material's slots: handle and version of each, `None` = white.
-type GroupKey = [Option<(Handle<Texture>, u32)>; SLOTS];
+/// The textures bound to a material's slots: handle and upload of each, `None` = white.
+type GroupKey = [Option<(Handle<Texture>, u64)>; SLOTS];
 
 /// Uploaded textures and the material bind groups made of them.
 pub(super) struct MaterialCache {
@@ -147,6 +156,8 @@ pub(super) struct MaterialCache {
     white: GpuTexture,
     /// Bind groups by the textures they bind, and whether this frame used them.
     groups: HashMap<GroupKey, (wgpu::BindGroup, bool)>,
+    /// Uploads made so far.
+    uploads: u64,
 }
 
 impl MaterialCache {
@@ -182,8 +193,9 @@ impl MaterialCache {
         Self {
             layout,
             textures: HashMap::new(),
-            white: upload_texture(ctx, &white, 0),
+            white: upload_texture(ctx, &white, 0, &TextureFiltering::default(), 0),
             groups: HashMap::new(),
+            uploads: 0,
         }
     }
 
@@ -194,11 +206,12 @@ impl MaterialCache {
         ctx: &GpuContext,
         material: &Material,
         textures: &Assets<Texture>,
+        filtering: &TextureFiltering,
         entity: Entity,
         errors: &mut FrameErrors,
     ) -> (GpuMaterial, wgpu::BindGroup) {
-        let key: GroupKey =
-            slots(material).map(|slot| self.texture(ctx, slot?, textures, entity, errors));
+        let key: GroupKey = slots(material)
+            .map(|slot| self.texture(ctx, slot?, textures, filtering, entity, errors));
         let packed = pack(material, key.map(|k| k.is_some()));
         let group = match self.groups.get_mut(&key) {
             Some((group, used)) => {
@@ -220,15 +233,16 @@ impl MaterialCache {
         self.groups.retain(|_, (_, used)| std::mem::take(used));
     }
 
-    /// Uploads the slot's texture if stale; its handle and version, or `None` on an error.
+    /// Uploads the slot's texture if stale; its handle and upload, or `None` on an error.
     fn texture(
         &mut self,
         ctx: &GpuContext,
         slot: TextureSlot,
         textures: &Assets<Texture>,
+        filtering: &TextureFiltering,
         entity: Entity,
         errors: &mut FrameErrors,
-    ) -> Option<(Handle<Texture>, u32)> {
+    ) -> Option<(Handle<Texture>, u64)> {
         let h = slot.texture;
         let t = textures
             .require(h, "texture", entity)
@@ -248,10 +262,17 @@ impl MaterialCache {
             return None;
         }
         let version = textures.version(h).unwrap_or(0);
-        if self.textures.get(&h).is_none_or(|g| g.version != version) {
-            self.textures.insert(h, upload_texture(ctx, t, version));
+        let levels = upload_levels(t, filtering);
+        let anisotropy = t.sampler.anisotropy(filtering);
+        let stale = |g: &GpuTexture| {
+            g.version != version || g.levels != levels || g.anisotropy != anisotropy
+        };
+        if self.textures.get(&h).is_none_or(stale) {
+            self.uploads += 1;
+            let uploaded = upload_texture(ctx, t, version, filtering, self.uploads);
+            self.textures.insert(h, uploaded);
         }
-        Some((h, version))
+        self.textures.get(&h).map(|g| (h, g.upload))
     }
 
     fn bind_group(&self, ctx: &GpuContext, key: &GroupKey) -> wgpu::BindGroup {
@@ -294,9 +315,32 @@ fn address_mode(mode: WrapMode) -> wgpu::AddressMode {
     }
 }
 
-/// Uploads one texture (sRGB or linear format as its color space says; one mip level, like
-/// the CPU sampler) with a sampler for its wrap modes and filter.
-fn upload_texture(ctx: &GpuContext, texture: &Texture, version: u32) -> GpuTexture {
+/// How many levels of `texture` are uploaded: its whole chain where its sampler reads mip
+/// levels under `filtering`, else the base only.
+fn upload_levels(texture: &Texture, filtering: &TextureFiltering) -> u32 {
+    if texture.sampler.uses_mipmaps(filtering) {
+        texture.level_count()
+    } else {
+        1
+    }
+}
+
+fn filter_mode(filter: FilterMode) -> wgpu::FilterMode {
+    match filter {
+        FilterMode::Nearest => wgpu::FilterMode::Nearest,
+        FilterMode::Linear => wgpu::FilterMode::Linear,
+    }
+}
+
+/// Uploads one texture (sRGB or linear format as its color space says; the levels
+/// [`upload_levels`] says, from the CPU's chain) with a sampler as its `Sampler` says.
+fn upload_texture(
+    ctx: &GpuContext,
+    texture: &Texture,
+    version: u32,
+    filtering: &TextureFiltering,
+    upload: u64,
+) -> GpuTexture {
     use wgpu::util::DeviceExt;
     let format = match texture.color_space {
         ColorSpace::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
@@ -307,12 +351,20 @@ fn upload_texture(ctx: &GpuContext, texture: &Texture, version: u32) -> GpuTextu
         height: texture.height(),
         depth_or_array_layers: 1,
     };
+    let levels = upload_levels(texture, filtering);
+    let mut data: Vec<u8> = bytemuck::cast_slice(texture.texels()).to_vec();
+    if levels > 1 {
+        // wgpu's level sizes are the chain's (each side halved, rounded down, at least 1).
+        for level in texture.mip_levels() {
+            data.extend_from_slice(bytemuck::cast_slice(level.texels()));
+        }
+    }
     let gpu = ctx.device.create_texture_with_data(
         &ctx.queue,
         &wgpu::TextureDescriptor {
             label: Some("limner texture"),
             size,
-            mip_level_count: 1,
+            mip_level_count: levels,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format,
@@ -320,22 +372,35 @@ fn upload_texture(ctx: &GpuContext, texture: &Texture, version: u32) -> GpuTextu
             view_formats: &[],
         },
         wgpu::util::TextureDataOrder::LayerMajor,
-        bytemuck::cast_slice(texture.texels()),
+        &data,
     );
-    let filter = match texture.sampler.filter {
-        FilterMode::Nearest => wgpu::FilterMode::Nearest,
-        FilterMode::Linear => wgpu::FilterMode::Linear,
-    };
+    let s = texture.sampler;
+    let anisotropy = s.anisotropy(filtering);
     let sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("limner sampler"),
-        address_mode_u: address_mode(texture.sampler.wrap_u),
-        address_mode_v: address_mode(texture.sampler.wrap_v),
-        mag_filter: filter,
-        min_filter: filter,
+        address_mode_u: address_mode(s.wrap_u),
+        address_mode_v: address_mode(s.wrap_v),
+        mag_filter: filter_mode(s.filter),
+        min_filter: filter_mode(s.min()),
+        mipmap_filter: match s.mipmap {
+            MipmapMode::Linear => wgpu::MipmapFilterMode::Linear,
+            MipmapMode::Nearest | MipmapMode::None => wgpu::MipmapFilterMode::Nearest,
+        },
+        // No mipmaps: λ clamped to 0.25 still minifies (λ > 0) but rounds to level 0, the
+        // usual way to get GL's plain NEAREST/LINEAR minification on Vulkan.
+        lod_max_clamp: if s.mipmap == MipmapMode::None {
+            0.25
+        } else {
+            32.0
+        },
+        anisotropy_clamp: u16::from(anisotropy),
         ..Default::default()
     });
     GpuTexture {
         version,
+        levels,
+        anisotropy,
+        upload,
         view: gpu.create_view(&Default::default()),
         sampler,
     }

@@ -488,6 +488,7 @@ pub fn extract(
     meshes: Res<Assets<Mesh>>,
     materials: Res<Assets<Material>>,
     textures: Res<Assets<Texture>>,
+    filtering: Res<limner_engine::TextureFiltering>,
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_views: Res<ShadowViews>,
@@ -550,6 +551,7 @@ pub fn extract(
                     &ctx,
                     material,
                     &textures,
+                    &filtering,
                     draw.entity,
                     &mut errors,
                 );

@@ -369,6 +369,27 @@ fn slot_uv(m: u32, k: u32, uvs: vec4<f32>) -> vec2<f32> {
     return mapped_uv(slot.scale_offset, slot.rotation, uvs);
 }
 
+// How both uv sets change per pixel step in x and y (the level of detail's footprint),
+// taken where control flow is uniform so the samples below may sit in branches.
+struct Footprint {
+    dx: vec4<f32>,
+    dy: vec4<f32>,
+}
+
+// A uv change through a slot's transform (its linear part: no offset).
+fn mapped_duv(scale_offset: vec4<f32>, rotation: vec4<f32>, duvs: vec4<f32>) -> vec2<f32> {
+    return mapped_uv(vec4<f32>(scale_offset.xy, 0.0, 0.0), rotation, duvs);
+}
+
+// Samples slot `k` of material `m` with the footprint's level of detail.
+fn sample_slot(t: texture_2d<f32>, s: sampler, m: u32, k: u32, uvs: vec4<f32>, fp: Footprint) -> vec4<f32> {
+    let slot = materials[m].slots[k];
+    let uv = mapped_uv(slot.scale_offset, slot.rotation, uvs);
+    let dx = mapped_duv(slot.scale_offset, slot.rotation, fp.dx);
+    let dy = mapped_duv(slot.scale_offset, slot.rotation, fp.dy);
+    return textureSampleGrad(t, s, uv, dx, dy);
+}
+
 fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
     if dot(v, v) > 0.0 {
         return normalize(v);
@@ -437,7 +458,7 @@ fn vs_shadow(v: VertexIn, @builtin(instance_index) instance_index: u32) -> @buil
 
 // Metallic-roughness: the material textures sampled, the normal mapped, the BRDF evaluated
 // (`ShadeContext::shade_metallic_roughness`). `base` has the base texture applied already.
-fn metallic_roughness(in: VertexOut, base: vec3<f32>, facing: f32) -> vec3<f32> {
+fn metallic_roughness(in: VertexOut, base: vec3<f32>, facing: f32, fp: Footprint) -> vec3<f32> {
     let m = in.ids.x;
     let bits = materials[m].flags.z;
     let factors = materials[m].pbr;
@@ -446,23 +467,23 @@ fn metallic_roughness(in: VertexOut, base: vec3<f32>, facing: f32) -> vec3<f32> 
     inputs.metallic = factors.x;
     inputs.roughness = factors.y;
     if (bits & HAS_MR) != 0u {
-        let mr = textureSampleLevel(mr_texture, mr_sampler, slot_uv(m, 1u, in.uvs), 0.0);
+        let mr = sample_slot(mr_texture, mr_sampler, m, 1u, in.uvs, fp);
         inputs.roughness = inputs.roughness * mr.g;
         inputs.metallic = inputs.metallic * mr.b;
     }
     inputs.occlusion = 1.0;
     if (bits & HAS_OCCLUSION) != 0u {
-        let ao = textureSampleLevel(occlusion_texture, occlusion_sampler, slot_uv(m, 3u, in.uvs), 0.0);
+        let ao = sample_slot(occlusion_texture, occlusion_sampler, m, 3u, in.uvs, fp);
         inputs.occlusion = 1.0 + factors.w * (ao.r - 1.0);
     }
     inputs.emissive = materials[m].emissive.rgb;
     if (bits & HAS_EMISSIVE) != 0u {
-        let e = textureSampleLevel(emissive_texture, emissive_sampler, slot_uv(m, 4u, in.uvs), 0.0);
+        let e = sample_slot(emissive_texture, emissive_sampler, m, 4u, in.uvs, fp);
         inputs.emissive = inputs.emissive * e.rgb;
     }
     var n = normalize_or_zero(in.normal) * facing;
     if (bits & HAS_NORMAL) != 0u && in.ids.y == 1u {
-        let texel = textureSampleLevel(normal_texture, normal_sampler, slot_uv(m, 2u, in.uvs), 0.0);
+        let texel = sample_slot(normal_texture, normal_sampler, m, 2u, in.uvs, fp);
         let handedness = select(1.0, -1.0, in.tangent.w < 0.0);
         let t = normalize_or_zero(in.tangent.xyz - n * dot(n, in.tangent.xyz));
         let b = cross(n, t) * handedness;
@@ -479,10 +500,17 @@ fn metallic_roughness(in: VertexOut, base: vec3<f32>, facing: f32) -> vec3<f32> 
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     // Base color × vertex color × base texture (`DrawInputs::base_color`).
     let untextured = in.base_color * in.color;
+    var fp: Footprint;
+    if TEXTURED || SHADING == 4u {
+        fp.dx = dpdxFine(in.uvs);
+        fp.dy = dpdyFine(in.uvs);
+    }
     var texel = vec4<f32>(1.0);
     if TEXTURED {
         let uv = mapped_uv(in.base_scale_offset, in.base_rotation, in.uvs);
-        texel = textureSampleLevel(base_texture, base_sampler, uv, 0.0);
+        let dx = mapped_duv(in.base_scale_offset, in.base_rotation, fp.dx);
+        let dy = mapped_duv(in.base_scale_offset, in.base_rotation, fp.dy);
+        texel = textureSampleGrad(base_texture, base_sampler, uv, dx, dy);
     }
     let base = untextured * texel;
     if ALPHA_MODE == 1u && base.a < in.base_rotation.w {
@@ -491,7 +519,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let facing = select(-1.0, 1.0, front);
     var rgb: vec3<f32>;
     if SHADING == 4u {
-        rgb = metallic_roughness(in, base.rgb, facing);
+        rgb = metallic_roughness(in, base.rgb, facing, fp);
     } else {
         var lit: Lighting;
         if SHADING == 3u {

@@ -4,10 +4,10 @@
 
 use super::{DecodedImage, scene_error};
 use glam::{Vec2, Vec3, Vec4};
-use gltf::texture::{MagFilter, WrappingMode};
+use gltf::texture::{MagFilter, MinFilter, WrappingMode};
 use limner_engine::{
-    AlphaMode, App, ColorSpace, FilterMode, Handle, Material, Result, Sampler, ShadingModel,
-    Texture, TextureSlot, UvTransform, WrapMode,
+    AlphaMode, App, ColorSpace, FilterMode, Handle, Material, MipmapMode, Result, Sampler,
+    ShadingModel, Texture, TextureSlot, UvTransform, WrapMode,
 };
 use std::collections::HashMap;
 use std::path::Path;
@@ -27,9 +27,18 @@ fn wrap(mode: WrappingMode) -> WrapMode {
     }
 }
 
-/// The sampler limner uses for a glTF sampler: wrap per axis and the magnification filter
-/// (there are no mipmaps yet, so the minification filter's mipmap part is not used).
+/// The sampler limner uses for a glTF sampler: wrap per axis, the magnification filter and
+/// all six minification filters (texel filter and mipmap mode). Filters the file leaves
+/// out are linear with trilinear mipmaps (glTF lets viewers choose).
 pub(crate) fn sampler(s: &gltf::texture::Sampler) -> Sampler {
+    let (min, mipmap) = match s.min_filter() {
+        Some(MinFilter::Nearest) => (FilterMode::Nearest, MipmapMode::None),
+        Some(MinFilter::Linear) => (FilterMode::Linear, MipmapMode::None),
+        Some(MinFilter::NearestMipmapNearest) => (FilterMode::Nearest, MipmapMode::Nearest),
+        Some(MinFilter::LinearMipmapNearest) => (FilterMode::Linear, MipmapMode::Nearest),
+        Some(MinFilter::NearestMipmapLinear) => (FilterMode::Nearest, MipmapMode::Linear),
+        Some(MinFilter::LinearMipmapLinear) | None => (FilterMode::Linear, MipmapMode::Linear),
+    };
     Sampler {
         wrap_u: wrap(s.wrap_s()),
         wrap_v: wrap(s.wrap_t()),
@@ -37,6 +46,9 @@ pub(crate) fn sampler(s: &gltf::texture::Sampler) -> Sampler {
             Some(MagFilter::Nearest) => FilterMode::Nearest,
             _ => FilterMode::Linear,
         },
+        min_filter: Some(min),
+        mipmap,
+        ..Sampler::default()
     }
 }
 
@@ -166,4 +178,43 @@ pub(crate) fn material(
         )?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_six_minification_filters_and_both_magnification_filters_map() {
+        let json = r#"{"asset":{"version":"2.0"},"samplers":[
+            {"minFilter":9728,"magFilter":9728},
+            {"minFilter":9729,"magFilter":9729},
+            {"minFilter":9984},
+            {"minFilter":9985},
+            {"minFilter":9986},
+            {"minFilter":9987},
+            {}
+        ]}"#;
+        let gltf = gltf::Gltf::from_slice(json.as_bytes()).unwrap();
+        let got: Vec<_> = gltf
+            .samplers()
+            .map(|s| {
+                let s = sampler(&s);
+                (s.filter, s.min(), s.mipmap)
+            })
+            .collect();
+        use FilterMode::{Linear, Nearest};
+        assert_eq!(
+            got,
+            [
+                (Nearest, Nearest, MipmapMode::None),
+                (Linear, Linear, MipmapMode::None),
+                (Linear, Nearest, MipmapMode::Nearest),
+                (Linear, Linear, MipmapMode::Nearest),
+                (Linear, Nearest, MipmapMode::Linear),
+                (Linear, Linear, MipmapMode::Linear),
+                (Linear, Linear, MipmapMode::Linear),
+            ]
+        );
+    }
 }
