@@ -381,10 +381,17 @@ mod gpu {
                         TextureFiltering::default(),
                     );
                     let expected = expected_level_color(size, 1.0, mipmap);
+                    // Whole levels exactly; between two levels lavapipe's λ comes from an
+                    // approximate log₂ (Vulkan allows it), which moves the blend a little.
+                    let lambda = (64.0 / size as f32).log2();
+                    let between = mipmap == MipmapMode::Linear
+                        && lambda > 0.0
+                        && lambda < 6.0
+                        && lambda.fract() != 0.0;
                     assert_all(
                         &frame,
                         expected,
-                        2,
+                        if between { 8 } else { 0 },
                         &format!("GPU {mipmap:?} {min:?} at {size}²"),
                     );
                 }
@@ -392,11 +399,46 @@ mod gpu {
         }
     }
 
+    /// A smooth 128×128 texture (sines of period 32 texels), so each level has detail.
+    fn smooth_texture() -> Texture {
+        let side = 128u32;
+        let data: Vec<u8> = (0..side * side)
+            .flat_map(|i| {
+                let (x, y) = ((i % side) as f32, (i / side) as f32);
+                let t = std::f32::consts::TAU / 32.0;
+                let r = 128.0 + 90.0 * (x * t).sin();
+                let g = 128.0 + 90.0 * (y * t).cos();
+                let b = 128.0 + 60.0 * ((x + y) * t).sin();
+                [r as u8, g as u8, b as u8, 255]
+            })
+            .collect();
+        Texture::from_rgba8(side, side, &data, ColorSpace::Srgb).unwrap()
+    }
+
     #[test]
     fn cpu_and_gpu_agree_on_a_mipmapped_plane() {
+        // 128 texels over 32 and 16 pixels: λ = 2 and 3, levels of the CPU's chain sampled
+        // bilinearly on both backends (trilinear with a blend weight of zero).
+        for size in [32, 16] {
+            let Some((cpu, gpu_frame)) = gpu::both(size, size, |app| {
+                plane_scene(app, smooth_texture(), Vec2::ONE)
+            }) else {
+                return;
+            };
+            gpu::assert_close(&format!("mipmapped_plane_{size}"), &cpu, &gpu_frame);
+        }
+    }
+
+    #[test]
+    fn cpu_and_gpu_checkers_differ_only_where_levels_blend() {
+        // In perspective the GPU's level of detail differs a little from the exact one (its
+        // derivatives are differences over 2×2 quads, lavapipe's log₂ is approximate), and
+        // the checker's levels differ by up to its whole contrast: bounded, not the
+        // cross-check tolerance (measured: 0.7 % of pixels over 8/255, at most 17).
         let Some((cpu, gpu_frame)) = gpu::both(96, 64, checker_scene) else {
             return;
         };
-        gpu::assert_close("mipmapped_checker", &cpu, &gpu_frame);
+        let tolerance: limner::testing::Tolerance = "pixels_over:8:0.02".parse().unwrap();
+        gpu::assert_within("mipmapped_checker", &cpu, &gpu_frame, &tolerance);
     }
 }
