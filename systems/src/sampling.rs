@@ -157,7 +157,7 @@ pub fn sample_footprint(
     let size = Vec2::new(base.width as f32, base.height as f32);
     let (lambda, taps) = level_of_detail(size, dx, dy, max_anisotropy);
     // NaN (a zero footprint) magnifies too.
-    if !(lambda > 0.0) {
+    if lambda.is_nan() || lambda <= 0.0 {
         return base.filter(space, s, s.filter, uv);
     }
     let filter = s.min();
