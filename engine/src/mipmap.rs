@@ -283,9 +283,9 @@ mod tests {
             .collect();
         let mean = |t: &[[u8; 4]]| {
             let mut m = [0.0f64; 3];
-            for t in t {
+            for texel in t {
                 for c in 0..3 {
-                    m[c] += f64::from(t[c]) / t.len() as f64;
+                    m[c] += f64::from(texel[c]) / t.len() as f64;
                 }
             }
             m
