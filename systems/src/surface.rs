@@ -390,7 +390,13 @@ mod tests {
             inv_w: [0.5; 3],
         };
         for b in [[0.1, 0.2], [0.5, 0.3]] {
-            assert_eq!(barycentric_derivatives(&tri, b), [[0.1, 0.0], [0.0, 0.05]]);
+            let d = barycentric_derivatives(&tri, b);
+            let expected = [[0.1, 0.0], [0.0, 0.05]];
+            for (row, want) in d.iter().zip(expected) {
+                for (got, want) in row.iter().zip(want) {
+                    assert!((got - want).abs() < 1e-7, "{d:?} at {b:?}");
+                }
+            }
         }
     }
 }
