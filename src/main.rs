@@ -120,6 +120,10 @@ enum Command {
         /// Exposure in EV: linear color is multiplied by 2^EV before the tone curve.
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
+        /// Mip-mapped texture sampling: on (trilinear, as each sampler says) or off (level
+        /// 0 only).
+        #[arg(long, default_value = "on", value_parser = parse_on_off)]
+        mipmaps: bool,
     },
     /// Merge and verify a render directory's shard manifests (missing, duplicate and
     /// tampered frames); with --check, re-render a sample here and compare the hashes;
@@ -236,6 +240,14 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("expected on or off, got {s:?}")),
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -366,6 +378,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             threads,
             tonemap,
             exposure,
+            mipmaps,
         } => {
             let settings = limner::farm::scene::Settings {
                 source: source(file.as_deref(), &scene, triangles)?,
@@ -380,6 +393,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 exposure,
                 environment: scene.environment.clone(),
                 environment_background: scene.environment_background,
+                mipmaps,
             };
             let sharding = Sharding {
                 shard,

@@ -166,6 +166,7 @@ mod tests {
             exposure: 0.0,
             environment: None,
             environment_background: false,
+            mipmaps: true,
         }
     }
 

@@ -86,6 +86,10 @@ pub struct Settings {
     /// Whether that map is drawn as the background (`--environment-background`).
     #[serde(default)]
     pub environment_background: bool,
+    /// Mip-mapped texture sampling (`render --mipmaps on|off`; a manifest without the
+    /// field reads as on, the default).
+    #[serde(default = "mipmaps_on")]
+    pub mipmaps: bool,
 }
 
 fn is_zero(ev: &f32) -> bool {
@@ -102,6 +106,10 @@ pub fn light_with_environment(
     let environment = crate::engine::Environment::open(path)?.with_background(background);
     app.world_mut().insert_resource(environment);
     Ok(())
+}
+
+fn mipmaps_on() -> bool {
+    true
 }
 
 impl Settings {
@@ -181,6 +189,10 @@ impl Settings {
         if let Some(path) = &self.environment {
             light_with_environment(&mut app, path, self.environment_background)?;
         }
+        app.set_texture_filtering(crate::engine::TextureFiltering {
+            mipmaps: self.mipmaps,
+            ..Default::default()
+        })?;
         app.update(self.time)?;
         let world = app.world_mut();
         let replays = world
@@ -257,6 +269,7 @@ mod tests {
             exposure: 0.0,
             environment: None,
             environment_background: false,
+            mipmaps: true,
         }
     }
 

@@ -527,6 +527,13 @@ struct FrameMaterials {
     packed: Vec<GpuMaterial>,
 }
 
+/// The asset stores `extract` uploads from.
+type SceneAssets<'w> = (
+    Res<'w, Assets<Mesh>>,
+    Res<'w, Assets<Material>>,
+    Res<'w, Assets<Texture>>,
+);
+
 /// Stage Projection (GPU): uploads changed meshes and textures, writes the frame's uniform
 /// and storage buffers and groups the draws into instanced batches.
 #[allow(clippy::too_many_arguments)]
@@ -537,9 +544,8 @@ pub fn extract(
     encoding: Res<OutputEncoding>,
     view: Res<ActiveView>,
     visible: Res<VisibleSet>,
-    meshes: Res<Assets<Mesh>>,
-    materials: Res<Assets<Material>>,
-    textures: Res<Assets<Texture>>,
+    (meshes, materials, textures): SceneAssets,
+    filtering: Res<limner_engine::TextureFiltering>,
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_views: Res<ShadowViews>,
@@ -621,6 +627,7 @@ pub fn extract(
                     &ctx,
                     material,
                     &textures,
+                    &filtering,
                     draw.entity,
                     &mut errors,
                 );
