@@ -40,6 +40,12 @@ struct SceneArgs {
     /// Shadow map size in texels per side (with --shadows).
     #[arg(long, default_value_t = 2048)]
     shadow_size: u32,
+    /// Multisampling: 1 or 4 samples per pixel (Vulkan's standard 4× locations).
+    #[arg(long, default_value_t = 1)]
+    msaa: u32,
+    /// Supersampling: render N×N pixels per frame pixel (1 to 4) and box-filter them.
+    #[arg(long, default_value_t = 1)]
+    ssaa: u32,
 }
 
 #[derive(Subcommand)]
@@ -183,6 +189,9 @@ enum Command {
         /// against --ground).
         #[arg(long)]
         shadows: bool,
+        /// Multisampling: 1 or 4 samples per pixel.
+        #[arg(long, default_value_t = 1)]
+        msaa: u32,
     },
     /// Render a glTF file or a built-in scene for some frames and report the time of every
     /// system and stage.
@@ -276,6 +285,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             threads,
             ground,
             shadows,
+            msaa,
         } => {
             if scene != "spheres" {
                 return Err(limner::LimnerError::InvalidParameter {
@@ -290,6 +300,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 app.set_threads(n)?;
             }
             app.set_profiling(false);
+            app.set_antialiasing(limner::engine::Antialiasing::msaa(msaa)?);
             let built = limner::scenes::spheres(&mut app, triangles)?;
             if ground || shadows {
                 limner::scenes::spheres_ground(&mut app)?;
@@ -317,6 +328,11 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 (_, true) => " ground shadows=2048",
                 (true, false) => " ground",
                 _ => "",
+            };
+            let shadows = if msaa > 1 {
+                format!("{shadows} msaa={msaa}")
+            } else {
+                shadows.to_owned()
             };
             println!(
                 "backend=limner-{backend} tris={} size={w}x{h}{shadows} ms_per_frame_median={median:.2} ms_p95={p95:.2}",
@@ -359,6 +375,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 fps,
                 frames,
                 shadows: scene.shadows.then_some(scene.shadow_size),
+                msaa: scene.msaa,
+                ssaa: scene.ssaa,
             };
             let sharding = Sharding {
                 shard,
@@ -416,6 +434,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                         animation: AnimationArg::Index(0),
                         shadows: false,
                         shadow_size: 2048,
+                        msaa: 1,
+                        ssaa: 1,
                     };
                     load(&mut app, path, &args)?;
                     (

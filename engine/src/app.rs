@@ -82,6 +82,7 @@ impl App {
         world.init_resource::<ColorBuffer>();
         world.init_resource::<Frame>();
         world.init_resource::<OutputEncoding>();
+        world.init_resource::<crate::Antialiasing>();
         world.init_resource::<WorkerPool>();
         world.init_resource::<Profiler>();
         world.init_resource::<ProfileHistory>();
@@ -186,6 +187,12 @@ impl App {
         let target = RenderTarget::new(width, height)?;
         self.world.insert_resource(target);
         Ok(())
+    }
+
+    /// Sets the frame's anti-aliasing (multisampling and supersampling, for every view).
+    pub fn set_antialiasing(&mut self, antialiasing: crate::Antialiasing) -> &mut Self {
+        self.world.insert_resource(antialiasing);
+        self
     }
 
     /// Runs the stages' parallel loops on exactly `threads` worker threads (by default they

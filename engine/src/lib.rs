@@ -2,6 +2,7 @@
 //! `SystemSet`s and the [`App`]. No stage algorithms live here (they are in `limner-systems`).
 
 pub mod animation;
+pub mod antialiasing;
 pub mod app;
 pub mod assets;
 pub mod authoring;
@@ -27,6 +28,7 @@ pub use animation::{
     AnimationClip, AnimationPlayer, Channel, ChannelValue, Interpolation, Keyframes, Skin,
     SkinnedMesh,
 };
+pub use antialiasing::Antialiasing;
 pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, CameraTarget, Projection, Viewport};

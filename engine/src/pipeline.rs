@@ -401,7 +401,90 @@ pub struct VisibilityBuffer {
     /// [`triangle`](Self::triangle) is not [`NO_TRIANGLE`]).
     pub barycentrics: Vec<[f32; 2]>,
     /// Per row, the columns that hold triangles (a writer outside them must widen them).
+    /// Under multisampling, every pixel with a covered sample (edge pixels too).
     pub spans: Vec<RowSpan>,
+    /// Per-sample visibility under multisampling (empty with one sample per pixel).
+    pub samples: SampleBuffer,
+}
+
+/// Rasterization's per-sample output under 4× multisampling. Each sample keeps its own
+/// depth and triangle; the [`VisibilityBuffer`]'s per-pixel fields then describe only the
+/// pixels whose four samples show one triangle (shaded once, as without multisampling),
+/// while the others, the *edge pixels*, are listed in [`edges`](Self::edges) for Shading
+/// to shade once per distinct triangle and weight by sample count. The frame's depth
+/// (the `VisibilityBuffer`'s) is the nearest of each pixel's four samples.
+///
+/// Layout: band after band of [`band_rows`](Self::band_rows) rows (the last padded), and
+/// within a band sample plane after sample plane, each row-major
+/// ([`index`](Self::index)).
+#[derive(Debug, Default, Clone)]
+pub struct SampleBuffer {
+    /// Samples per pixel: 4, or 0 while unused.
+    pub count: u32,
+    /// Width in pixels.
+    pub width: u32,
+    /// Rows per band.
+    pub band_rows: u32,
+    /// Depth per sample (1.0 cleared).
+    pub depth: Vec<f32>,
+    /// Triangle per sample, or [`NO_TRIANGLE`].
+    pub triangle: Vec<u32>,
+    /// Per band, per sample plane, per row: the columns drawn (what the next frame clears).
+    pub spans: Vec<RowSpan>,
+    /// Per band, its edge pixels in row-major order.
+    pub edges: Vec<Vec<EdgePixel>>,
+}
+
+/// A pixel whose samples do not all show one triangle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EdgePixel {
+    /// Column.
+    pub x: u32,
+    /// Row.
+    pub y: u32,
+    /// Each sample's triangle ([`NO_TRIANGLE`] where uncovered).
+    pub triangles: [u32; 4],
+}
+
+impl SampleBuffer {
+    /// Sizes the buffer for `count` samples of `width × height` pixels in bands of
+    /// `band_rows`, keeping the contents (and their spans) where the shape is unchanged.
+    pub fn prepare(&mut self, count: u32, width: u32, height: u32, band_rows: u32) {
+        let bands = height.div_ceil(band_rows) as usize;
+        let n = bands * band_rows as usize * width as usize * count as usize;
+        let rows = bands * band_rows as usize * count as usize;
+        if self.count != count
+            || self.width != width
+            || self.band_rows != band_rows
+            || self.depth.len() != n
+            || self.spans.len() != rows
+        {
+            self.count = count;
+            self.width = width;
+            self.band_rows = band_rows;
+            self.depth.clear();
+            self.depth.resize(n, 1.0);
+            self.triangle.clear();
+            self.triangle.resize(n, NO_TRIANGLE);
+            self.spans.clear();
+            self.spans.resize(rows, RowSpan::EMPTY);
+        }
+        self.edges.resize_with(bands, Vec::new);
+    }
+
+    /// Index of sample `s` of pixel `(x, y)` in [`depth`](Self::depth) and
+    /// [`triangle`](Self::triangle).
+    #[inline]
+    pub fn index(&self, x: u32, y: u32, s: u32) -> usize {
+        let (band, row) = (y / self.band_rows, y % self.band_rows);
+        let plane = (self.band_rows * self.width) as usize;
+        (band * self.count + s) as usize * plane + (row * self.width + x) as usize
+    }
+
+    /// Releases everything (multisampling turned off).
+    pub fn release(&mut self) {
+        *self = SampleBuffer::default();
+    }
 }
 
 /// One of Rasterization's two depth buffers and, per row, the columns where it may be
@@ -426,6 +509,8 @@ pub struct VisibilityBufferMut<'a> {
     pub barycentrics: &'a mut [[f32; 2]],
     /// See [`VisibilityBuffer::spans`]: last frame's on entry.
     pub spans: &'a mut [RowSpan],
+    /// See [`VisibilityBuffer::samples`].
+    pub samples: &'a mut SampleBuffer,
 }
 
 impl VisibilityBuffer {
@@ -467,6 +552,7 @@ impl VisibilityBuffer {
             triangle: &mut self.triangle,
             barycentrics: &mut self.barycentrics,
             spans: &mut self.spans,
+            samples: &mut self.samples,
         }
     }
 
@@ -477,6 +563,7 @@ impl VisibilityBuffer {
         b.triangle.fill(NO_TRIANGLE);
         b.spans.fill(RowSpan::EMPTY);
         b.depth_dirty.fill(RowSpan::EMPTY);
+        b.samples.edges.iter_mut().for_each(Vec::clear);
     }
 
     /// This frame's depth per pixel, row-major (1.0 where nothing was drawn).

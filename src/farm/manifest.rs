@@ -162,6 +162,8 @@ mod tests {
             fps: 24.0,
             frames: FrameRange { start: 0, end: 10 },
             shadows: None,
+            msaa: 1,
+            ssaa: 1,
         }
     }
 

@@ -73,6 +73,17 @@ pub struct Settings {
     /// --shadows`); `None`: the scene's own shadow settings.
     #[serde(default)]
     pub shadows: Option<u32>,
+    /// Samples per pixel, 1 or 4 (`render --msaa`).
+    #[serde(default = "one")]
+    pub msaa: u32,
+    /// Supersampling per axis, 1 to 4 (`render --ssaa`).
+    #[serde(default = "one")]
+    pub ssaa: u32,
+}
+
+/// Settings written before anti-aliasing existed rendered one sample per pixel.
+fn one() -> u32 {
+    1
 }
 
 impl Settings {
@@ -95,6 +106,7 @@ impl Settings {
             .into());
         }
         self.backend.parse::<crate::Backend>()?;
+        crate::engine::Antialiasing::new(self.msaa, self.ssaa)?;
         Ok(())
     }
 
@@ -107,6 +119,7 @@ impl Settings {
         if let Some(n) = threads {
             app.set_threads(n)?;
         }
+        app.set_antialiasing(crate::engine::Antialiasing::new(self.msaa, self.ssaa)?);
         let animated = match &self.source {
             Source::File {
                 path,
@@ -207,6 +220,8 @@ mod tests {
             fps: 10.0,
             frames: FrameRange { start: 0, end: 8 },
             shadows: None,
+            msaa: 1,
+            ssaa: 1,
         }
     }
 

@@ -4,11 +4,18 @@
 //! textured like any other pixel and composed with the "over" operator
 //! (`rgb = src·a + dst·(1 − a)`, `a = a + dst.a·(1 − a)`); depth is tested, not written.
 //!
+//! Under 4× multisampling a blended triangle is depth-tested per sample against the opaque
+//! samples, shaded once at the pixel center and composed with its alpha times the share of
+//! the pixel's samples it covers in front (see ARCHITECTURE.md, Anti-aliasing).
+//!
 //! Order: [`crate::blend_order`] (shared with the GPU backend). Bands of rows are composed
 //! in parallel; each walks the same order, so the result does not depend on the thread count.
 
 use crate::blend_order;
-use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
+use crate::raster::{
+    BAND_ROWS, PixelRect, barycentrics_at_pixel, for_each_covered_pixel, for_each_sampled_pixel,
+    perspective_correct,
+};
 use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
@@ -67,6 +74,7 @@ pub fn blend_transparent(
     let width = vis.width as usize;
     let band_len = BAND_ROWS as usize * width;
     let (depth, order, geometry) = (vis.depth(), &*order, &*geometry);
+    let sampled = &vis.samples;
     let out = &mut *out;
     let (fragments, samples) = pool.install(|| {
         out.color
@@ -90,18 +98,13 @@ pub fn blend_transparent(
                 for &t in order {
                     let tri = &geometry.triangles[t as usize];
                     let shader = ctx.triangle(t);
-                    for_each_covered_pixel(tri, rect, |x, y, l| {
-                        let i = y as usize * width + x as usize;
-                        let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
-                        if z >= depth[i] {
-                            return;
-                        }
-                        let b = perspective_correct(l, tri.inv_w);
+                    let mut compose = |x: u32, y: u32, b: [f32; 2], weight: f32| {
                         let Some(surface) = surface_of(geometry, &draws, t, b) else {
                             return;
                         };
                         let (src, reads) = ctx.surface_color(&shader, b, &surface);
-                        let a = src.w.clamp(0.0, 1.0);
+                        let a = src.w.clamp(0.0, 1.0) * weight;
+                        let i = y as usize * width + x as usize;
                         let dst = &mut pixels[i - y0 as usize * width];
                         let rgb = src.truncate() * a + dst.truncate() * (1.0 - a);
                         *dst = rgb.extend(a + dst.w * (1.0 - a));
@@ -113,6 +116,31 @@ pub fn blend_transparent(
                         });
                         fragments += 1;
                         samples += reads;
+                    };
+                    if sampled.count > 1 {
+                        // Multisampling: depth per sample, shaded once at the pixel center
+                        // and composed with the share of samples it covers in front.
+                        for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
+                            let front = (0..4)
+                                .filter(|&s| {
+                                    mask & (1 << s) != 0
+                                        && z[s as usize] < sampled.depth[sampled.index(x, y, s)]
+                                })
+                                .count();
+                            if front > 0 {
+                                let b = barycentrics_at_pixel(tri, x, y);
+                                compose(x, y, b, front as f32 * 0.25);
+                            }
+                        });
+                        continue;
+                    }
+                    for_each_covered_pixel(tri, rect, |x, y, l| {
+                        let i = y as usize * width + x as usize;
+                        let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
+                        if z >= depth[i] {
+                            return;
+                        }
+                        compose(x, y, perspective_correct(l, tri.inv_w), 1.0);
                     });
                 }
                 (fragments, samples)

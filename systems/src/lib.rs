@@ -16,6 +16,7 @@ pub mod raster;
 pub mod sampling;
 pub mod shading;
 pub mod streaming;
+pub mod supersampling;
 pub mod surface;
 pub mod texturing;
 pub mod transform;

@@ -1,10 +1,13 @@
 //! Stage **Output**: final linear color to sRGB-encoded RGBA8 in the [`Frame`], with depth.
 
 use crate::ROWS_PER_TASK;
+use crate::supersampling::Downsampled;
 use bevy_ecs::prelude::*;
 use glam::Vec4;
 use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
-use limner_engine::{Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool};
+use limner_engine::{
+    Antialiasing, Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, WorkerPool,
+};
 use rayon::prelude::*;
 use std::sync::LazyLock;
 use wide::f32x8;
@@ -121,12 +124,23 @@ pub fn encode_frame(
     profiler: Res<Profiler>,
     color: Res<ColorBuffer>,
     vis: Res<VisibilityBuffer>,
+    aa: Res<Antialiasing>,
     mut frame: ResMut<Frame>,
+    mut reduced: Local<Downsampled>,
 ) {
     frame.resize(target.width(), target.height());
     let width = target.width() as usize;
     let frame = &mut *frame;
-    frame.show_depth(vis.shared_depth());
+    // Supersampling: the N× image box-filtered to the frame's size first.
+    let (color, drawn_spans) = if aa.supersampling() > 1 {
+        let n = aa.supersampling();
+        pool.install(|| reduced.reduce(&color, &vis, n, target.width(), target.height()));
+        frame.show_depth(&reduced.depth);
+        (&reduced.color, &reduced.color.spans)
+    } else {
+        frame.show_depth(vis.shared_depth());
+        (&*color, &vis.spans)
+    };
     let srgb = srgb_encoder();
     let encode = |c: Vec4| {
         let rgb = match *encoding {
@@ -160,7 +174,7 @@ pub fn encode_frame(
                     let at = y * width;
                     // Outside `drawn` the color buffer holds the clear color (and the depth
                     // buffer the frame shows 1.0): what the frame still shows outside `kept`.
-                    let drawn = color.spans[y].union(vis.spans[y]);
+                    let drawn = color.spans[y].union(drawn_spans[y]);
                     for part in kept.outside(drawn) {
                         out[part.start * 4..part.end * 4]
                             .as_chunks_mut::<4>()

@@ -11,6 +11,7 @@
 //!   copies of color and depth into readback buffers;
 //! - Output: [`read_back`] maps them into the same [`Frame`] the CPU path fills.
 
+mod antialiasing;
 pub mod context;
 mod materials;
 mod meshes;
@@ -119,6 +120,11 @@ struct Targets {
     color_readback: wgpu::Buffer,
     depth_readback: wgpu::Buffer,
     padded_row: u32,
+    /// Samples per pixel and supersampling they were made for.
+    samples: u32,
+    scale: u32,
+    /// The multisampled and supersampled attachments (none without anti-aliasing).
+    aa: Option<antialiasing::AaTargets>,
 }
 
 /// A batch of instances of one mesh with one material and pipeline.
@@ -233,6 +239,11 @@ pub struct GpuState {
     shadow_group: Option<wgpu::BindGroup>,
     /// The casters' draws, view by view.
     shadow_draws: Vec<shadows::ShadowDraw>,
+    /// Samples per pixel (1 or 4) and supersampling of the frame's passes.
+    samples: u32,
+    supersampling: u32,
+    /// The anti-aliasing resolve passes (made on first use).
+    resolve: Option<antialiasing::Resolve>,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -335,6 +346,9 @@ impl GpuState {
             shadow_pipeline,
             shadow_group: None,
             shadow_draws: Vec::new(),
+            samples: 1,
+            supersampling: 1,
+            resolve: None,
         }
     }
 
@@ -346,27 +360,24 @@ impl GpuState {
                 shader: &self.shader,
                 layout: &self.pipeline_layout,
                 color_format: self.color_format,
+                samples: self.samples,
             };
             self.pipelines.insert(key, pipelines::create(&inputs, key));
         }
     }
 
     fn ensure_targets(&mut self, ctx: &GpuContext, width: u32, height: u32) {
-        if self
-            .targets
-            .as_ref()
-            .is_some_and(|t| t.width == width && t.height == height)
-        {
+        let (samples, scale) = (self.samples, self.supersampling);
+        let fits = |t: &Targets| {
+            t.width == width && t.height == height && t.samples == samples && t.scale == scale
+        };
+        if self.targets.as_ref().is_some_and(fits) {
             return;
         }
         if let Some(old) = self.targets.take() {
             self.spare_targets.push(old);
         }
-        if let Some(i) = self
-            .spare_targets
-            .iter()
-            .position(|t| t.width == width && t.height == height)
-        {
+        if let Some(i) = self.spare_targets.iter().position(fits) {
             self.targets = Some(self.spare_targets.swap_remove(i));
             return;
         }
@@ -412,6 +423,14 @@ impl GpuState {
             color_readback: readback("limner color readback"),
             depth_readback: readback("limner depth readback"),
             padded_row,
+            samples,
+            scale,
+            aa: (samples > 1 || scale > 1).then(|| {
+                let format = self.color_format;
+                self.resolve
+                    .get_or_insert_with(|| antialiasing::Resolve::new(ctx))
+                    .targets(ctx, format, (width, height), samples, scale)
+            }),
         });
     }
 }
@@ -491,10 +510,15 @@ pub fn extract(
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_views: Res<ShadowViews>,
+    aa: Res<limner_engine::Antialiasing>,
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
 ) {
     let state = &mut *state;
+    if (aa.samples(), aa.supersampling()) != (state.samples, state.supersampling) {
+        (state.samples, state.supersampling) = (aa.samples(), aa.supersampling());
+        state.pipelines.clear();
+    }
     let format = match *encoding {
         OutputEncoding::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
         OutputEncoding::Linear => wgpu::TextureFormat::Rgba8Unorm,
@@ -864,20 +888,30 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
     if state.viewport.is_some() {
         shadows::record_passes(&mut encoder, state, &state.shadow_sizes);
     }
+    // Under anti-aliasing the pass draws into the multisampled attachments (color resolved
+    // into the one-sample target of its size) or the supersampled ones.
+    let aa = targets.aa.as_ref();
+    let (resolved_color, one_sample_depth) = aa
+        .and_then(|aa| aa.big.as_ref())
+        .map_or((&targets.color_view, &targets.depth_view), |(c, d)| (c, d));
+    let (color_view, resolve_target, depth_view) = match aa.and_then(|aa| aa.ms.as_ref()) {
+        Some((c, d)) => (c, Some(resolved_color), d),
+        None => (resolved_color, None, one_sample_depth),
+    };
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("limner draw"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.color_view,
+                view: color_view,
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(state.clear),
                     store: wgpu::StoreOp::Store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
+                view: depth_view,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Store,
@@ -920,6 +954,10 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
                 );
             }
         }
+    }
+    if let (Some(aa), Some(resolve)) = (aa, state.resolve.as_mut()) {
+        let views = (&targets.color_view, &targets.depth_view);
+        resolve.record(&ctx, &mut encoder, aa, state.color_format, views);
     }
     let size = wgpu::Extent3d {
         width: targets.width,

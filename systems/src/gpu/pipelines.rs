@@ -72,6 +72,8 @@ pub(super) struct PipelineInputs<'a> {
     pub(super) layout: &'a wgpu::PipelineLayout,
     /// The color target's format.
     pub(super) color_format: wgpu::TextureFormat,
+    /// Samples per pixel of the color and depth attachments.
+    pub(super) samples: u32,
 }
 
 /// Builds the pipeline for `key`.
@@ -127,7 +129,10 @@ pub(super) fn create(inputs: &PipelineInputs, key: PipelineKey) -> wgpu::RenderP
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: Default::default(),
+            multisample: wgpu::MultisampleState {
+                count: inputs.samples,
+                ..Default::default()
+            },
             fragment: Some(wgpu::FragmentState {
                 module: inputs.shader,
                 entry_point: Some("fs_main"),

@@ -244,24 +244,31 @@ impl Band<'_> {
         if nearer == 0 {
             return;
         }
-        let inv_w = &lanes.inv_w;
-        let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
-        let sum = q[0] + q[1] + q[2];
-        let positive = sum.cmp_gt(f32x4::ZERO);
-        let b1 = positive.blend(q[1] / sum, l1);
-        let b2 = positive.blend(q[2] / sum, l2);
-        let (b1, b2) = (b1.to_array(), b2.to_array());
-        let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
-        let bary: [f32x4; 2] = bytemuck::cast(bary);
         let ids: &mut [u32; 4] = (&mut self.ids[at..at + 4]).try_into().expect("four pixels");
-        let pairs: &mut [[f32; 2]; 4] = (&mut self.bary[at..at + 4])
-            .try_into()
-            .expect("four pixels");
+        // Sample planes (multisampling) keep no barycentrics: `bary` is empty.
+        let pairs: Option<&mut [[f32; 2]; 4]> = self.bary.get_mut(at..at + 4).map(|p| {
+            let pairs: &mut [[f32; 2]; 4] = p.try_into().expect("four pixels");
+            pairs
+        });
+        let bary = pairs.is_some().then(|| {
+            let inv_w = &lanes.inv_w;
+            let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
+            let sum = q[0] + q[1] + q[2];
+            let positive = sum.cmp_gt(f32x4::ZERO);
+            let b1 = positive.blend(q[1] / sum, l1);
+            let b2 = positive.blend(q[2] / sum, l2);
+            let (b1, b2) = (b1.to_array(), b2.to_array());
+            let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
+            let bary: [f32x4; 2] = bytemuck::cast(bary);
+            bary
+        });
         if nearer == 0b1111 {
             // The usual case inside a triangle: whole vectors, no select.
             self.depth[at..at + 4].copy_from_slice(&depth.to_array());
             *ids = [index; 4];
-            *pairs = bytemuck::cast(bary);
+            if let (Some(pairs), Some(bary)) = (pairs, bary) {
+                *pairs = bytemuck::cast(bary);
+            }
             self.passed += u64::from(LANES);
             (*lo, *hi) = ((*lo).min(x), (*hi).max(x + LANES));
             return;
@@ -272,17 +279,19 @@ impl Band<'_> {
         self.depth[at..at + 4].copy_from_slice(&select(old, depth, nearer_lanes).to_array());
         let old_ids: f32x4 = bytemuck::cast(*ids);
         *ids = bytemuck::cast(select(old_ids, bytemuck::cast([index; 4]), nearer_lanes));
-        let old_pairs: [f32x4; 2] = bytemuck::cast(*pairs);
-        // Each pixel's mask twice, for its pair.
-        let m = nearer_lanes.to_array();
-        let pair_masks = [
-            f32x4::from([m[0], m[0], m[1], m[1]]),
-            f32x4::from([m[2], m[2], m[3], m[3]]),
-        ];
-        *pairs = bytemuck::cast([
-            select(old_pairs[0], bary[0], pair_masks[0]),
-            select(old_pairs[1], bary[1], pair_masks[1]),
-        ]);
+        if let (Some(pairs), Some(bary)) = (pairs, bary) {
+            let old_pairs: [f32x4; 2] = bytemuck::cast(*pairs);
+            // Each pixel's mask twice, for its pair.
+            let m = nearer_lanes.to_array();
+            let pair_masks = [
+                f32x4::from([m[0], m[0], m[1], m[1]]),
+                f32x4::from([m[2], m[2], m[3], m[3]]),
+            ];
+            *pairs = bytemuck::cast([
+                select(old_pairs[0], bary[0], pair_masks[0]),
+                select(old_pairs[1], bary[1], pair_masks[1]),
+            ]);
+        }
         self.passed += u64::from(BITS_SET[nearer as usize]);
         *lo = (*lo).min(x + nearer.trailing_zeros());
         *hi = (*hi).max(x + 32 - nearer.leading_zeros());

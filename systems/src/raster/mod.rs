@@ -9,6 +9,7 @@
 pub mod lines;
 
 mod lanes;
+mod msaa;
 pub mod shadow_maps;
 pub mod triangle;
 
@@ -18,9 +19,12 @@ use limner_engine::pipeline::{
     ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ScreenTriangle,
     VisibilityBuffer,
 };
-use limner_engine::{AlphaMode, Profiler, RenderTarget, Stage, WorkerPool};
+use limner_engine::{AlphaMode, Antialiasing, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
-pub use triangle::{Coverage, PixelRect, bounding_rect, for_each_covered_pixel};
+pub use triangle::{
+    Coverage, PixelRect, SAMPLE_OFFSETS_4, barycentrics_at_pixel, bounding_rect,
+    for_each_covered_pixel, for_each_sampled_pixel, shifted,
+};
 
 /// Rows per parallel band. Taller bands set up fewer triangles twice (once per band they
 /// touch); 32 measured fastest at 1080p with two threads (16 and 64 rows: 2–5 % slower).
@@ -53,10 +57,12 @@ pub fn rasterize(
     geometry: Res<ProjectedGeometry>,
     assets: DrawAssets,
     mut vis: ResMut<VisibilityBuffer>,
+    aa: Res<Antialiasing>,
     mut stats: ResMut<RenderStats>,
     mut bins: Local<Bins>,
 ) {
-    let (width, height) = (target.width(), target.height());
+    let n = aa.supersampling();
+    let (width, height) = (target.width() * n, target.height() * n);
     let Some(view) = view.0 else {
         vis.begin_empty_frame(width, height);
         return;
@@ -69,6 +75,9 @@ pub fn rasterize(
         y1: vp.y + vp.height,
     };
     let band_len = (BAND_ROWS * width) as usize;
+    if !aa.multisampled() && vis.samples.count != 0 {
+        vis.samples.release();
+    }
     let vis = vis.begin_frame(width, height);
     let triangles = &geometry.triangles;
     // Per-draw inputs are only needed when some draw is not opaque.
@@ -86,9 +95,19 @@ pub fn rasterize(
         geometry: &geometry,
         draws: &draws,
     });
+    if aa.multisampled() {
+        let (tested, passed) = pool.install(|| {
+            msaa::rasterize(
+                vis, width, height, viewport, triangles, &mut bins, alpha, &profiler,
+            )
+        });
+        stats.fragments_tested += tested;
+        stats.fragments_passed += passed;
+        return;
+    }
     // One hand-over to the workers for both passes.
     let (tested, passed) = pool.install(|| {
-        bins.sort(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
+        bins.sort::<false>(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
         let bins = &*bins;
         vis.depth
             .par_chunks_mut(band_len)
@@ -184,7 +203,14 @@ struct ChunkBins {
 }
 
 impl Bins {
-    fn sort(&mut self, triangles: &[ScreenTriangle], viewport: PixelRect, bands: usize) {
+    /// Bins `triangles` by the rows their pixel centers (or, with `SAMPLED`, their 4×
+    /// sample points) may fall in.
+    fn sort<const SAMPLED: bool>(
+        &mut self,
+        triangles: &[ScreenTriangle],
+        viewport: PixelRect,
+        bands: usize,
+    ) {
         // At least two chunks per worker while they are not too small, so that a small
         // frame's binning is shared too.
         let per_chunk = triangles
@@ -199,7 +225,9 @@ impl Bins {
             .par_iter_mut()
             .zip(triangles.par_chunks(per_chunk))
             .enumerate()
-            .for_each(|(c, (bins, chunk))| bins.sort(chunk, c * per_chunk, viewport, bands));
+            .for_each(|(c, (bins, chunk))| {
+                bins.sort::<SAMPLED>(chunk, c * per_chunk, viewport, bands)
+            });
     }
 
     /// Band `band`'s triangles in submission order.
@@ -212,7 +240,7 @@ impl Bins {
 
 impl ChunkBins {
     /// Bins `triangles`, the stream's triangles from index `first` on.
-    fn sort(
+    fn sort<const SAMPLED: bool>(
         &mut self,
         triangles: &[ScreenTriangle],
         first: usize,
@@ -220,11 +248,17 @@ impl ChunkBins {
         bands: usize,
     ) {
         self.spans.clear();
-        self.spans
-            .extend(triangles.iter().map(|t| match bounding_rect(t, viewport) {
+        self.spans.extend(triangles.iter().map(|t| {
+            let rect = if SAMPLED {
+                triangle::sample_bounding_rect(t, viewport)
+            } else {
+                bounding_rect(t, viewport)
+            };
+            match rect {
                 Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
                 None => (u32::MAX, 0),
-            }));
+            }
+        }));
         self.start.clear();
         self.start.resize(bands + 1, 0);
         for &(first_band, last) in &self.spans {
@@ -331,7 +365,10 @@ impl Band<'_> {
             (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
             self.depth[i] = z;
             self.ids[i] = index;
-            self.bary[i] = b;
+            // Sample planes (multisampling) keep no barycentrics.
+            if let Some(slot) = self.bary.get_mut(i) {
+                *slot = b;
+            }
         }
     }
 }
@@ -365,7 +402,7 @@ mod tests {
             })
             .collect();
         let mut bins = Bins::default();
-        bins.sort(&triangles, viewport, bands);
+        bins.sort::<false>(&triangles, viewport, bands);
         for band in 0..bands {
             let expected: Vec<u32> = (0..triangles.len() as u32)
                 .filter(|&i| {

@@ -219,3 +219,151 @@ pub fn for_each_covered_pixel(
         }
     });
 }
+
+/// Vulkan's standard 4× sample locations as offsets from the pixel center, in 1/256 pixel.
+pub const SAMPLE_OFFSETS_4: [(i64, i64); 4] = {
+    let s = limner_engine::antialiasing::STANDARD_SAMPLES_4;
+    let half = (SUBPIXEL_ONE / 2) as i64;
+    let mut o = [(0, 0); 4];
+    let mut k = 0;
+    while k < 4 {
+        o[k] = (s[k].0 as i64 - half, s[k].1 as i64 - half);
+        k += 1;
+    }
+    o
+};
+
+/// The triangle moved by `−offset` (1/256 pixel): its coverage of pixel centers is the
+/// original's coverage of the points `center + offset` (edge functions do not change under
+/// translation, nor does which edges are top or left).
+#[inline]
+pub fn shifted(tri: &ScreenTriangle, (ox, oy): (i64, i64)) -> ScreenTriangle {
+    ScreenTriangle {
+        x: tri.x.map(|x| x - ox as i32),
+        y: tri.y.map(|y| y - oy as i32),
+        ..*tri
+    }
+}
+
+/// Perspective-correct barycentrics `(b1, b2)` of screen vertices 1 and 2 at the center of
+/// pixel `(x, y)`, from the triangle's fixed-point vertices and `1/w`: exactly what the
+/// rasterizer stores for a pixel it covers, and extrapolated (weights outside `[0, 1]`) for
+/// one it does not, as a GPU interpolates at the pixel center without centroid sampling.
+#[inline]
+pub fn barycentrics_at_pixel(tri: &ScreenTriangle, x: u32, y: u32) -> [f32; 2] {
+    let [x0, x1, x2] = tri.x.map(i64::from);
+    let [y0, y1, y2] = tri.y.map(i64::from);
+    let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    if area <= 0 {
+        return [0.0; 2];
+    }
+    let half = i64::from(SUBPIXEL_ONE / 2);
+    let (px, py) = (
+        (i64::from(x) << SUBPIXEL_BITS) + half,
+        (i64::from(y) << SUBPIXEL_BITS) + half,
+    );
+    let inv_area = 1.0 / area as f64;
+    // The same operations as `Coverage::lambda` on the same exact edge values.
+    let l1 = (edge_at(x2, y2, x0, y0, px, py) as f64 * inv_area) as f32;
+    let l2 = (edge_at(x0, y0, x1, y1, px, py) as f64 * inv_area) as f32;
+    super::perspective_correct([1.0 - l1 - l2, l1, l2], tri.inv_w)
+}
+
+/// The pixels of `rect` whose standard 4× sample points the triangle's bounding box may
+/// contain (the samples lie from 32/256 to 224/256 of a pixel on each axis), or `None`.
+#[inline]
+pub fn sample_bounding_rect(tri: &ScreenTriangle, rect: PixelRect) -> Option<PixelRect> {
+    let one = i64::from(SUBPIXEL_ONE);
+    let (lo, hi) = (32, 224);
+    let min = |v: [i32; 3]| i64::from(v[0].min(v[1]).min(v[2]));
+    let max = |v: [i32; 3]| i64::from(v[0].max(v[1]).max(v[2]));
+    let first = |m: i64| (m - hi + one - 1).div_euclid(one);
+    let last = |m: i64| (m - lo).div_euclid(one);
+    let x0 = first(min(tri.x)).max(i64::from(rect.x0));
+    let y0 = first(min(tri.y)).max(i64::from(rect.y0));
+    let x1 = (last(max(tri.x)) + 1).min(i64::from(rect.x1));
+    let y1 = (last(max(tri.y)) + 1).min(i64::from(rect.y1));
+    if x0 >= x1 || y0 >= y1 {
+        return None;
+    }
+    Some(PixelRect {
+        x0: x0 as u32,
+        y0: y0 as u32,
+        x1: x1 as u32,
+        y1: y1 as u32,
+    })
+}
+
+/// Calls `covered(x, y, mask, z)` for every pixel of `rect` where the triangle covers at
+/// least one of the four standard sample points (bit `s` of `mask` for sample `s`, by the
+/// same exact edge functions and top-left rule as pixel centers), with the depth `z` at each
+/// sample (meaningful where its bit is set).
+#[inline]
+pub fn for_each_sampled_pixel(
+    tri: &ScreenTriangle,
+    rect: PixelRect,
+    mut covered: impl FnMut(u32, u32, u32, [f32; 4]),
+) {
+    let [x0, x1, x2] = tri.x.map(i64::from);
+    let [y0, y1, y2] = tri.y.map(i64::from);
+    let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    if area <= 0 {
+        return;
+    }
+    let Some(PixelRect {
+        x0: bx0,
+        y0: by0,
+        x1: bx1,
+        y1: by1,
+    }) = sample_bounding_rect(tri, rect)
+    else {
+        return;
+    };
+    let (bx0, by0, bx1, by1) = (
+        i64::from(bx0),
+        i64::from(by0),
+        i64::from(bx1),
+        i64::from(by1),
+    );
+    let one = i64::from(SUBPIXEL_ONE);
+    let edges = [
+        Edge::new(x1, y1, x2, y2),
+        Edge::new(x2, y2, x0, y0),
+        Edge::new(x0, y0, x1, y1),
+    ];
+    let verts = [(x1, y1, x2, y2), (x2, y2, x0, y0), (x0, y0, x1, y1)];
+    let inv_area = 1.0 / area as f64;
+    let half = one / 2;
+    // Edge values at each sample of the first pixel.
+    let origin: [[i64; 3]; 4] = std::array::from_fn(|s| {
+        let (ox, oy) = SAMPLE_OFFSETS_4[s];
+        let (px, py) = (
+            (bx0 << SUBPIXEL_BITS) + half + ox,
+            (by0 << SUBPIXEL_BITS) + half + oy,
+        );
+        std::array::from_fn(|i| {
+            let (ax, ay, bx, by) = verts[i];
+            edge_at(ax, ay, bx, by, px, py)
+        })
+    });
+    for (row, y) in (by0..by1).enumerate() {
+        for (col, x) in (bx0..bx1).enumerate() {
+            let (mut mask, mut z) = (0u32, [1.0f32; 4]);
+            for s in 0..4 {
+                let e: [i64; 3] = std::array::from_fn(|i| {
+                    origin[s][i] + edges[i].step_x * col as i64 + edges[i].step_y * row as i64
+                });
+                if (0..3).all(|i| e[i] >= edges[i].bias) {
+                    mask |= 1 << s;
+                    let l1 = (e[1] as f64 * inv_area) as f32;
+                    let l2 = (e[2] as f64 * inv_area) as f32;
+                    let l = [1.0 - l1 - l2, l1, l2];
+                    z[s] = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
+                }
+            }
+            if mask != 0 {
+                covered(x as u32, y as u32, mask, z);
+            }
+        }
+    }
+}

@@ -5,6 +5,7 @@
 //! metallic-roughness BRDF ([`pbr`]), whose material textures are inputs to the lighting and
 //! are therefore sampled here rather than in Texturing.
 
+pub mod edges;
 pub mod lanes;
 pub mod pbr;
 pub mod shadows;
@@ -524,6 +525,12 @@ pub fn shade_pixels(
     });
     stats.pixels_shaded += count;
     stats.texture_samples += samples;
+    if vis.samples.count > 1 {
+        let (count, samples) =
+            pool.install(|| edges::shade_edge_pixels(&ctx, vis, out, clear, &profiler));
+        stats.pixels_shaded += count;
+        stats.texture_samples += samples;
+    }
 }
 
 /// How many ids from the first on equal `id`: compared sixteen at a time, four per

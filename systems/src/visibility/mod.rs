@@ -60,6 +60,7 @@ pub fn cull_to_frustum(
     mut active: ResMut<ActiveView>,
     pass: Res<ViewPass>,
     target: Res<RenderTarget>,
+    aa: Res<limner_engine::Antialiasing>,
     cameras: Query<(Entity, &Camera, &GlobalTransform)>,
     meshes: Query<MeshInstance>,
     mut visible: ResMut<VisibleSet>,
@@ -80,7 +81,15 @@ pub fn cull_to_frustum(
         active.0 = None;
         return;
     };
+    // Supersampling renders every pixel as N×N: the viewport in the larger image.
+    let n = aa.supersampling();
     let viewport = camera.viewport_in(target.width(), target.height());
+    let viewport = limner_engine::Viewport {
+        x: viewport.x * n,
+        y: viewport.y * n,
+        width: viewport.width * n,
+        height: viewport.height * n,
+    };
     let aspect = viewport.width.max(1) as f32 / viewport.height.max(1) as f32;
     let projection = match camera.projection_matrix(aspect) {
         Ok(p) if camera_global.is_finite() && viewport.width > 0 && viewport.height > 0 => p,

@@ -1,0 +1,251 @@
+//! Rasterization under 4× multisampling. Each of the four standard sample points is
+//! rasterized into its own plane of depth and triangle ids with the one-sample code: sample
+//! `s` of a pixel is the pixel center of the triangle moved by minus the sample's offset
+//! (exact in 24.8 fixed point), so the same integer edge functions, top-left rule and SIMD
+//! blocks decide it. Triangle after triangle, each in all four planes, in submission order.
+//! Alpha-masked triangles are tested once per pixel at its center (like a GPU's fragment
+//! shader without sample shading) and then depth-tested per sample.
+//!
+//! Each band then resolves its pixels: where the four samples show one triangle, the
+//! visibility buffer gets it with the barycentrics of the pixel center (what one sample per
+//! pixel would store), so Shading shades it once as usual; where they differ (or some are
+//! empty) the pixel is listed as an edge pixel and left out of the per-pixel fields. The
+//! frame's depth is the nearest sample's.
+
+use super::{AlphaContext, BAND_ROWS, Band, Bins, PixelRect, lanes};
+use super::{Coverage, for_each_covered_pixel};
+use super::{SAMPLE_OFFSETS_4, barycentrics_at_pixel, for_each_sampled_pixel, shifted};
+use crate::surface::surface_of;
+use limner_engine::pipeline::{
+    EdgePixel, NO_TRIANGLE, RowSpan, ScreenTriangle, VisibilityBufferMut,
+};
+use limner_engine::{AlphaMode, Profiler, Stage};
+use rayon::prelude::*;
+
+/// Rasterizes `triangles` with four samples per pixel into `vis` (see the module docs).
+/// Returns the fragments tested and passed (per sample).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn rasterize(
+    vis: VisibilityBufferMut<'_>,
+    width: u32,
+    height: u32,
+    viewport: PixelRect,
+    triangles: &[ScreenTriangle],
+    bins: &mut Bins,
+    alpha: Option<AlphaContext<'_>>,
+    profiler: &Profiler,
+) -> (u64, u64) {
+    let samples = vis.samples;
+    samples.prepare(4, width, height, BAND_ROWS);
+    let band_len = (BAND_ROWS * width) as usize;
+    bins.sort::<true>(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
+    let bins = &*bins;
+    let w = width as usize;
+    vis.depth
+        .par_chunks_mut(band_len)
+        .zip(vis.triangle.par_chunks_mut(band_len))
+        .zip(vis.barycentrics.par_chunks_mut(band_len))
+        .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
+        .zip(vis.depth_dirty.par_chunks_mut(BAND_ROWS as usize))
+        .zip(samples.depth.par_chunks_mut(4 * band_len))
+        .zip(samples.triangle.par_chunks_mut(4 * band_len))
+        .zip(samples.spans.par_chunks_mut(4 * BAND_ROWS as usize))
+        .zip(samples.edges.par_iter_mut())
+        .enumerate()
+        .map(
+            |(
+                band,
+                (
+                    (
+                        ((((((depth, ids), bary), spans), depth_spans), sample_depth), sample_ids),
+                        sample_spans,
+                    ),
+                    edges,
+                ),
+            )| {
+                let _timing = profiler.task(Stage::Rasterization);
+                let rows = depth.len() / w;
+                edges.clear();
+                // Clear what the previous frame drew: the per-pixel fields, then each plane.
+                for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
+                    let at = row * w;
+                    ids[at..][span.range()].fill(NO_TRIANGLE);
+                    depth[at..][depth_span.range()].fill(1.0);
+                }
+                for (s, plane_spans) in sample_spans.chunks_exact(BAND_ROWS as usize).enumerate() {
+                    let base = s * band_len;
+                    for (row, span) in plane_spans.iter().enumerate() {
+                        let at = base + row * w;
+                        sample_ids[at..][span.range()].fill(NO_TRIANGLE);
+                        sample_depth[at..][span.range()].fill(1.0);
+                    }
+                }
+                let y0 = band as u32 * BAND_ROWS;
+                let rect = PixelRect {
+                    x0: viewport.x0,
+                    x1: viewport.x1,
+                    y0: y0.max(viewport.y0),
+                    y1: (y0 + rows as u32).min(viewport.y1),
+                };
+                sample_spans.fill(RowSpan {
+                    start: u32::MAX,
+                    end: 0,
+                });
+                if rect.y0 >= rect.y1 {
+                    sample_spans.fill(RowSpan::EMPTY);
+                    spans.fill(RowSpan::EMPTY);
+                    depth_spans.fill(RowSpan::EMPTY);
+                    return (0, 0);
+                }
+                // The four sample planes of the band, each drawn like a one-sample band.
+                let mut planes = sample_depth
+                    .chunks_exact_mut(band_len)
+                    .zip(sample_ids.chunks_exact_mut(band_len))
+                    .zip(sample_spans.chunks_exact_mut(BAND_ROWS as usize))
+                    .map(|((depth, ids), spans)| Band {
+                        width,
+                        y0,
+                        depth,
+                        ids,
+                        bary: &mut [],
+                        spans,
+                        tested: 0,
+                        passed: 0,
+                        alpha: None,
+                    });
+                let mut planes: [Band; 4] =
+                    std::array::from_fn(|_| planes.next().expect("four sample planes"));
+                for index in bins.band(band) {
+                    draw(&mut planes, index, &triangles[index as usize], rect, alpha);
+                }
+                let (mut tested, mut passed) = (0, 0);
+                for plane in &mut planes {
+                    (tested, passed) = (tested + plane.tested, passed + plane.passed);
+                    for span in plane.spans.iter_mut() {
+                        *span = RowSpan::between(span.start, span.end);
+                    }
+                }
+                resolve(&planes, triangles, y0, rows, ids, bary, depth, spans, edges);
+                depth_spans[..rows].copy_from_slice(&spans[..rows]);
+                (tested, passed)
+            },
+        )
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+/// Draws one triangle into the four sample planes.
+fn draw(
+    planes: &mut [Band; 4],
+    index: u32,
+    tri: &ScreenTriangle,
+    rect: PixelRect,
+    alpha: Option<AlphaContext<'_>>,
+) {
+    if let Some(ctx) = alpha {
+        let draw = ctx.geometry.sources[index as usize].draw as usize;
+        match ctx.draws[draw].material.alpha_mode {
+            AlphaMode::Blend => return,
+            AlphaMode::Mask { .. } => return draw_masked(planes, index, tri, rect, ctx),
+            AlphaMode::Opaque => {}
+        }
+    }
+    for (plane, &offset) in planes.iter_mut().zip(&SAMPLE_OFFSETS_4) {
+        let moved = shifted(tri, offset);
+        if lanes::fits_lanes(&moved) {
+            if let Some(coverage) = Coverage::new(&moved, rect) {
+                plane.draw_opaque_lanes(index, &moved, &coverage, rect.x1);
+            }
+        } else {
+            for_each_covered_pixel(&moved, rect, |x, y, l| {
+                plane.fragment(index, &moved, x, y, l, None)
+            });
+        }
+    }
+}
+
+/// An alpha-masked triangle: the alpha test once per pixel at its center (extrapolated
+/// where the center is outside), then the depth test per covered sample.
+fn draw_masked(
+    planes: &mut [Band; 4],
+    index: u32,
+    tri: &ScreenTriangle,
+    rect: PixelRect,
+    ctx: AlphaContext<'_>,
+) {
+    let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
+    for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
+        let b = barycentrics_at_pixel(tri, x, y);
+        let surface = surface_of(ctx.geometry, ctx.draws, index, b);
+        if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
+            for (s, plane) in planes.iter_mut().enumerate() {
+                plane.tested += u64::from(mask >> s & 1);
+            }
+            return;
+        }
+        for (s, plane) in planes.iter_mut().enumerate() {
+            if mask & (1 << s) == 0 {
+                continue;
+            }
+            plane.tested += 1;
+            let i = (y - plane.y0) as usize * plane.width as usize + x as usize;
+            if z[s] < plane.depth[i] {
+                plane.passed += 1;
+                plane.depth[i] = z[s];
+                plane.ids[i] = index;
+                let span = &mut plane.spans[(y - plane.y0) as usize];
+                (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
+            }
+        }
+    });
+}
+
+/// Resolves the band's samples into its per-pixel fields and edge list.
+#[allow(clippy::too_many_arguments)]
+fn resolve(
+    planes: &[Band; 4],
+    triangles: &[ScreenTriangle],
+    y0: u32,
+    rows: usize,
+    ids: &mut [u32],
+    bary: &mut [[f32; 2]],
+    depth: &mut [f32],
+    spans: &mut [RowSpan],
+    edges: &mut Vec<EdgePixel>,
+) {
+    let w = planes[0].width as usize;
+    for row in 0..rows {
+        let span = planes
+            .iter()
+            .fold(RowSpan::EMPTY, |s, p| s.union(p.spans[row]));
+        spans[row] = span;
+        let at = row * w;
+        for x in span.range() {
+            let i = at + x;
+            let t = [
+                planes[0].ids[i],
+                planes[1].ids[i],
+                planes[2].ids[i],
+                planes[3].ids[i],
+            ];
+            let d = planes[0].depth[i]
+                .min(planes[1].depth[i])
+                .min(planes[2].depth[i])
+                .min(planes[3].depth[i]);
+            depth[i] = d;
+            let y = y0 + row as u32;
+            if t[0] == t[1] && t[0] == t[2] && t[0] == t[3] {
+                ids[i] = t[0];
+                if t[0] != NO_TRIANGLE {
+                    bary[i] = barycentrics_at_pixel(&triangles[t[0] as usize], x as u32, y);
+                }
+            } else {
+                ids[i] = NO_TRIANGLE;
+                edges.push(EdgePixel {
+                    x: x as u32,
+                    y,
+                    triangles: t,
+                });
+            }
+        }
+    }
+}

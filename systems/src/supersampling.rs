@@ -1,0 +1,62 @@
+//! Supersampling's resolve: the frame rendered at N× its size in each direction is
+//! box-filtered down, the N×N pixels of each frame pixel averaged in linear color (before
+//! Output's encode) and their depths reduced to the nearest.
+
+use glam::Vec4;
+use limner_engine::pipeline::{ColorBuffer, RowSpan, VisibilityBuffer};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// Output's frame-sized copy of a supersampled frame (kept between frames).
+#[derive(Debug, Default)]
+pub struct Downsampled {
+    /// Linear color per frame pixel; every row's span is the whole row.
+    pub color: ColorBuffer,
+    /// Nearest depth per frame pixel.
+    pub depth: Arc<Vec<f32>>,
+}
+
+impl Downsampled {
+    /// Box-filters `color` and `vis` (`n·width × n·height`) into `width × height`.
+    pub fn reduce(
+        &mut self,
+        color: &ColorBuffer,
+        vis: &VisibilityBuffer,
+        n: u32,
+        width: u32,
+        height: u32,
+    ) {
+        let (w, big_w, n) = (width as usize, vis.width as usize, n as usize);
+        let len = w * height as usize;
+        self.color.color.resize(len, color.clear);
+        self.color.spans.clear();
+        self.color
+            .spans
+            .resize(height as usize, RowSpan::full(width));
+        self.color.clear = color.clear;
+        // The frame may still hold the last one: then this frame's is a new buffer.
+        let depth = Arc::make_mut(&mut self.depth);
+        depth.resize(len, 1.0);
+        let scale = 1.0 / (n * n) as f32;
+        let (big_color, big_depth) = (&color.color, vis.depth());
+        self.color
+            .color
+            .par_chunks_mut(w)
+            .zip(depth.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (out, out_depth))| {
+                for (x, (c, d)) in out.iter_mut().zip(out_depth).enumerate() {
+                    let (mut sum, mut nearest) = (Vec4::ZERO, 1.0f32);
+                    for sy in 0..n {
+                        let at = (y * n + sy) * big_w + x * n;
+                        for sx in 0..n {
+                            sum += big_color[at + sx];
+                            nearest = nearest.min(big_depth[at + sx]);
+                        }
+                    }
+                    *c = sum * scale;
+                    *d = nearest;
+                }
+            });
+    }
+}
