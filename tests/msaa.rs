@@ -103,25 +103,17 @@ fn byte_of(k: u32) -> u8 {
     common::srgb_encode(k as f32 / 4.0)
 }
 
-fn msaa_app(backend_cpu: bool) -> Option<App> {
-    let mut app = if backend_cpu {
-        limner::cpu_app(W, H).unwrap()
-    } else {
-        #[cfg(feature = "gpu")]
-        {
-            common::gpu::gpu_app(W, H)?
-        }
-        #[cfg(not(feature = "gpu"))]
-        return None;
-    };
+/// A CPU app with 4× multisampling.
+fn msaa_app() -> App {
+    let mut app = limner::cpu_app(W, H).unwrap();
     app.set_antialiasing(Antialiasing::msaa(4).unwrap());
-    Some(app)
+    app
 }
 
 /// Renders `triangles` white on black with 4× MSAA and checks every pixel's resolved
 /// coverage (its red byte) against the count of sample points inside.
 fn check_coverage(name: &str, triangles: &[[(i32, i32); 3]]) {
-    let mut app = msaa_app(true).unwrap();
+    let mut app = msaa_app();
     camera(&mut app);
     spawn_triangles(&mut app, triangles, Vec4::ONE, -1.0);
     let frame = app.render().unwrap();
@@ -193,7 +185,7 @@ fn msaa_shared_edges_have_no_seams() {
         let split = [[q[0], q[1], q[2]], [q[0], q[2], q[3]]];
         check_coverage(&format!("quad {k}"), &split);
         // Interior pixels of the fan (all samples inside the quad) are fully covered.
-        let mut app = msaa_app(true).unwrap();
+        let mut app = msaa_app();
         camera(&mut app);
         spawn_triangles(&mut app, &fan, Vec4::ONE, -1.0);
         let frame = app.render().unwrap();

@@ -117,6 +117,7 @@ pub(crate) fn encode_unorm8_plain(colors: &[Vec4], out: &mut [u8]) {
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
 /// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
 /// records.
+#[allow(clippy::too_many_arguments)]
 pub fn encode_frame(
     target: Res<RenderTarget>,
     encoding: Res<OutputEncoding>,

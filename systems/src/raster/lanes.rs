@@ -246,10 +246,10 @@ impl Band<'_> {
         }
         let ids: &mut [u32; 4] = (&mut self.ids[at..at + 4]).try_into().expect("four pixels");
         // Sample planes (multisampling) keep no barycentrics: `bary` is empty.
-        let pairs: Option<&mut [[f32; 2]; 4]> = self.bary.get_mut(at..at + 4).map(|p| {
-            let pairs: &mut [[f32; 2]; 4] = p.try_into().expect("four pixels");
-            pairs
-        });
+        let pairs: Option<&mut [[f32; 2]; 4]> = self
+            .bary
+            .get_mut(at..at + 4)
+            .map(|p| p.try_into().expect("four pixels"));
         let bary = pairs.is_some().then(|| {
             let inv_w = &lanes.inv_w;
             let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
@@ -259,8 +259,7 @@ impl Band<'_> {
             let b2 = positive.blend(q[2] / sum, l2);
             let (b1, b2) = (b1.to_array(), b2.to_array());
             let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
-            let bary: [f32x4; 2] = bytemuck::cast(bary);
-            bary
+            bytemuck::cast::<_, [f32x4; 2]>(bary)
         });
         if nearer == 0b1111 {
             // The usual case inside a triangle: whole vectors, no select.

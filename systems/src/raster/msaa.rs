@@ -213,11 +213,11 @@ fn resolve(
     edges: &mut Vec<EdgePixel>,
 ) {
     let w = planes[0].width as usize;
-    for row in 0..rows {
+    for (row, out_span) in spans.iter_mut().enumerate().take(rows) {
         let span = planes
             .iter()
             .fold(RowSpan::EMPTY, |s, p| s.union(p.spans[row]));
-        spans[row] = span;
+        *out_span = span;
         let at = row * w;
         for x in span.range() {
             let i = at + x;
