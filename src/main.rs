@@ -48,6 +48,12 @@ struct SceneArgs {
     /// With --environment: draw the map behind the scene instead of the clear color.
     #[arg(long, requires = "environment")]
     environment_background: bool,
+    /// Multisampling: 1 or 4 samples per pixel (Vulkan's standard 4× locations).
+    #[arg(long, default_value_t = 1)]
+    msaa: u32,
+    /// Supersampling: render N×N pixels per frame pixel (1 to 4) and box-filter them.
+    #[arg(long, default_value_t = 1)]
+    ssaa: u32,
 }
 
 #[derive(Subcommand)]
@@ -202,6 +208,9 @@ enum Command {
         /// against --ground).
         #[arg(long)]
         shadows: bool,
+        /// Multisampling: 1 or 4 samples per pixel.
+        #[arg(long, default_value_t = 1)]
+        msaa: u32,
     },
     /// Render a glTF file or a built-in scene for some frames and report the time of every
     /// system and stage.
@@ -303,6 +312,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             threads,
             ground,
             shadows,
+            msaa,
         } => {
             if scene != "spheres" {
                 return Err(limner::LimnerError::InvalidParameter {
@@ -317,6 +327,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 app.set_threads(n)?;
             }
             app.set_profiling(false);
+            app.set_antialiasing(limner::engine::Antialiasing::msaa(msaa)?);
             let built = limner::scenes::spheres(&mut app, triangles)?;
             if ground || shadows {
                 limner::scenes::spheres_ground(&mut app)?;
@@ -344,6 +355,11 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 (_, true) => " ground shadows=2048",
                 (true, false) => " ground",
                 _ => "",
+            };
+            let shadows = if msaa > 1 {
+                format!("{shadows} msaa={msaa}")
+            } else {
+                shadows.to_owned()
             };
             println!(
                 "backend=limner-{backend} tris={} size={w}x{h}{shadows} ms_per_frame_median={median:.2} ms_p95={p95:.2}",
@@ -394,6 +410,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                 environment: scene.environment.clone(),
                 environment_background: scene.environment_background,
                 mipmaps,
+                msaa: scene.msaa,
+                ssaa: scene.ssaa,
             };
             let sharding = Sharding {
                 shard,
@@ -453,6 +471,8 @@ fn run(cli: Cli) -> Result<(), FarmError> {
                         shadow_size: 2048,
                         environment: None,
                         environment_background: false,
+                        msaa: 1,
+                        ssaa: 1,
                     };
                     load(&mut app, path, &args)?;
                     (

@@ -87,6 +87,7 @@ impl App {
         world.init_resource::<crate::pipeline::BlendLayer>();
         world.init_resource::<Frame>();
         world.init_resource::<OutputEncoding>();
+        world.init_resource::<crate::Antialiasing>();
         world.init_resource::<WorkerPool>();
         world.init_resource::<Profiler>();
         world.init_resource::<ProfileHistory>();
@@ -207,6 +208,12 @@ impl App {
         }
         self.world.insert_resource(filtering);
         Ok(())
+    }
+
+    /// Sets the frame's anti-aliasing (multisampling and supersampling, for every view).
+    pub fn set_antialiasing(&mut self, antialiasing: crate::Antialiasing) -> &mut Self {
+        self.world.insert_resource(antialiasing);
+        self
     }
 
     /// Runs the stages' parallel loops on exactly `threads` worker threads (by default they

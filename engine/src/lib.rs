@@ -7,6 +7,7 @@
 #![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod animation;
+pub mod antialiasing;
 pub mod app;
 pub mod assets;
 pub mod authoring;
@@ -38,6 +39,7 @@ pub use animation::{
     AnimationClip, AnimationPlayer, Channel, ChannelValue, Interpolation, Keyframes, Skin,
     SkinnedMesh,
 };
+pub use antialiasing::Antialiasing;
 pub use app::{App, Plugin, SystemExecution};
 pub use assets::{Assets, Handle};
 pub use camera::{Camera, CameraTarget, Projection, Viewport};

@@ -167,6 +167,8 @@ mod tests {
             environment: None,
             environment_background: false,
             mipmaps: true,
+            msaa: 1,
+            ssaa: 1,
         }
     }
 

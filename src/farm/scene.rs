@@ -90,6 +90,12 @@ pub struct Settings {
     /// field reads as on, the default).
     #[serde(default = "mipmaps_on")]
     pub mipmaps: bool,
+    /// Samples per pixel, 1 or 4 (`render --msaa`).
+    #[serde(default = "one")]
+    pub msaa: u32,
+    /// Supersampling per axis, 1 to 4 (`render --ssaa`).
+    #[serde(default = "one")]
+    pub ssaa: u32,
 }
 
 fn is_zero(ev: &f32) -> bool {
@@ -110,6 +116,11 @@ pub fn light_with_environment(
 
 fn mipmaps_on() -> bool {
     true
+}
+
+/// Settings written before anti-aliasing existed rendered one sample per pixel.
+fn one() -> u32 {
+    1
 }
 
 impl Settings {
@@ -133,6 +144,7 @@ impl Settings {
         }
         self.backend.parse::<crate::Backend>()?;
         self.tone_mapping()?;
+        crate::engine::Antialiasing::new(self.msaa, self.ssaa)?;
         Ok(())
     }
 
@@ -154,6 +166,7 @@ impl Settings {
         if let Some(n) = threads {
             app.set_threads(n)?;
         }
+        app.set_antialiasing(crate::engine::Antialiasing::new(self.msaa, self.ssaa)?);
         let animated = match &self.source {
             Source::File {
                 path,
@@ -270,6 +283,8 @@ mod tests {
             environment: None,
             environment_background: false,
             mipmaps: true,
+            msaa: 1,
+            ssaa: 1,
         }
     }
 

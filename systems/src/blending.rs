@@ -6,11 +6,18 @@
 //! `t = t·(1 − a)`); depth is tested, not written. With a [`Fog`], each fragment is fogged
 //! by its own distance before it is composed.
 //!
+//! Under 4× multisampling a blended triangle is depth-tested per sample against the opaque
+//! samples, shaded once at the pixel center and composed with its alpha times the share of
+//! the pixel's samples it covers in front (see ARCHITECTURE.md, Anti-aliasing).
+//!
 //! Order: [`crate::blend_order`] (shared with the GPU backend). Bands of rows are composed
 //! in parallel; each walks the same order, so the result does not depend on the thread count.
 
 use crate::blend_order;
-use crate::raster::{BAND_ROWS, PixelRect, for_each_covered_pixel, perspective_correct};
+use crate::raster::{
+    BAND_ROWS, PixelRect, barycentrics_at_pixel, for_each_covered_pixel, for_each_sampled_pixel,
+    perspective_correct,
+};
 use crate::shading::fog::fog_fragment;
 use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::surface::{DrawAssets, surface_of};
@@ -87,6 +94,7 @@ pub fn blend_transparent(
     let band_len = BAND_ROWS as usize * width;
     let (depth, order, geometry) = (vis.depth(), &*order, &*geometry);
     let fog = fog.map(|f| *f);
+    let sampled = &vis.samples;
     let (fragments, samples) = pool.install(|| {
         out.layer
             .par_chunks_mut(band_len)
@@ -110,13 +118,7 @@ pub fn blend_transparent(
                 for &t in order {
                     let tri = &geometry.triangles[t as usize];
                     let shader = ctx.triangle(t);
-                    for_each_covered_pixel(tri, rect, |x, y, l| {
-                        let i = y as usize * width + x as usize;
-                        let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
-                        if z >= depth[i] {
-                            return;
-                        }
-                        let b = perspective_correct(l, tri.inv_w);
+                    let mut compose = |x: u32, y: u32, b: [f32; 2], weight: f32| {
                         let Some(surface) = surface_of(geometry, &draws, t, b) else {
                             return;
                         };
@@ -124,8 +126,10 @@ pub fn blend_transparent(
                         if let Some(fog) = &fog {
                             src = fog_fragment(fog, geometry, &surface, view.eye, src);
                         }
+                        let a = src.w.clamp(0.0, 1.0) * weight;
+                        let i = y as usize * width + x as usize;
                         let dst = &mut pixels[i - y0 as usize * width];
-                        *dst = BlendLayer::in_front(*dst, src.truncate(), src.w.clamp(0.0, 1.0));
+                        *dst = BlendLayer::in_front(*dst, src.truncate(), a);
                         let span = &mut spans[(y - y0) as usize];
                         *span = span.union(RowSpan {
                             start: x,
@@ -133,6 +137,31 @@ pub fn blend_transparent(
                         });
                         fragments += 1;
                         samples += reads;
+                    };
+                    if sampled.count > 1 {
+                        // Multisampling: depth per sample, shaded once at the pixel center
+                        // and composed with the share of samples it covers in front.
+                        for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
+                            let front = (0..4)
+                                .filter(|&s| {
+                                    mask & (1 << s) != 0
+                                        && z[s as usize] < sampled.depth[sampled.index(x, y, s)]
+                                })
+                                .count();
+                            if front > 0 {
+                                let b = barycentrics_at_pixel(tri, x, y);
+                                compose(x, y, b, front as f32 * 0.25);
+                            }
+                        });
+                        continue;
+                    }
+                    for_each_covered_pixel(tri, rect, |x, y, l| {
+                        let i = y as usize * width + x as usize;
+                        let z = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
+                        if z >= depth[i] {
+                            return;
+                        }
+                        compose(x, y, perspective_correct(l, tri.inv_w), 1.0);
                     });
                 }
                 (fragments, samples)

@@ -22,6 +22,7 @@ pub(crate) mod recycle;
 pub mod sampling;
 pub mod shading;
 pub mod streaming;
+pub mod supersampling;
 pub mod surface;
 pub mod texturing;
 pub mod transform;

@@ -1,12 +1,14 @@
 //! Stage **Output**: final linear color to sRGB-encoded RGBA8 in the [`Frame`], with depth.
 
 use crate::ROWS_PER_TASK;
+use crate::supersampling::Downsampled;
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::Vec4;
 use limner_engine::pipeline::{BlendLayer, ColorBuffer, RowSpan, VisibilityBuffer};
 use limner_engine::{
-    Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, ToneMapping, WorkerPool,
+    Antialiasing, Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, ToneMapping,
+    WorkerPool,
 };
 use rayon::prelude::*;
 use std::sync::LazyLock;
@@ -128,6 +130,7 @@ pub struct FinishedImage<'w> {
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
 /// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
 /// records.
+#[allow(clippy::too_many_arguments)]
 pub fn encode_frame(
     target: Res<RenderTarget>,
     encoding: Res<OutputEncoding>,
@@ -135,7 +138,9 @@ pub fn encode_frame(
     pool: Res<WorkerPool>,
     profiler: Res<Profiler>,
     image: FinishedImage,
+    aa: Res<Antialiasing>,
     mut frame: ResMut<Frame>,
+    mut reduced: Local<Downsampled>,
 ) {
     let FinishedImage {
         color,
@@ -145,7 +150,18 @@ pub fn encode_frame(
     frame.resize(target.width(), target.height());
     let width = target.width() as usize;
     let frame = &mut *frame;
-    frame.show_depth(vis.shared_depth());
+    // Supersampling: the N× image box-filtered to the frame's size first.
+    // (The blended layer is laid over the color before the filter; none is left to lay.)
+    let empty = BlendLayer::default();
+    let (color, drawn_spans, blended) = if aa.supersampling() > 1 {
+        let n = aa.supersampling();
+        pool.install(|| reduced.reduce(&color, &blended, &vis, n, target.width(), target.height()));
+        frame.show_depth(&reduced.depth);
+        (&reduced.color, &reduced.color.spans, &empty)
+    } else {
+        frame.show_depth(vis.shared_depth());
+        (&*color, &vis.spans, &*blended)
+    };
     let srgb = srgb_encoder();
     // Without a curve or exposure the encoders' own clamp is the whole mapping.
     let tone = tone_mapping.map(|t| *t).filter(|t| !t.is_identity());
@@ -186,7 +202,7 @@ pub fn encode_frame(
                     // Outside `drawn` the color buffer holds the clear color (and the depth
                     // buffer the frame shows 1.0): what the frame still shows outside `kept`.
                     let layer = blended.row(y);
-                    let drawn = color.spans[y].union(vis.spans[y]).union(layer);
+                    let drawn = color.spans[y].union(drawn_spans[y]).union(layer);
                     for part in kept.outside(drawn) {
                         out[part.start * 4..part.end * 4]
                             .as_chunks_mut::<4>()

@@ -11,6 +11,7 @@
 //!   copies of color and depth into readback buffers;
 //! - Output: [`read_back`] maps them into the same [`Frame`] the CPU path fills.
 
+mod antialiasing;
 pub mod context;
 mod environment;
 mod materials;
@@ -129,6 +130,11 @@ struct Targets {
     padded_row: u32,
     /// The linear target the frame draws into while tone mapping (made on first use).
     hdr: Option<tonemap::HdrTarget>,
+    /// Samples per pixel and supersampling they were made for.
+    samples: u32,
+    scale: u32,
+    /// The multisampled and supersampled attachments (none without anti-aliasing).
+    aa: Option<antialiasing::AaTargets>,
 }
 
 /// A batch of instances of one mesh with one material and pipeline.
@@ -266,6 +272,11 @@ pub struct GpuState {
     environment: environment::EnvironmentBuffers,
     /// Whether this frame draws the environment as the background.
     background: bool,
+    /// Samples per pixel (1 or 4) and supersampling of the frame's passes.
+    samples: u32,
+    supersampling: u32,
+    /// The anti-aliasing resolve passes (made on first use).
+    resolve: Option<antialiasing::Resolve>,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -386,6 +397,9 @@ impl GpuState {
             shadow_draws: Vec::new(),
             tone: tonemap::TonePass::new(ctx),
             draw_format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            samples: 1,
+            supersampling: 1,
+            resolve: None,
         }
     }
 
@@ -397,27 +411,24 @@ impl GpuState {
                 shader: &self.shader,
                 layout: &self.pipeline_layout,
                 color_format: self.draw_format,
+                samples: self.samples,
             };
             self.pipelines.insert(key, pipelines::create(&inputs, key));
         }
     }
 
     fn ensure_targets(&mut self, ctx: &GpuContext, width: u32, height: u32) {
-        if self
-            .targets
-            .as_ref()
-            .is_some_and(|t| t.width == width && t.height == height)
-        {
+        let (samples, scale) = (self.samples, self.supersampling);
+        let fits = |t: &Targets| {
+            t.width == width && t.height == height && t.samples == samples && t.scale == scale
+        };
+        if self.targets.as_ref().is_some_and(fits) {
             return;
         }
         if let Some(old) = self.targets.take() {
             self.spare_targets.push(old);
         }
-        if let Some(i) = self
-            .spare_targets
-            .iter()
-            .position(|t| t.width == width && t.height == height)
-        {
+        if let Some(i) = self.spare_targets.iter().position(fits) {
             self.targets = Some(self.spare_targets.swap_remove(i));
             return;
         }
@@ -464,6 +475,14 @@ impl GpuState {
             depth_readback: readback("limner depth readback"),
             padded_row,
             hdr: None,
+            samples,
+            scale,
+            aa: (samples > 1 || scale > 1).then(|| {
+                let format = self.draw_format;
+                self.resolve
+                    .get_or_insert_with(|| antialiasing::Resolve::new(ctx))
+                    .targets(ctx, format, (width, height), samples, scale)
+            }),
         });
     }
 }
@@ -549,12 +568,20 @@ pub fn extract(
     ambient: Res<AmbientLight>,
     lights: Query<(Entity, &Light, &GlobalTransform)>,
     shadow_views: Res<ShadowViews>,
-    (fog, tone_mapping): (Option<Res<Fog>>, Option<Res<ToneMapping>>),
+    (fog, tone_mapping, aa): (
+        Option<Res<Fog>>,
+        Option<Res<ToneMapping>>,
+        Res<limner_engine::Antialiasing>,
+    ),
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
     mut environment: crate::shading::ibl::EnvironmentInputs,
 ) {
     let state = &mut *state;
+    if (aa.samples(), aa.supersampling()) != (state.samples, state.supersampling) {
+        (state.samples, state.supersampling) = (aa.samples(), aa.supersampling());
+        state.pipelines.clear();
+    }
     let format = match *encoding {
         OutputEncoding::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
         OutputEncoding::Linear => wgpu::TextureFormat::Rgba8Unorm,
@@ -574,6 +601,9 @@ pub fn extract(
     if draw_format != state.draw_format {
         state.draw_format = draw_format;
         state.pipelines.clear();
+        // Anti-aliasing attachments are made in the draw format.
+        state.targets = None;
+        state.spare_targets.clear();
     }
     state.ensure_targets(&ctx, target.width(), target.height());
     if state.tone.active
@@ -981,20 +1011,31 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
     }
     // While tone mapping, the frame is drawn in linear HDR and tone mapped into the target.
     let hdr = targets.hdr.as_ref().filter(|_| state.tone.active);
+    let final_color = hdr.map_or(&targets.color_view, |h| &h.view);
+    // Under anti-aliasing the pass draws into the multisampled attachments (color resolved
+    // into the one-sample target of its size) or the supersampled ones.
+    let aa = targets.aa.as_ref();
+    let (resolved_color, one_sample_depth) = aa
+        .and_then(|aa| aa.big.as_ref())
+        .map_or((final_color, &targets.depth_view), |(c, d)| (c, d));
+    let (color_view, resolve_target, depth_view) = match aa.and_then(|aa| aa.ms.as_ref()) {
+        Some((c, d)) => (c, Some(resolved_color), d),
+        None => (resolved_color, None, one_sample_depth),
+    };
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("limner draw"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: hdr.map_or(&targets.color_view, |h| &h.view),
+                view: color_view,
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(state.clear),
                     store: wgpu::StoreOp::Store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
+                view: depth_view,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Store,
@@ -1043,6 +1084,10 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
                 );
             }
         }
+    }
+    if let (Some(aa), Some(resolve)) = (aa, state.resolve.as_mut()) {
+        let views = (final_color, &targets.depth_view);
+        resolve.record(&ctx, &mut encoder, aa, state.draw_format, views);
     }
     if let Some(hdr) = hdr {
         state.tone.record(&mut encoder, hdr, &targets.color_view);

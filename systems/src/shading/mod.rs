@@ -5,6 +5,7 @@
 //! metallic-roughness BRDF ([`pbr`]), whose material textures are inputs to the lighting and
 //! are therefore sampled here rather than in Texturing.
 
+pub mod edges;
 pub mod fog;
 pub mod ibl;
 pub mod lanes;
@@ -567,6 +568,12 @@ pub fn shade_pixels(
     });
     stats.pixels_shaded += count;
     stats.texture_samples += samples;
+    if vis.samples.count > 1 {
+        let (count, samples) =
+            pool.install(|| edges::shade_edge_pixels(&ctx, vis, out, clear, &profiler));
+        stats.pixels_shaded += count;
+        stats.texture_samples += samples;
+    }
 }
 
 /// The environment drawn behind the surfaces: each viewport pixel's view ray, unprojected
