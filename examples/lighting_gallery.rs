@@ -2,18 +2,25 @@
 //! `tests/assets/environment/sky.hdr`, also drawn as the background) and a key light:
 //! the classic models in the top row (flat, Gouraud, Phong, Blinn-Phong, unlit), then the
 //! metallic-roughness model at roughness 0, ¼, ½, ¾ and 1, a white dielectric in the middle
-//! row and gold in the bottom one. Writes `lighting_gallery.png` into the current directory
-//! (each entry of [`VARIANTS`] is one image).
+//! row and gold in the bottom one. Writes `lighting_gallery.png` and, with 4× MSAA,
+//! `lighting_gallery_msaa4.png` into the current directory (each entry of [`VARIANTS`] is
+//! one image).
 //!
 //! `cargo run --release --example lighting_gallery [-- --fast]`; `--fast` renders a small
 //! frame (what CI runs).
 
 use limner::prelude::*;
 
-/// The images written: a file name and what it changes in the app. An anti-aliased
-/// variant is one more entry here, e.g. `("lighting_gallery_msaa4.png", |app| ...)`
-/// setting 4× multisampling once the app has it.
-const VARIANTS: &[(&str, Configure)] = &[("lighting_gallery.png", |_| {})];
+/// The images written: a file name and what it changes in the app (without anti-aliasing,
+/// and with 4× multisampling).
+const VARIANTS: &[(&str, Configure)] = &[
+    ("lighting_gallery.png", |_| {}),
+    ("lighting_gallery_msaa4.png", |app| {
+        app.set_antialiasing(
+            limner::engine::Antialiasing::msaa(4).expect("4 samples are supported"),
+        );
+    }),
+];
 
 /// What a variant changes in the app before it renders.
 type Configure = fn(&mut App);

@@ -287,11 +287,13 @@ fn animations_hit_their_keyframes_linear_step_and_cubic() {
 }
 
 #[test]
-fn box_animated_frames_differ_between_t0_and_t2() {
+fn box_animated_frames_differ_between_t0_and_t_half() {
+    // The inner box rises out of the outer one and back within the clip: at 0.5 s its top
+    // shows above the outer box (the default camera frames the bounds at load, t = 0).
     let path = model_file("BoxAnimated");
     let (mut app, _) = load(&path, 128, 96, CameraChoice::FileOrAuto);
     let first = app.render().unwrap().clone();
-    app.update(2.0).unwrap();
+    app.update(0.5).unwrap();
     let second = app.render().unwrap();
     let changed = testing::Comparison::measure(second.into(), (&first).into())
         .unwrap()
@@ -378,29 +380,24 @@ fn cameras_file_perspective_camera_keeps_its_declared_aspect() {
 
 #[test]
 fn box_vertex_colors_show_three_hues() {
-    // BoxVertexColors has COLOR_0 and no material: the picture shows several distinct hues.
+    // BoxVertexColors has COLOR_0 and no material: the picture shows a spread of hues (the
+    // default camera sees its front face, cyan through blue to magenta, most of the frame).
     let path = model_file("BoxVertexColors");
     let (mut app, _) = load(&path, 128, 96, CameraChoice::FileOrAuto);
     let frame = app.render().unwrap();
-    let mut hues = std::collections::HashSet::new();
+    let mut hues = Vec::new();
     for p in frame.color().chunks_exact(4) {
-        let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
-        let max = r.max(g).max(b);
-        if max > 40 && max - r.min(g).min(b) > 40 {
-            hues.insert(if max == r {
-                0
-            } else if max == g {
-                1
-            } else {
-                2
-            });
+        let rgb = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0;
+        let hsv = limner::engine::rgb_to_hsv(rgb);
+        if hsv.y > 0.3 && hsv.z > 0.15 {
+            hues.push(hsv.x);
         }
     }
-    assert_eq!(
-        hues.len(),
-        3,
-        "red-, green- and blue-dominant pixels all appear"
-    );
+    assert!(hues.len() > 1000, "{} saturated pixels", hues.len());
+    hues.sort_by(f32::total_cmp);
+    // The 5th to 95th percentile of hue: vertex colors interpolated across the face.
+    let (low, high) = (hues[hues.len() / 20], hues[hues.len() * 19 / 20]);
+    assert!(high - low > 90.0, "hues span {low}..{high} degrees");
 }
 
 #[test]
@@ -928,7 +925,10 @@ fn primitive_modes_agree_between_cpu_and_gpu() {
             &format!("Mesh_PrimitiveMode_{n:02}"),
             &cpu_frame,
             &gpu_frame,
-            &Tolerance::pixels_over(3, 0.005),
+            // Lines and points differ where lavapipe's line rasterization does (one endpoint
+            // pixel, pixel-corner crossings: tests/lines.rs holds both to exactly that); framed
+            // to 90 % of the frame, the strips and loops of modes 1-3 make up to ~0.6 %.
+            &Tolerance::pixels_over(3, 0.01),
         );
     }
 }
