@@ -202,7 +202,11 @@ fn near_plane_and_screen_edges_agree() {
     let Some((cpu, gpu)) = both(160, 120, |app| {
         // Looking 45° down at a floor that runs from behind the camera to far ahead (so its two
         // triangles cross the near plane), with a box whose faces reach past the screen's sides.
-        // The horizon stays above the view, so no texture is minified to aliasing.
+        // The horizon stays above the view, so no texture is minified to aliasing. Level 0
+        // only: the floor's far end is minified, and lavapipe's level of detail (an
+        // approximate log2 of quad differences) differs from the CPU's exact one there
+        // (tests/mipmaps.rs cross-checks mipmapping itself).
+        level_zero_only(app);
         app.spawn((
             Camera::perspective(1.2, 0.3, 200.0).unwrap(),
             Transform::from_xyz(0.0, 1.0, 0.0).looking_at(Vec3::new(0.0, -0.68, -2.0), Vec3::Y),
@@ -284,11 +288,22 @@ fn wgpu_backends_vk_gl() -> limner::systems::gpu::context::Backends {
     limner::systems::gpu::context::Backends::VULKAN | limner::systems::gpu::context::Backends::GL
 }
 
+/// Samples textures at level 0 only, for the cross-checks that are not about mipmapping.
+fn level_zero_only(app: &mut App) {
+    app.set_texture_filtering(limner::engine::TextureFiltering {
+        mipmaps: false,
+        ..Default::default()
+    })
+    .unwrap();
+}
+
 #[test]
 fn linear_output_encoding_agrees() {
     let Some((cpu, gpu)) = both(64, 48, |app| {
         limner::scenes::spinning_cube(app).unwrap();
         app.world_mut().insert_resource(OutputEncoding::Linear);
+        // The small frame minifies the cube's checker (see `level_zero_only`).
+        level_zero_only(app);
     }) else {
         return;
     };

@@ -9,7 +9,7 @@
 mod common;
 
 use limner::engine::Antialiasing;
-use limner::engine::pipeline::ColorBuffer;
+use limner::engine::pipeline::{BlendLayer, ColorBuffer};
 use limner::prelude::*;
 
 /// The four standard sample points in 1/256 pixel from the pixel's top-left corner.
@@ -326,7 +326,19 @@ fn ssaa_is_the_larger_render_box_filtered_in_linear_color() {
     let mut big = limner::cpu_app(80 * n, 60 * n).unwrap();
     shaded_scene(&mut big);
     let big_depth = big.render().unwrap().depth().to_vec();
-    let linear = big.world().resource::<ColorBuffer>().color.clone();
+    // The final linear color: the blended layer laid over Shading's opaque color.
+    let blended = big.world().resource::<BlendLayer>().layer.clone();
+    let opaque = big.world().resource::<ColorBuffer>().color.clone();
+    assert_eq!(
+        blended.len(),
+        opaque.len(),
+        "the scene blends its glass quad"
+    );
+    let linear: Vec<Vec4> = blended
+        .iter()
+        .zip(&opaque)
+        .map(|(&layer, &behind)| BlendLayer::over(layer, behind))
+        .collect();
     let mut small = limner::cpu_app(80, 60).unwrap();
     small.set_antialiasing(Antialiasing::ssaa(n).unwrap());
     shaded_scene(&mut small);
@@ -488,5 +500,29 @@ mod gpu {
         };
         let tolerance = limner::testing::Tolerance::pixels_over(2, 0.005);
         common::gpu::assert_within("msaa_and_ssaa", &cpu, &gpu, &tolerance);
+    }
+
+    #[test]
+    fn antialiasing_with_tone_mapping_agrees() {
+        // On the GPU, tone mapping draws into a linear HDR target: the multisampled and
+        // supersampled attachments must be made in that format and resolve into it.
+        let tone = |app: &mut App| {
+            opaque(app);
+            let mapping = ToneMapping::new(ToneMapper::Reinhard, 1.0).unwrap();
+            app.world_mut().insert_resource(mapping);
+        };
+        for aa in [
+            Antialiasing::msaa(4).unwrap(),
+            Antialiasing::ssaa(2).unwrap(),
+        ] {
+            let Some((cpu, gpu)) = both(120, 80, aa, tone) else {
+                return;
+            };
+            let tolerance = limner::testing::Tolerance::pixels_over(2, 0.005);
+            common::gpu::assert_within("aa_tone_mapped", &cpu, &gpu, &tolerance);
+            // Tone mapped (Reinhard never reaches 255) and anti-aliased (edge pixels).
+            let bright = cpu.color().chunks(4).any(|p| p[..3].contains(&255));
+            assert!(!bright, "a channel at 255 under Reinhard");
+        }
     }
 }

@@ -80,8 +80,17 @@ impl<'a> Level<'a> {
     #[inline]
     fn filter(&self, space: ColorSpace, s: &Sampler, filter: FilterMode, uv: Vec2) -> (Vec4, u64) {
         let (w, h) = (self.width, self.height);
-        let x = f64::from(uv.x) * f64::from(w);
-        let y = f64::from(uv.y) * f64::from(h);
+        // Texel coordinates kept where the integer steps below cannot overflow (a file's uvs
+        // may be huge or not finite: found by the glTF fuzzer).
+        let bounded = |v: f64| {
+            if v.is_finite() {
+                v.clamp(-1e15, 1e15)
+            } else {
+                0.0
+            }
+        };
+        let x = bounded(f64::from(uv.x) * f64::from(w));
+        let y = bounded(f64::from(uv.y) * f64::from(h));
         match filter {
             FilterMode::Nearest => {
                 let tx = wrap(x.floor() as i64, w, s.wrap_u);
