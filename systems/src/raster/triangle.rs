@@ -52,13 +52,27 @@ fn edge_at(ax: i64, ay: i64, bx: i64, by: i64, px: i64, py: i64) -> i64 {
 /// The triangle's pixel bounding box clipped to `rect`, or `None` if they don't meet.
 #[inline]
 pub fn bounding_rect(tri: &ScreenTriangle, rect: PixelRect) -> Option<PixelRect> {
-    let half = i64::from(SUBPIXEL_ONE / 2);
+    // Pixel x has its center at x·256 + 128.
+    let center = i64::from(SUBPIXEL_ONE / 2);
+    pixels_whose_points_may_be_inside(tri, rect, center, center)
+}
+
+/// The pixels of `rect` with a point at `lo..=hi` (in 1/256 of a pixel, on both axes) that
+/// the triangle's bounding box may contain: for pixel x, the first point at x·256 + lo, the
+/// last at x·256 + hi.
+#[inline]
+fn pixels_whose_points_may_be_inside(
+    tri: &ScreenTriangle,
+    rect: PixelRect,
+    lo: i64,
+    hi: i64,
+) -> Option<PixelRect> {
     let one = i64::from(SUBPIXEL_ONE);
     let min = |v: [i32; 3]| i64::from(v[0].min(v[1]).min(v[2]));
     let max = |v: [i32; 3]| i64::from(v[0].max(v[1]).max(v[2]));
-    // Pixel x has its center at x·256 + 128; the first center >= min and the last <= max.
-    let first = |m: i64| (m - half + one - 1).div_euclid(one);
-    let last = |m: i64| (m - half).div_euclid(one);
+    // The first pixel whose last point is >= min, and the last whose first point is <= max.
+    let first = |m: i64| (m - hi + one - 1).div_euclid(one);
+    let last = |m: i64| (m - lo).div_euclid(one);
     let x0 = first(min(tri.x)).max(i64::from(rect.x0));
     let y0 = first(min(tri.y)).max(i64::from(rect.y0));
     let x1 = (last(max(tri.x)) + 1).min(i64::from(rect.x1));
@@ -273,25 +287,7 @@ pub fn barycentrics_at_pixel(tri: &ScreenTriangle, x: u32, y: u32) -> [f32; 2] {
 /// contain (the samples lie from 32/256 to 224/256 of a pixel on each axis), or `None`.
 #[inline]
 pub fn sample_bounding_rect(tri: &ScreenTriangle, rect: PixelRect) -> Option<PixelRect> {
-    let one = i64::from(SUBPIXEL_ONE);
-    let (lo, hi) = (32, 224);
-    let min = |v: [i32; 3]| i64::from(v[0].min(v[1]).min(v[2]));
-    let max = |v: [i32; 3]| i64::from(v[0].max(v[1]).max(v[2]));
-    let first = |m: i64| (m - hi + one - 1).div_euclid(one);
-    let last = |m: i64| (m - lo).div_euclid(one);
-    let x0 = first(min(tri.x)).max(i64::from(rect.x0));
-    let y0 = first(min(tri.y)).max(i64::from(rect.y0));
-    let x1 = (last(max(tri.x)) + 1).min(i64::from(rect.x1));
-    let y1 = (last(max(tri.y)) + 1).min(i64::from(rect.y1));
-    if x0 >= x1 || y0 >= y1 {
-        return None;
-    }
-    Some(PixelRect {
-        x0: x0 as u32,
-        y0: y0 as u32,
-        x1: x1 as u32,
-        y1: y1 as u32,
-    })
+    pixels_whose_points_may_be_inside(tri, rect, 32, 224)
 }
 
 /// Calls `covered(x, y, mask, z)` for every pixel of `rect` where the triangle covers at
