@@ -193,15 +193,7 @@ impl Texture {
                 max: MAX_TEXTURE_SIDE,
             });
         }
-        let expected = width as usize * height as usize * 4;
-        if data.len() != expected {
-            return Err(LimnerError::TextureDataLength {
-                len: data.len(),
-                expected,
-                width,
-                height,
-            });
-        }
+        check_rgba8_len(data, width, height)?;
         let texels = data
             .chunks_exact(4)
             .map(|c| [c[0], c[1], c[2], c[3]])
@@ -231,15 +223,7 @@ impl Texture {
         let mut chain = Vec::with_capacity(count);
         for (k, data) in levels.iter().enumerate() {
             let (width, height) = level_size(self.width, self.height, k as u32 + 1);
-            let expected = width as usize * height as usize * 4;
-            if data.len() != expected {
-                return Err(LimnerError::TextureDataLength {
-                    len: data.len(),
-                    expected,
-                    width,
-                    height,
-                });
-            }
+            check_rgba8_len(data, width, height)?;
             chain.push(MipLevel {
                 width,
                 height,
@@ -299,15 +283,7 @@ impl Texture {
 
     /// Replaces the texels with tightly packed RGBA8 rows of the same size.
     pub fn set_rgba8(&mut self, data: &[u8]) -> Result<()> {
-        let expected = self.texels.len() * 4;
-        if data.len() != expected {
-            return Err(LimnerError::TextureDataLength {
-                len: data.len(),
-                expected,
-                width: self.width,
-                height: self.height,
-            });
-        }
+        check_rgba8_len(data, self.width, self.height)?;
         for (texel, c) in self.texels.iter_mut().zip(data.chunks_exact(4)) {
             *texel = [c[0], c[1], c[2], c[3]];
         }
@@ -341,6 +317,21 @@ impl Texture {
     pub fn texel(&self, x: u32, y: u32) -> [u8; 4] {
         self.texels[y as usize * self.width as usize + x as usize]
     }
+}
+
+/// Checks that `data` holds exactly the tightly packed RGBA8 rows of a `width × height`
+/// image.
+fn check_rgba8_len(data: &[u8], width: u32, height: u32) -> Result<()> {
+    let expected = width as usize * height as usize * 4;
+    if data.len() != expected {
+        return Err(LimnerError::TextureDataLength {
+            len: data.len(),
+            expected,
+            width,
+            height,
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]
