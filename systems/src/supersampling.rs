@@ -14,6 +14,9 @@ pub struct Downsampled {
     pub color: ColorBuffer,
     /// Nearest depth per frame pixel.
     pub depth: Arc<Vec<f32>>,
+    /// The other depth buffer, which the frame no longer shows: written next frame, so
+    /// that the one the frame holds is not copied on write.
+    spare: Arc<Vec<f32>>,
 }
 
 impl Downsampled {
@@ -35,7 +38,9 @@ impl Downsampled {
             .spans
             .resize(height as usize, RowSpan::full(width));
         self.color.clear = color.clear;
-        // The frame may still hold the last one: then this frame's is a new buffer.
+        // The frame holds last frame's buffer: write the other one (copied only when a
+        // caller keeps a frame from two frames ago).
+        std::mem::swap(&mut self.depth, &mut self.spare);
         let depth = Arc::make_mut(&mut self.depth);
         depth.resize(len, 1.0);
         let scale = 1.0 / (n * n) as f32;
