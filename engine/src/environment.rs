@@ -5,7 +5,7 @@
 //! Direction `d` (unit, world space) maps to the image coordinates
 //! `u = ½ + atan2(d.x, −d.z) / 2π`, `v = acos(d.y) / π`: the image's center column looks
 //! down −Z (where the default camera looks), its top row is +Y, and `u` grows towards +X.
-//! The Shading stage prefilters the image once per environment (`limner_systems::shading::ibl`).
+//! The Shading stage prefilters the image once per environment (`limner_systems::lighting::ibl`).
 
 use crate::error::{LimnerError, Result};
 use bevy_ecs::prelude::*;

@@ -14,12 +14,12 @@
 //! in parallel; each walks the same order, so the result does not depend on the thread count.
 
 use crate::blend_order;
+use crate::lighting::fog::fog_fragment;
+use crate::lighting::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::raster::{
     BAND_ROWS, PixelRect, barycentrics_at_pixel, for_each_covered_pixel, for_each_sampled_pixel,
     perspective_correct,
 };
-use crate::shading::fog::fog_fragment;
-use crate::shading::{LightingInputs, ShadeContext, ShadowInputs};
 use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
 use glam::Vec4;

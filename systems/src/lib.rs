@@ -12,6 +12,7 @@ pub mod blending;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod io;
+pub mod lighting;
 pub mod modeling;
 pub mod morph;
 pub mod output;
@@ -81,7 +82,7 @@ pub fn add_scene_stages(app: &mut App) {
 impl Plugin for CpuPipeline {
     fn build(&self, app: &mut App) {
         add_scene_stages(app);
-        app.world_mut().init_resource::<shading::LightingInputs>();
+        app.world_mut().init_resource::<lighting::LightingInputs>();
         app.add_builtin_systems(
             Stage::Projection,
             (
@@ -100,7 +101,12 @@ impl Plugin for CpuPipeline {
         )
         .add_builtin_systems(
             Stage::Shading,
-            (shading::shade_pixels, shading::fog::fog_surfaces).chained(),
+            (
+                lighting::prepare_lighting,
+                shading::shade_pixels,
+                shading::fog::fog_surfaces,
+            )
+                .chained(),
         )
         .add_builtin_systems(Stage::Texturing, blending::blend_transparent)
         .add_builtin_systems(Stage::Output, output::encode_frame);

@@ -1,11 +1,11 @@
 //! Image-based lighting on the GPU: the CPU's prefiltered tables
-//! ([`crate::shading::ibl`]: specular levels, then the BRDF table) in one storage buffer,
+//! ([`crate::lighting::ibl`]: specular levels, then the BRDF table) in one storage buffer,
 //! uploaded when the environment's map changes, and a uniform with the level table, the
 //! harmonics and the frame's settings; `shader.wgsl` evaluates the same lookups. The
 //! background is a full-screen triangle drawn first, depth untouched.
 
 use super::{DEPTH_FORMAT, GpuContext};
-use crate::shading::ibl::{
+use crate::lighting::ibl::{
     self, EnvironmentLighting, LUT_SIZE, PrefilteredEnvironment, SPECULAR_LEVELS,
 };
 use bytemuck::{Pod, Zeroable};

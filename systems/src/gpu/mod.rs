@@ -575,7 +575,7 @@ pub fn extract(
     ),
     mut stats: ResMut<RenderStats>,
     mut errors: ResMut<FrameErrors>,
-    mut environment: crate::shading::ibl::EnvironmentInputs,
+    mut environment: crate::lighting::ibl::EnvironmentInputs,
 ) {
     let state = &mut *state;
     if (aa.samples(), aa.supersampling()) != (state.samples, state.supersampling) {

@@ -61,7 +61,7 @@ const HAS_EMISSIVE: u32 = 16u;
 
 const PI: f32 = 3.14159265358979323846;
 
-// Image-based lighting (systems/src/shading/ibl.rs, gpu/environment.rs).
+// Image-based lighting (systems/src/lighting/ibl.rs, gpu/environment.rs).
 struct EnvironmentUniform {
     levels: array<vec4<u32>, 5>, // per specular level: width, height, first texel
     lut: vec4<u32>,              // x: the BRDF table's first texel, y: its side
@@ -186,7 +186,7 @@ fn incidence(i: u32, p: vec3<f32>) -> Incidence {
     return out;
 }
 
-// The cube face of direction `d` (`shading::shadows::cube_face`).
+// The cube face of direction `d` (`lighting::shadows::cube_face`).
 fn cube_face(d: vec3<f32>) -> u32 {
     let a = abs(d);
     if a.x >= a.y && a.x >= a.z {
@@ -300,7 +300,7 @@ fn light_point(coeffs: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> L
     return out;
 }
 
-// glTF metallic-roughness (systems/src/shading/pbr.rs `shade`).
+// glTF metallic-roughness (systems/src/lighting/pbr.rs `shade`).
 struct PbrInputs {
     base_color: vec3<f32>,
     metallic: f32,

@@ -2,7 +2,7 @@
 //! `ShadowViews`), each rendered by a depth-only pass (`vs_shadow`, no fragment shader, no
 //! culling) into one layer of a `Depth32Float` texture array; the main pass compares
 //! against it through a comparison sampler (`shadow_visibility` in `shader.wgsl`, the same
-//! taps and biases as `shading/shadows.rs`).
+//! taps and biases as `lighting/shadows.rs`).
 
 use super::DEPTH_FORMAT;
 use super::GpuContext;

@@ -5,7 +5,7 @@
 //! of samples it covers; uncovered samples count the clear color. The average of the four
 //! samples' linear colors is the pixel's (the box resolve).
 
-use super::ShadeContext;
+use crate::lighting::ShadeContext;
 use crate::raster::barycentrics_at_pixel;
 use crate::surface::surface_of;
 use glam::Vec4;

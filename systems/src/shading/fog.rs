@@ -1,42 +1,19 @@
 //! Fog ([`Fog`], the book's 9.5.1) on the CPU: the last system of Shading blends every
 //! opaque and alpha-tested pixel it shaded towards the fog color by its distance from the
-//! eye; the blend pass fogs each transparent fragment itself ([`fog_fragment`]) before
+//! eye; the blend pass fogs each transparent fragment itself ([`fog_fragment`], shared in
+//! [`crate::lighting::fog`]) before
 //! composing it. The GPU's fragment shader applies the same formula (`fog` in
 //! `shader.wgsl`). Without a `Fog` resource nothing runs.
 
 use crate::ROWS_PER_TASK;
-use crate::surface::{DrawAssets, Surface, surface_of};
+use crate::lighting::fog::fog_fragment;
+use crate::surface::{DrawAssets, surface_of};
 use bevy_ecs::prelude::*;
-use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{
     ActiveView, ColorBuffer, NO_TRIANGLE, ProjectedGeometry, VisibilityBuffer,
 };
 use limner_engine::{Fog, Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
-
-/// The world-space position of a surface point (its draw's vertices are stored from
-/// `first_vertex` on in the frame's world positions).
-#[inline]
-pub fn world_position(geometry: &ProjectedGeometry, surface: &Surface) -> Vec3 {
-    let first = geometry.draws[surface.draw].first_vertex;
-    Surface {
-        vertices: surface.vertices.map(|i| i + first),
-        ..*surface
-    }
-    .interpolate(&geometry.world_positions)
-}
-
-/// A shaded fragment's color at `surface`, seen from `eye` through `fog`.
-#[inline]
-pub fn fog_fragment(
-    fog: &Fog,
-    geometry: &ProjectedGeometry,
-    surface: &Surface,
-    eye: Vec3,
-    color: Vec4,
-) -> Vec4 {
-    fog.apply(color, (world_position(geometry, surface) - eye).length())
-}
 
 /// Blends the pixels Shading drew in the [`ColorBuffer`] towards the fog color (the clear
 /// color where no triangle is stays as it is).

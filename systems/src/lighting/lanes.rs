@@ -753,7 +753,7 @@ const _: () = assert!(
 
 /// Writes the first `base.len()` pixels' results through `put(k, diffuse, specular)`:
 /// `diffuse` is the base color times the diffuse light (alpha the base color's, times 1),
-/// as [`super::ShadeContext::shade_triangle`] computes it.
+/// as [`super::context::ShadeContext::shade_triangle`] computes it.
 #[inline(always)]
 fn put_results<L: Lane>(
     base: &[Vec4],
@@ -816,7 +816,7 @@ impl PhongBatch {
     }
 
     /// Lights the pixels gathered so far and writes them to `out` as
-    /// [`super::ShadeContext::shade_triangle`] would (unused lanes compute on zeros).
+    /// [`super::context::ShadeContext::shade_triangle`] would (unused lanes compute on zeros).
     pub fn flush(&mut self, scene: &PhongScene, out: &mut ShadedPixels) {
         #[cfg(target_arch = "x86_64")]
         if let Some(token) = scene.avx {
@@ -1175,7 +1175,7 @@ fn power_lanes<L: Lane>(term: L, material: &PhongParams) -> L {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shading::{light_point, lit_color, view_vector};
+    use crate::lighting::{light_point, lit_color, view_vector};
     use crate::test_support::Rng;
 
     fn view(eye: Vec3, orthographic: bool) -> View {
@@ -1336,7 +1336,7 @@ mod tests {
             if case % 3 == 1 {
                 scene_lights[0].shadow = Some(0);
             }
-            let shadows = crate::shading::ShadowLookup::new(&shadow_views, &shadow_maps, &view);
+            let shadows = crate::lighting::ShadowLookup::new(&shadow_views, &shadow_maps, &view);
             let scene = PhongScene::new(&view, ambient, &scene_lights)
                 .with_avx(avx)
                 .with_shadows(shadows);
