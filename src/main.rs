@@ -239,6 +239,9 @@ enum Command {
         /// Renderer: cpu (the software pipeline) or gpu (wgpu: a GPU, or lavapipe).
         #[arg(long, default_value = "cpu")]
         backend: limner::Backend,
+        /// Multisampling: 1 or 4 samples per pixel.
+        #[arg(long, default_value_t = 1)]
+        msaa: u32,
         /// Write a Chrome trace-event JSON file (open it in Perfetto).
         #[arg(long)]
         trace: Option<PathBuf>,
@@ -451,6 +454,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             triangles,
             threads,
             backend,
+            msaa,
             trace,
             csv,
             plot,
@@ -459,6 +463,7 @@ fn run(cli: Cli) -> Result<(), FarmError> {
             if let Some(n) = threads {
                 app.set_threads(n)?;
             }
+            app.set_antialiasing(limner::engine::Antialiasing::msaa(msaa)?);
             let frames = frames.max(1);
             app.set_profile_capacity(frames as usize);
             let (animated, scene) = match &file {

@@ -5,8 +5,8 @@
 //! buffer comes out bit-identical to [`super::for_each_covered_pixel`]'s.
 
 use super::Band;
-use super::triangle::Coverage;
-use limner_engine::pipeline::ScreenTriangle;
+use super::triangle::{Coverage, edge_at};
+use limner_engine::pipeline::{SUBPIXEL_BITS, SUBPIXEL_ONE, ScreenTriangle};
 use wide::{CmpGe, CmpGt, CmpLt, f32x4, f64x4};
 
 /// Pixels tested together.
@@ -110,6 +110,86 @@ impl Lanes {
     fn covered(&self, ev: &[f64x4; 3]) -> u32 {
         let b = &self.biases;
         (ev[0].cmp_ge(b[0]) & ev[1].cmp_ge(b[1]) & ev[2].cmp_ge(b[2])).move_mask() as u32
+    }
+}
+
+/// `f64` lanes to `f32` ones, each rounded as `as f32` rounds it.
+#[inline(always)]
+fn to_f32(v: f64x4) -> f32x4 {
+    f32x4::from(v.to_array().map(|v| v as f32))
+}
+
+/// Perspective-correct barycentrics `(b1, b2)` from screen-space ones `l1, l2`, four lanes
+/// at a time: [`super::perspective_correct`]'s operations, lane by lane.
+#[inline(always)]
+fn perspective_lanes(l1: f32x4, l2: f32x4, inv_w: &[f32x4; 3]) -> [f32x4; 2] {
+    let l0 = f32x4::ONE - l1 - l2;
+    let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
+    let sum = q[0] + q[1] + q[2];
+    let positive = sum.cmp_gt(f32x4::ZERO);
+    [
+        positive.blend(q[1] / sum, l1),
+        positive.blend(q[2] / sum, l2),
+    ]
+}
+
+/// The barycentrics [`super::barycentrics_at_pixel`] gives the centers of the pixels from
+/// column `x0` on in row `y`, one per element of `out`, bit for bit: the triangle set up
+/// once for the run and its pixels done four at a time (multisampling's resolve, which
+/// gives each pixel whose samples all show one triangle the barycentrics of its center).
+pub(super) fn center_barycentrics(tri: &ScreenTriangle, x0: u32, y: u32, out: &mut [[f32; 2]]) {
+    if !fits_lanes(tri) {
+        for (k, slot) in out.iter_mut().enumerate() {
+            *slot = super::barycentrics_at_pixel(tri, x0 + k as u32, y);
+        }
+        return;
+    }
+    let [ax, bx, cx] = tri.x.map(i64::from);
+    let [ay, by, cy] = tri.y.map(i64::from);
+    let area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
+    if area <= 0 {
+        out.fill([0.0; 2]);
+        return;
+    }
+    let half = i64::from(SUBPIXEL_ONE / 2);
+    let (px, py) = (
+        (i64::from(x0) << SUBPIXEL_BITS) + half,
+        (i64::from(y) << SUBPIXEL_BITS) + half,
+    );
+    let inv_area = 1.0 / area as f64;
+    // The edges opposite vertices 1 and 2, at the first center, and their steps per pixel.
+    let (mut e1, mut e2) = (
+        edge_at(cx, cy, ax, ay, px, py),
+        edge_at(ax, ay, bx, by, px, py),
+    );
+    let one = i64::from(SUBPIXEL_ONE);
+    let (s1, s2) = ((cy - ay) * one, (ay - by) * one);
+    let lane = f64x4::from([0.0, 1.0, 2.0, 3.0]);
+    let (o1, o2) = (
+        f64x4::splat(s1 as f64) * lane,
+        f64x4::splat(s2 as f64) * lane,
+    );
+    let inv = f64x4::splat(inv_area);
+    let inv_w = tri.inv_w.map(f32x4::splat);
+    let mut blocks = out.chunks_exact_mut(LANES as usize);
+    for block in &mut blocks {
+        // Whole numbers below 2⁵³ (`fits_lanes`): exact in `f64`, as the scalar `i64`s.
+        let l1 = to_f32((f64x4::splat(e1 as f64) + o1) * inv);
+        let l2 = to_f32((f64x4::splat(e2 as f64) + o2) * inv);
+        let [b1, b2] = perspective_lanes(l1, l2, &inv_w);
+        let (b1, b2) = (b1.to_array(), b2.to_array());
+        for (k, slot) in block.iter_mut().enumerate() {
+            *slot = [b1[k], b2[k]];
+        }
+        e1 += s1 * i64::from(LANES);
+        e2 += s2 * i64::from(LANES);
+    }
+    for slot in blocks.into_remainder() {
+        let l1 = (e1 as f64 * inv_area) as f32;
+        let l2 = (e2 as f64 * inv_area) as f32;
+        *slot = super::perspective_correct([1.0 - l1 - l2, l1, l2], tri.inv_w);
+        e1 += s1;
+        e2 += s2;
     }
 }
 
@@ -231,7 +311,6 @@ impl Band<'_> {
         covered: u32,
         (lo, hi): (&mut u32, &mut u32),
     ) {
-        let to_f32 = |v: f64x4| f32x4::from(v.to_array().map(|v| v as f32));
         let l1 = to_f32(ev[1] * lanes.inv_area);
         let l2 = to_f32(ev[2] * lanes.inv_area);
         let l0 = f32x4::ONE - l1 - l2;
@@ -251,12 +330,7 @@ impl Band<'_> {
             .get_mut(at..at + 4)
             .map(|p| p.try_into().expect("four pixels"));
         let bary = pairs.is_some().then(|| {
-            let inv_w = &lanes.inv_w;
-            let q = [l0 * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]];
-            let sum = q[0] + q[1] + q[2];
-            let positive = sum.cmp_gt(f32x4::ZERO);
-            let b1 = positive.blend(q[1] / sum, l1);
-            let b2 = positive.blend(q[2] / sum, l2);
+            let [b1, b2] = perspective_lanes(l1, l2, &lanes.inv_w);
             let (b1, b2) = (b1.to_array(), b2.to_array());
             let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
             bytemuck::cast::<_, [f32x4; 2]>(bary)
@@ -346,6 +420,40 @@ mod tests {
             tested: 0,
             passed: 0,
             alpha: None,
+        }
+    }
+
+    #[test]
+    fn center_barycentrics_are_the_ones_of_each_pixel() {
+        let mut rng = crate::test_support::Rng(0x51ed_270b_2718_2818);
+        let mut next = |m: u64| rng.below(m);
+        for case in 0..500 {
+            let reach = [2, 9, 60, 400][case % 4] * 256;
+            let mut tri = ScreenTriangle {
+                x: [0; 3],
+                y: [0; 3],
+                z: [0.5; 3],
+                inv_w: [0.0; 3],
+            };
+            for k in 0..3 {
+                tri.x[k] = 5000 + next(2 * reach) as i32 - reach as i32;
+                tri.y[k] = 5000 + next(2 * reach) as i32 - reach as i32;
+                tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
+            }
+            if case % 7 == 0 {
+                tri.inv_w = [0.0; 3]; // the fallback to screen-space weights
+            }
+            let (x0, y, len) = (next(40) as u32, next(40) as u32, next(23) as usize);
+            let mut got = vec![[f32::NAN; 2]; len];
+            center_barycentrics(&tri, x0, y, &mut got);
+            for (k, b) in got.iter().enumerate() {
+                let expected = super::super::barycentrics_at_pixel(&tri, x0 + k as u32, y);
+                assert_eq!(
+                    b.map(f32::to_bits),
+                    expected.map(f32::to_bits),
+                    "case {case}, pixel {k}"
+                );
+            }
         }
     }
 

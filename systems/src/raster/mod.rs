@@ -107,7 +107,8 @@ pub fn rasterize(
     }
     // One hand-over to the workers for both passes.
     let (tested, passed) = pool.install(|| {
-        bins.sort::<false>(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
+        let bands = height.div_ceil(BAND_ROWS) as usize;
+        bins.sort::<false>(triangles, viewport, BAND_ROWS, bands);
         let bins = &*bins;
         vis.depth
             .par_chunks_mut(band_len)
@@ -203,12 +204,13 @@ struct ChunkBins {
 }
 
 impl Bins {
-    /// Bins `triangles` by the rows their pixel centers (or, with `SAMPLED`, their 4×
-    /// sample points) may fall in.
+    /// Bins `triangles` into bands of `band_rows` rows by the rows their pixel centers (or,
+    /// with `SAMPLED`, their 4× sample points) may fall in.
     fn sort<const SAMPLED: bool>(
         &mut self,
         triangles: &[ScreenTriangle],
         viewport: PixelRect,
+        band_rows: u32,
         bands: usize,
     ) {
         // At least two chunks per worker while they are not too small, so that a small
@@ -226,7 +228,7 @@ impl Bins {
             .zip(triangles.par_chunks(per_chunk))
             .enumerate()
             .for_each(|(c, (bins, chunk))| {
-                bins.sort::<SAMPLED>(chunk, c * per_chunk, viewport, bands)
+                bins.sort::<SAMPLED>(chunk, c * per_chunk, viewport, band_rows, bands)
             });
     }
 
@@ -245,6 +247,7 @@ impl ChunkBins {
         triangles: &[ScreenTriangle],
         first: usize,
         viewport: PixelRect,
+        band_rows: u32,
         bands: usize,
     ) {
         self.spans.clear();
@@ -255,7 +258,7 @@ impl ChunkBins {
                 bounding_rect(t, viewport)
             };
             match rect {
-                Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
+                Some(r) => (r.y0 / band_rows, (r.y1 - 1) / band_rows),
                 None => (u32::MAX, 0),
             }
         }));
@@ -402,7 +405,7 @@ mod tests {
             })
             .collect();
         let mut bins = Bins::default();
-        bins.sort::<false>(&triangles, viewport, bands);
+        bins.sort::<false>(&triangles, viewport, BAND_ROWS, bands);
         for band in 0..bands {
             let expected: Vec<u32> = (0..triangles.len() as u32)
                 .filter(|&i| {

@@ -12,7 +12,7 @@
 //! empty) the pixel is listed as an edge pixel and left out of the per-pixel fields. The
 //! frame's depth is the nearest sample's.
 
-use super::{AlphaContext, BAND_ROWS, Band, Bins, PixelRect, lanes};
+use super::{AlphaContext, Band, Bins, PixelRect, lanes};
 use super::{Coverage, for_each_covered_pixel};
 use super::{SAMPLE_OFFSETS_4, barycentrics_at_pixel, for_each_sampled_pixel, shifted};
 use crate::surface::surface_of;
@@ -21,6 +21,10 @@ use limner_engine::pipeline::{
 };
 use limner_engine::{AlphaMode, Profiler, Stage};
 use rayon::prelude::*;
+
+/// Rows per parallel band: a band's four sample planes of depth and triangle ids
+/// (`BAND_ROWS · width · 32` bytes) stay in a core's cache while its triangles are drawn.
+pub(super) const BAND_ROWS: u32 = super::BAND_ROWS;
 
 /// Rasterizes `triangles` with four samples per pixel into `vis` (see the module docs).
 /// Returns the fragments tested and passed (per sample).
@@ -38,7 +42,12 @@ pub(super) fn rasterize(
     let samples = vis.samples;
     samples.prepare(4, width, height, BAND_ROWS);
     let band_len = (BAND_ROWS * width) as usize;
-    bins.sort::<true>(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
+    bins.sort::<true>(
+        triangles,
+        viewport,
+        BAND_ROWS,
+        height.div_ceil(BAND_ROWS) as usize,
+    );
     let bins = &*bins;
     let w = width as usize;
     vis.depth
@@ -219,6 +228,16 @@ fn resolve(
             .fold(RowSpan::EMPTY, |s, p| s.union(p.spans[row]));
         *out_span = span;
         let at = row * w;
+        let y = y0 + row as u32;
+        // The pixels whose samples all show triangle `run.0`, from column `run.1` on: their
+        // centers' barycentrics are found together, the triangle set up once.
+        let mut run = (NO_TRIANGLE, 0);
+        let end_run = |run: (u32, usize), x: usize, bary: &mut [[f32; 2]]| {
+            if run.0 != NO_TRIANGLE && run.1 < x {
+                let tri = &triangles[run.0 as usize];
+                lanes::center_barycentrics(tri, run.1 as u32, y, &mut bary[at + run.1..at + x]);
+            }
+        };
         for x in span.range() {
             let i = at + x;
             let t = [
@@ -232,14 +251,14 @@ fn resolve(
                 .min(planes[2].depth[i])
                 .min(planes[3].depth[i]);
             depth[i] = d;
-            let y = y0 + row as u32;
-            if t[0] == t[1] && t[0] == t[2] && t[0] == t[3] {
-                ids[i] = t[0];
-                if t[0] != NO_TRIANGLE {
-                    bary[i] = barycentrics_at_pixel(&triangles[t[0] as usize], x as u32, y);
-                }
-            } else {
-                ids[i] = NO_TRIANGLE;
+            let single = t[0] == t[1] && t[0] == t[2] && t[0] == t[3];
+            let id = if single { t[0] } else { NO_TRIANGLE };
+            if id != run.0 {
+                end_run(run, x, bary);
+                run = (id, x);
+            }
+            ids[i] = id;
+            if !single {
                 edges.push(EdgePixel {
                     x: x as u32,
                     y,
@@ -247,5 +266,6 @@ fn resolve(
                 });
             }
         }
+        end_run(run, span.range().end, bary);
     }
 }

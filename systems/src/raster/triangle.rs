@@ -45,7 +45,7 @@ impl Edge {
 
 /// Edge function of edge `a → b` at fixed-point point `(px, py)`.
 #[inline]
-fn edge_at(ax: i64, ay: i64, bx: i64, by: i64, px: i64, py: i64) -> i64 {
+pub(super) fn edge_at(ax: i64, ay: i64, bx: i64, by: i64, px: i64, py: i64) -> i64 {
     (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 }
 

@@ -5,13 +5,19 @@
 //! of samples it covers; uncovered samples count the clear color. The average of the four
 //! samples' linear colors is the pixel's (the box resolve).
 
-use crate::lighting::ShadeContext;
+use crate::lighting::{ShadeContext, ShadedPixels, TriangleShader, lanes};
 use crate::raster::barycentrics_at_pixel;
-use crate::surface::surface_of;
 use glam::Vec4;
 use limner_engine::pipeline::{ColorBuffer, NO_TRIANGLE, VisibilityBuffer};
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
+
+/// Prepared triangles each band keeps, direct-mapped by id.
+const PREPARED_SLOTS: usize = 64;
+
+/// Edge pixels lit together: their triangles' colors are gathered in a buffer of
+/// `4 · EDGE_CHUNK` on the stack (the Phong lanes light them in batches), then resolved.
+const EDGE_CHUNK: usize = 64;
 
 /// Writes the resolved color of every edge pixel into `out` (whose spans already cover
 /// them: Rasterization's spans hold every pixel with a covered sample). Returns the
@@ -26,6 +32,7 @@ pub fn shade_edge_pixels(
     let samples = &vis.samples;
     let width = vis.width as usize;
     let band_len = samples.band_rows as usize * width;
+    let scene = ctx.phong_scene();
     out.color
         .par_chunks_mut(band_len)
         .zip(samples.edges.par_iter())
@@ -37,46 +44,61 @@ pub fn shade_edge_pixels(
             let _timing = profiler.task(Stage::Shading);
             let first = band * band_len;
             let (mut shaded, mut reads) = (0u64, 0u64);
-            for edge in edges {
-                let t = edge.triangles;
-                let mut sum = Vec4::ZERO;
-                for (s, &id) in t.iter().enumerate() {
-                    // Each distinct triangle once, at its first sample.
-                    if t[..s].contains(&id) {
-                        continue;
+            // Edge pixels along one triangle edge show the same triangles: each prepared
+            // once per band while its slot keeps it (a triangle per pixel cost more than
+            // lighting it).
+            let mut prepared = [TriangleShader::EMPTY; PREPARED_SLOTS];
+            let mut batch = lanes::PhongBatch::default();
+            let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
+            for chunk in edges.chunks(EDGE_CHUNK) {
+                // Each distinct triangle of each pixel once, at the pixel center, in the
+                // order of its first sample, lit into `lit` (Phong pixels in lanes, as
+                // Shading lights runs: the same bits as one at a time).
+                let mut next = 0;
+                let mut gathered = ShadedPixels { color: &mut lit };
+                for edge in chunk {
+                    for (s, &id) in edge.triangles.iter().enumerate() {
+                        if id == NO_TRIANGLE || edge.triangles[..s].contains(&id) {
+                            continue;
+                        }
+                        let slot = &mut prepared[id as usize % PREPARED_SLOTS];
+                        if slot.id != id {
+                            ctx.prepare(id, slot);
+                        }
+                        let tri = &ctx.geometry.triangles[id as usize];
+                        let b = barycentrics_at_pixel(tri, edge.x, edge.y);
+                        // What a surface that cannot be shaded (no mesh) shows.
+                        gathered.color[next] = Vec4::W;
+                        reads += ctx.shade_run(&scene, slot, &[b], next, &mut batch, &mut gathered);
+                        next += 1;
                     }
-                    let count = t.iter().filter(|&&other| other == id).count() as f32;
-                    let c = if id == NO_TRIANGLE {
-                        clear
-                    } else {
-                        shaded += 1;
-                        let (c, r) = shade_at(ctx, id, edge.x, edge.y);
-                        reads += r;
-                        // Opaque and alpha-tested surfaces cover their samples fully.
-                        c.truncate().extend(1.0)
-                    };
-                    sum += c * count;
                 }
-                let i = edge.y as usize * width + edge.x as usize - first;
-                color[i] = sum * 0.25;
+                batch.flush(&scene, &mut gathered);
+                shaded += next as u64;
+                // The box resolve: each distinct triangle's color (the clear color for
+                // uncovered samples) weighted by its samples.
+                let mut next = 0;
+                for edge in chunk {
+                    let t = edge.triangles;
+                    let mut sum = Vec4::ZERO;
+                    for (s, &id) in t.iter().enumerate() {
+                        if t[..s].contains(&id) {
+                            continue;
+                        }
+                        let count = t.iter().filter(|&&other| other == id).count() as f32;
+                        let c = if id == NO_TRIANGLE {
+                            clear
+                        } else {
+                            next += 1;
+                            lit[next - 1]
+                        };
+                        sum += c * count;
+                    }
+                    let i = edge.y as usize * width + edge.x as usize - first;
+                    color[i] = sum * 0.25;
+                }
             }
             (shaded, reads)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
-}
-
-/// The linear color (with the surface's alpha) of screen triangle `id` at the center of
-/// pixel `(x, y)`, and the texel reads made: what Shading and the blend pass compute for a
-/// pixel, at barycentrics found from the triangle alone.
-#[inline]
-pub fn shade_at(ctx: &ShadeContext, id: u32, x: u32, y: u32) -> (Vec4, u64) {
-    let b = barycentrics_at_pixel(&ctx.geometry.triangles[id as usize], x, y);
-    let shader = ctx.triangle(id);
-    match surface_of(ctx.geometry, ctx.draws, id, b) {
-        Some(surface) => ctx.surface_color(&shader, b, &surface),
-        None => {
-            let p = ctx.shade_triangle(&shader, b);
-            (p.diffuse + p.specular.extend(0.0), p.texture_samples)
-        }
-    }
 }
