@@ -75,7 +75,9 @@ impl EnvironmentMap {
     }
 
     /// Reads a Radiance HDR (`.hdr`) or OpenEXR (`.exr`) file (the format from its
-    /// contents). Sizes beyond [`MAX_ENVIRONMENT_SIDE`] are refused before decoding.
+    /// contents). Like every image, its header's size is checked before any pixel is
+    /// decoded ([`crate::limits::decode_image`]): sides beyond [`MAX_ENVIRONMENT_SIDE`] or
+    /// more than [`crate::limits::MAX_IMAGE_PIXELS`] texels are refused with a typed error.
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| LimnerError::Io {
@@ -85,18 +87,18 @@ impl EnvironmentMap {
         Self::from_bytes(&bytes, path)
     }
 
-    /// Decodes an HDR or EXR file's bytes; `path` names it in errors.
+    /// Decodes an HDR or EXR file's bytes (as [`open`](Self::open) does); `path` names it
+    /// in errors.
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self> {
-        use image::ImageDecoder;
-        let image_error = |e| LimnerError::from_image(path, e);
-        let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        let format = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|e| LimnerError::Io {
                 path: path.to_owned(),
                 message: e.to_string(),
-            })?;
-        match reader.format() {
-            Some(image::ImageFormat::Hdr | image::ImageFormat::OpenExr) => {}
+            })?
+            .format();
+        let format = match format {
+            Some(f @ (image::ImageFormat::Hdr | image::ImageFormat::OpenExr)) => f,
             other => {
                 return Err(LimnerError::Image {
                     path: path.to_owned(),
@@ -106,11 +108,10 @@ impl EnvironmentMap {
                     ),
                 });
             }
-        }
-        let decoder = reader.into_decoder().map_err(image_error)?;
-        let (width, height) = decoder.dimensions();
+        };
+        let image = crate::limits::decode_image(path, "environment map", bytes, Some(format))?;
+        let (width, height) = (image.width(), image.height());
         check_size(width, height)?;
-        let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
         let rgb = image.into_rgb32f();
         let texels = rgb
             .pixels()
@@ -275,11 +276,25 @@ mod tests {
             EnvironmentMap::from_bytes(b"not an image", path),
             Err(LimnerError::Image { .. })
         ));
-        // A Radiance header claiming a huge size, no pixels: refused before decoding.
-        let header = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 40000 +X 80000\n";
+        // Radiance headers claiming huge sizes, no pixels: refused by the image limits
+        // before anything is decoded or allocated. Sides beyond the limit:
+        for (w, h) in [(80000, 40000), (100_000, 100_000)] {
+            let header = format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {h} +X {w}\n");
+            assert!(
+                matches!(
+                    EnvironmentMap::from_bytes(header.as_bytes(), path),
+                    Err(LimnerError::InvalidSize { width, height, max })
+                        if (width, height, max) == (w, h, crate::limits::MAX_IMAGE_SIDE)
+                ),
+                "{w}x{h}"
+            );
+        }
+        // Sides within the limit, too many texels (2²⁸ of 12 bytes each: 3 GiB).
+        let header = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16384 +X 16384\n";
         assert!(matches!(
             EnvironmentMap::from_bytes(header, path),
-            Err(LimnerError::InvalidSize { .. })
+            Err(LimnerError::LimitExceeded { needed, limit, .. })
+                if needed == 1 << 28 && limit == crate::limits::MAX_IMAGE_PIXELS
         ));
         // A truncated body.
         let header = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 4 +X 8\n\x01\x02";
