@@ -21,6 +21,7 @@
 // needs its own block (and reason).
 #![deny(unsafe_op_in_unsafe_fn)]
 #![deny(clippy::undocumented_unsafe_blocks)]
+#![warn(missing_docs)]
 
 pub mod farm;
 pub mod output;

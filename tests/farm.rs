@@ -462,12 +462,13 @@ fn a_killed_render_leaves_only_complete_frames_and_resumes_to_the_same_result() 
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Kill it once a few frames are written, wherever it is in the next one.
+    // Kill it once a few frames are written, wherever it is in the next one (polling the
+    // directory, giving the child the processor in between: no clock involved).
     while frame_files(&dir).len() < 3 {
         if child.try_wait().unwrap().is_some() {
             break;
         }
-        std::thread::sleep(std::time::Duration::from_millis(5));
+        std::thread::yield_now();
     }
     let _ = child.kill();
     let status = child.wait().unwrap();

@@ -6,7 +6,7 @@ mod common;
 
 use limner::engine::{Frame, Topology};
 use limner::prelude::*;
-use limner::systems::raster::lines::bresenham;
+use limner::systems::scan_conversion::bresenham;
 use std::collections::BTreeSet;
 
 /// Ends covering all eight octants, the axes, the diagonals and ties.

@@ -5,7 +5,7 @@
 //! exact i128 arithmetic and edge gradients measured by finite differences.
 
 use limner::engine::pipeline::ScreenTriangle;
-use limner::systems::raster::{PixelRect, for_each_covered_pixel};
+use limner::systems::scan_conversion::for_each_covered_pixel;
 use proptest::prelude::*;
 
 /// Builds a rasterizer triangle from fixed-point vertices, in the winding the rasterizer
@@ -61,14 +61,8 @@ fn reference_inside(v: [(i32, i32); 3], px: i64, py: i64) -> bool {
 
 fn coverage(tris: &[ScreenTriangle], w: u32, h: u32) -> Vec<u32> {
     let mut hits = vec![0u32; (w * h) as usize];
-    let rect = PixelRect {
-        x0: 0,
-        y0: 0,
-        x1: w,
-        y1: h,
-    };
     for t in tris {
-        for_each_covered_pixel(t, rect, |x, y, l| {
+        for_each_covered_pixel(t, w, h, |x, y, l| {
             assert!(x < w && y < h);
             assert!((l[0] + l[1] + l[2] - 1.0).abs() < 1e-4);
             hits[(y * w + x) as usize] += 1;

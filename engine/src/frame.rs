@@ -3,6 +3,7 @@
 use crate::error::{LimnerError, Result};
 use crate::pipeline::RowSpan;
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -67,8 +68,8 @@ pub struct Frame {
     /// Shared with Rasterization's buffer where the CPU pipeline wrote it (no copy); copied
     /// on write where a caller keeps a clone of the frame.
     depth: Arc<Vec<f32>>,
-    /// Where the last writer that keeps track of it left a uniform background; `None` once
-    /// anything else may have written the buffers.
+    /// Where the last [`Frame::redraw`] left a uniform background; `None` once anything
+    /// else may have written the color.
     background: Option<Background>,
 }
 
@@ -83,14 +84,15 @@ impl PartialEq for Frame {
 }
 
 /// A frame's uniform background: in row `y`, every pixel outside `spans[y]` has color
-/// `color` and depth 1.0. Output keeps it so that each frame rewrites only the columns
-/// that were drawn this frame or the last one.
+/// `color`. [`Frame::redraw`] keeps it so that each frame rewrites only the columns that
+/// were drawn this frame or the last one; nothing outside this module can change the
+/// color without forgetting it, so it is always true of the buffer.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Background {
+struct Background {
     /// The encoded background color.
-    pub color: [u8; 4],
+    color: [u8; 4],
     /// Per row, the columns that may differ from the background.
-    pub spans: Vec<RowSpan>,
+    spans: Vec<RowSpan>,
 }
 
 impl Frame {
@@ -130,26 +132,52 @@ impl Frame {
         &mut self.color
     }
 
-    /// RGBA8 bytes and depth, both mutable (for writers that fill them together).
-    pub fn color_and_depth_mut(&mut self) -> (&mut [u8], &mut [f32]) {
-        self.background = None;
-        (
-            &mut self.color,
-            Arc::make_mut(&mut self.depth).as_mut_slice(),
-        )
-    }
-
-    /// RGBA8 bytes and the [`Background`] left by the last writer that kept it (or `None`),
-    /// for writers that redraw only where pixels may have changed. Such a writer must leave
-    /// `background` true of the buffers, or `None`.
-    pub fn redraw_mut(&mut self) -> (&mut [u8], &mut Option<Background>) {
-        (&mut self.color, &mut self.background)
+    /// Redraws the color where it may have changed, each row showing `clear` outside the
+    /// columns its writer draws: what the CPU pipeline's Output does every frame. The rows
+    /// are handed out in bands of `rows_per_band` (top to bottom within a band), `band`
+    /// being called once per band, in parallel on the current rayon pool; each
+    /// [`RedrawRow`] says which columns it draws ([`RedrawRow::draw`]) and gets their bytes.
+    ///
+    /// Only the pixels that may not show `clear` yet are set to it: the frame remembers,
+    /// per row, the columns the last `redraw` drew, as long as nothing else wrote the color
+    /// ([`color_mut`](Self::color_mut), a new size) and the clear color stays the same.
+    /// A row whose writer does not call [`RedrawRow::draw`] keeps its pixels.
+    pub fn redraw<F>(&mut self, clear: [u8; 4], rows_per_band: usize, band: F)
+    where
+        F: Fn(RedrawRows<'_>) + Sync + Send,
+    {
+        let (width, height) = (self.width, self.height as usize);
+        // Taken for the duration: should `band` panic, the frame knows no background.
+        let mut kept = match self.background.take() {
+            Some(b) if b.color == clear && b.spans.len() == height => b.spans,
+            _ => vec![RowSpan::full(width); height],
+        };
+        if width == 0 || height == 0 {
+            return;
+        }
+        let rows_per_band = rows_per_band.max(1);
+        let row_bytes = width as usize * 4;
+        self.color
+            .par_chunks_mut(row_bytes * rows_per_band)
+            .zip(kept.par_chunks_mut(rows_per_band))
+            .enumerate()
+            .for_each(|(i, (bytes, kept))| {
+                band(RedrawRows {
+                    rows: bytes.chunks_exact_mut(row_bytes).zip(kept.iter_mut()),
+                    y: i * rows_per_band,
+                    width,
+                    clear,
+                })
+            });
+        self.background = Some(Background {
+            color: clear,
+            spans: kept,
+        });
     }
 
     /// Shows `depth` as the frame's depth buffer, shared rather than copied (the CPU
     /// pipeline's Output shows Rasterization's buffer this way). A buffer of another length
-    /// than the frame's pixels is copied, cut or padded with 1.0. A writer that keeps the
-    /// [`Background`] must give a buffer that is 1.0 outside its spans.
+    /// than the frame's pixels is copied, cut or padded with 1.0.
     pub fn show_depth(&mut self, depth: &Arc<Vec<f32>>) {
         self.depth = Arc::clone(depth);
         let n = self.width as usize * self.height as usize;
@@ -201,6 +229,64 @@ impl Frame {
             image::ImageFormat::Png,
         )
         .map_err(|e| LimnerError::from_image(path, e))
+    }
+}
+
+/// The rows of one band of a [`Frame::redraw`], top to bottom.
+pub struct RedrawRows<'a> {
+    rows: std::iter::Zip<std::slice::ChunksExactMut<'a, u8>, std::slice::IterMut<'a, RowSpan>>,
+    y: usize,
+    width: u32,
+    clear: [u8; 4],
+}
+
+impl<'a> Iterator for RedrawRows<'a> {
+    type Item = RedrawRow<'a>;
+
+    fn next(&mut self) -> Option<RedrawRow<'a>> {
+        let (bytes, kept) = self.rows.next()?;
+        let row = RedrawRow {
+            y: self.y,
+            width: self.width,
+            clear: self.clear,
+            bytes,
+            kept,
+        };
+        self.y += 1;
+        Some(row)
+    }
+}
+
+/// One row of a [`Frame::redraw`].
+pub struct RedrawRow<'a> {
+    y: usize,
+    width: u32,
+    clear: [u8; 4],
+    bytes: &'a mut [u8],
+    /// The columns that may differ from `clear`.
+    kept: &'a mut RowSpan,
+}
+
+impl<'a> RedrawRow<'a> {
+    /// The row's index, from the top.
+    pub fn y(&self) -> usize {
+        self.y
+    }
+
+    /// Draws the columns of `drawn` (cut to the row): every pixel outside them is set to
+    /// the clear color where it may not hold it yet, and the RGBA8 bytes of `drawn`'s
+    /// columns are returned (from column `drawn.start`) for the caller to write.
+    pub fn draw(self, drawn: RowSpan) -> &'a mut [u8] {
+        let drawn = RowSpan::between(drawn.start.min(self.width), drawn.end.min(self.width));
+        for part in self.kept.outside(drawn) {
+            self.bytes[part.start * 4..part.end * 4]
+                .as_chunks_mut::<4>()
+                .0
+                .fill(self.clear);
+        }
+        *self.kept = drawn;
+        let span = drawn.range();
+        &mut self.bytes[span.start * 4..span.end * 4]
     }
 }
 

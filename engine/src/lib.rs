@@ -5,6 +5,7 @@
 // needs its own block (and reason).
 #![deny(unsafe_op_in_unsafe_fn)]
 #![deny(clippy::undocumented_unsafe_blocks)]
+#![warn(missing_docs)]
 
 pub mod animation;
 pub mod antialiasing;
@@ -48,7 +49,7 @@ pub use easing::Ease;
 pub use environment::{Environment, EnvironmentMap};
 pub use error::{LimnerError, Result};
 pub use fog::{Fog, FogFalloff};
-pub use frame::{Background, Frame, GifWriter, OutputEncoding, RenderTarget};
+pub use frame::{Frame, GifWriter, OutputEncoding, RedrawRow, RedrawRows, RenderTarget};
 pub use light::{AmbientLight, Light, LightKind, ShadowSettings};
 pub use material::{
     AlphaMode, Material, MeshMaterial, ShadingModel, SpecularModel, TextureSlot, UvTransform,

@@ -1,32 +1,49 @@
-//! limner's pipeline stages as `bevy_ecs` systems, one module per stage:
-//! [`modeling`], [`transform`], [`visibility`], [`projection`], [`raster`], [`shading`],
-//! [`texturing`], [`output`]. [`CpuPipeline`] adds them all to an `App`.
+//! limner's pipeline stages as `bevy_ecs` systems, one module per stage (`modeling`,
+//! `transform`, `visibility`, `projection`, `raster`, `shading`, `texturing`, `output`).
+//! [`CpuPipeline`] adds them all to an `App`; the GPU backend is [`gpu::GpuPipeline`].
+//!
+//! The stages themselves are crate-private: users add systems of their own to a stage
+//! (`StageSystemsExt`) and read the hand-over resources of `limner_engine::pipeline`. What
+//! stays public is what a user calls: the book's modeling algorithms and the Modeling
+//! components ([`modeling`]), glTF import ([`io`]), planar shadows ([`planar_shadows`]),
+//! the rasterization rules on their own ([`scan_conversion`]) and the GPU backend
+//! ([`gpu`]). docs/API.md lists it.
 
 // Every `unsafe` block states why it is sound; inside an `unsafe fn` each operation still
 // needs its own block (and reason).
 #![deny(unsafe_op_in_unsafe_fn)]
 #![deny(clippy::undocumented_unsafe_blocks)]
+#![warn(missing_docs)]
 
-pub mod blend_order;
-pub mod blending;
+// The public modules: what users call.
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod io;
 pub mod modeling;
-pub mod morph;
-pub mod output;
 pub mod planar_shadows;
-pub mod projection;
-pub mod raster;
+pub mod scan_conversion;
+
+// The stages and what they share: crate-private (docs/API.md).
+pub(crate) mod blend_order;
+pub(crate) mod blending;
+pub(crate) mod morph;
+pub(crate) mod output;
+pub(crate) mod projection;
+pub(crate) mod raster;
 pub(crate) mod recycle;
-pub mod sampling;
-pub mod shading;
-pub mod streaming;
-pub mod supersampling;
-pub mod surface;
-pub mod texturing;
-pub mod transform;
-pub mod visibility;
+pub(crate) mod sampling;
+// Test-only helpers, unused since the module became crate-private:
+// `ibl::F0_DIELECTRIC`, `lanes::PhongScene::{with_avx, is_gray}` (to be made `cfg(test)`).
+#[cfg_attr(not(test), expect(dead_code, reason = "test-only helpers, see above"))]
+pub(crate) mod shading;
+pub(crate) mod streaming;
+pub(crate) mod supersampling;
+pub(crate) mod surface;
+// Its re-export of `sampling::{SRGB_TO_LINEAR, sample, wrap}` has no user left.
+#[expect(unused_imports, reason = "a re-export nobody uses, see above")]
+pub(crate) mod texturing;
+pub(crate) mod transform;
+pub(crate) mod visibility;
 
 use limner_engine::{App, Plugin, Stage, StageSystemsExt};
 
@@ -38,7 +55,7 @@ pub(crate) const ROWS_PER_TASK: usize = 8;
 pub struct CpuPipeline;
 
 /// The stages every backend shares: Modeling, Transform and Visibility.
-pub fn add_scene_stages(app: &mut App) {
+pub(crate) fn add_scene_stages(app: &mut App) {
     app.add_builtin_systems(
         Stage::Modeling,
         (

@@ -5,12 +5,10 @@ use crate::supersampling::Downsampled;
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::Vec4;
-use limner_engine::pipeline::{BlendLayer, ColorBuffer, RowSpan, VisibilityBuffer};
+use limner_engine::pipeline::{BlendLayer, ColorBuffer, VisibilityBuffer};
 use limner_engine::{
-    Antialiasing, Background, Frame, OutputEncoding, Profiler, RenderTarget, Stage, ToneMapping,
-    WorkerPool,
+    Antialiasing, Frame, OutputEncoding, Profiler, RenderTarget, Stage, ToneMapping, WorkerPool,
 };
-use rayon::prelude::*;
 use std::sync::LazyLock;
 use wide::f32x8;
 
@@ -68,13 +66,6 @@ static SRGB_ENCODER: LazyLock<SrgbEncoder> = LazyLock::new(|| {
     SrgbEncoder { threshold, start }
 });
 
-/// Linear value to an sRGB byte: clamp to `[0, 1]`, apply the sRGB transfer function, round
-/// to nearest (table-driven, see [`SrgbEncoder`]).
-#[inline]
-pub fn linear_to_srgb8(v: f32) -> u8 {
-    SRGB_ENCODER.encode(v)
-}
-
 /// Linear value to a UNORM byte without encoding (for data, and for benchmarks that compare
 /// with peers writing linear values).
 #[inline]
@@ -128,8 +119,8 @@ pub struct FinishedImage<'w> {
 /// [`VisibilityBuffer`]'s depth buffer in it (shared, not copied: Rasterization draws the
 /// next frame into its other buffer). Only the columns
 /// drawn this frame or the last one are encoded: the rest of each row still holds the
-/// background (the clear color) from the last frame, which the [`Frame`]'s [`Background`]
-/// records.
+/// background (the clear color) from the last frame, which the [`Frame`] remembers
+/// ([`Frame::redraw`]).
 #[allow(clippy::too_many_arguments)]
 pub fn encode_frame(
     target: Res<RenderTarget>,
@@ -181,68 +172,45 @@ pub fn encode_frame(
         [rgb[0], rgb[1], rgb[2], linear_to_unorm8(c.w)]
     };
     let clear = encode(color.clear);
-    let height = target.height() as usize;
-    let (color_bytes, background) = frame.redraw_mut();
-    // Without a background of this clear color, every column may differ from it.
-    let mut kept = match background.take() {
-        Some(b) if b.color == clear && b.spans.len() == height => b.spans,
-        _ => vec![RowSpan::full(width as u32); height],
-    };
     pool.install(|| {
-        color_bytes
-            .par_chunks_mut(width * 4 * ROWS_PER_TASK)
-            .zip(kept.par_chunks_mut(ROWS_PER_TASK))
-            .enumerate()
-            .for_each(|(task, (out, kept))| {
-                let _timing = profiler.task(Stage::Output);
-                let rows = out.chunks_exact_mut(width * 4);
-                for (row, (out, kept)) in rows.zip(kept).enumerate() {
-                    let y = task * ROWS_PER_TASK + row;
-                    let at = y * width;
-                    // Outside `drawn` the color buffer holds the clear color (and the depth
-                    // buffer the frame shows 1.0): what the frame still shows outside `kept`.
-                    let layer = blended.row(y);
-                    let drawn = color.spans[y].union(drawn_spans[y]).union(layer);
-                    for part in kept.outside(drawn) {
-                        out[part.start * 4..part.end * 4]
-                            .as_chunks_mut::<4>()
-                            .0
-                            .fill(clear);
+        frame.redraw(clear, ROWS_PER_TASK, |rows| {
+            let _timing = profiler.task(Stage::Output);
+            for row in rows {
+                let y = row.y();
+                let at = y * width;
+                // Outside `drawn` the color buffer holds the clear color (and the depth
+                // buffer the frame shows 1.0): the frame sets what does not show it yet.
+                let layer = blended.row(y);
+                let drawn = color.spans[y].union(drawn_spans[y]).union(layer);
+                let span = drawn.range();
+                let out = row.draw(drawn);
+                let colors = &color.color[at..][span.clone()];
+                if !layer.is_empty() {
+                    // Rows with blended pixels: each pixel composed, then encoded.
+                    let over = &blended.layer[at..];
+                    for ((px, &c), x) in out.chunks_exact_mut(4).zip(colors).zip(span) {
+                        let c = match layer.range().contains(&x) {
+                            true => BlendLayer::over(over[x], c),
+                            false => c,
+                        };
+                        px.copy_from_slice(&encode(c));
                     }
-                    *kept = drawn;
-                    let span = drawn.range();
-                    let colors = &color.color[at..][span.clone()];
-                    let out = &mut out[span.start * 4..span.end * 4];
-                    if !layer.is_empty() {
-                        // Rows with blended pixels: each pixel composed, then encoded.
-                        let over = &blended.layer[at..];
-                        for ((px, &c), x) in out.chunks_exact_mut(4).zip(colors).zip(span) {
-                            let c = match layer.range().contains(&x) {
-                                true => BlendLayer::over(over[x], c),
-                                false => c,
-                            };
-                            px.copy_from_slice(&encode(c));
-                        }
-                        continue;
-                    }
-                    if *encoding == OutputEncoding::Linear && tone.is_none() {
-                        encode_unorm8(colors, out);
-                        continue;
-                    }
-                    // Runs of one color (flat surfaces) are encoded once.
-                    let mut last = (Vec4::NAN, [0u8; 4]);
-                    for (px, &c) in out.chunks_exact_mut(4).zip(colors) {
-                        if c != last.0 {
-                            last = (c, encode(c));
-                        }
-                        px.copy_from_slice(&last.1);
-                    }
+                    continue;
                 }
-            })
-    });
-    *background = Some(Background {
-        color: clear,
-        spans: kept,
+                if *encoding == OutputEncoding::Linear && tone.is_none() {
+                    encode_unorm8(colors, out);
+                    continue;
+                }
+                // Runs of one color (flat surfaces) are encoded once.
+                let mut last = (Vec4::NAN, [0u8; 4]);
+                for (px, &c) in out.chunks_exact_mut(4).zip(colors) {
+                    if c != last.0 {
+                        last = (c, encode(c));
+                    }
+                    px.copy_from_slice(&last.1);
+                }
+            }
+        })
     });
 }
 
@@ -257,15 +225,15 @@ mod tests {
         for i in 0..=200_000 {
             let c = i as f32 / 200_000.0;
             let exact = srgb_encode_exact(f64::from(c)) * 255.0;
-            let got = f64::from(linear_to_srgb8(c));
+            let got = f64::from(SRGB_ENCODER.encode(c));
             assert!((got - exact).abs() <= 0.5 + 1e-4, "{c}: {got} vs {exact}");
         }
-        assert_eq!(linear_to_srgb8(0.0), 0);
-        assert_eq!(linear_to_srgb8(1.0), 255);
-        assert_eq!(linear_to_srgb8(-3.0), 0);
-        assert_eq!(linear_to_srgb8(7.0), 255);
-        assert_eq!(linear_to_srgb8(f32::NAN), 0);
-        assert_eq!(linear_to_srgb8(0.5), 188);
+        assert_eq!(SRGB_ENCODER.encode(0.0), 0);
+        assert_eq!(SRGB_ENCODER.encode(1.0), 255);
+        assert_eq!(SRGB_ENCODER.encode(-3.0), 0);
+        assert_eq!(SRGB_ENCODER.encode(7.0), 255);
+        assert_eq!(SRGB_ENCODER.encode(f32::NAN), 0);
+        assert_eq!(SRGB_ENCODER.encode(0.5), 188);
     }
 
     #[test]

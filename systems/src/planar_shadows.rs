@@ -93,7 +93,7 @@ pub fn spawn_planar_shadow(
 /// Rewrites every [`PlanarShadow`]'s mesh: its caster's world-space vertices flattened onto
 /// the plane. Casters points at or beyond the light's plane of infinity (`w ≤ 0` after the
 /// projection: above the light) have no shadow there; their triangles are dropped.
-pub fn project_planar_shadows(
+pub(crate) fn project_planar_shadows(
     shadows: Query<(Entity, &PlanarShadow, &Mesh3d)>,
     casters: Query<(&Mesh3d, &GlobalTransform)>,
     lights: Query<(&Light, &GlobalTransform)>,

@@ -12,9 +12,7 @@ use crate::sampling::{sample, sample_footprint};
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::{Vec2, Vec3, Vec4};
-use limner_engine::pipeline::{
-    DrawEntry, DrawTable, NO_TRIANGLE, ProjectedGeometry, ScreenTriangle, VisibilityBuffer,
-};
+use limner_engine::pipeline::{DrawEntry, DrawTable, ProjectedGeometry, ScreenTriangle};
 use limner_engine::{
     AlphaMode, Assets, Material, Mesh, MipLevel, Texture, TextureFiltering, TextureSlot,
     UvTransform,
@@ -130,21 +128,6 @@ pub fn surface_of(
         back_facing: source.back_facing,
         weight_derivatives,
     })
-}
-
-/// The surface at pixel `index`, or `None` where no triangle was drawn.
-#[inline]
-pub fn surface_at(
-    vis: &VisibilityBuffer,
-    index: usize,
-    geometry: &ProjectedGeometry,
-    draws: &[DrawInputs],
-) -> Option<Surface> {
-    let id = vis.triangle[index];
-    if id == NO_TRIANGLE {
-        return None;
-    }
-    surface_of(geometry, draws, id, vis.barycentrics[index])
 }
 
 /// A material texture slot with its texture looked up.

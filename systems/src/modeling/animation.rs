@@ -29,7 +29,7 @@ pub struct Orbit {
 
 /// Turns every [`Spin`] entity by `speed · dt` about its axis for each of the frame's
 /// [`Time::substeps`] (one `Time::delta`, or each fixed step).
-pub fn spin(time: Res<Time>, mut spinning: Query<(&Spin, &mut Transform)>) {
+pub(crate) fn spin(time: Res<Time>, mut spinning: Query<(&Spin, &mut Transform)>) {
     for dt in time.substeps() {
         for (spin, mut transform) in &mut spinning {
             if let Some(axis) = spin.axis.try_normalize() {
@@ -41,7 +41,7 @@ pub fn spin(time: Res<Time>, mut spinning: Query<(&Spin, &mut Transform)>) {
 }
 
 /// Places every [`Orbit`] entity on its circle for `Time::elapsed`.
-pub fn orbit(time: Res<Time>, mut orbiting: Query<(&Orbit, &mut Transform)>) {
+pub(crate) fn orbit(time: Res<Time>, mut orbiting: Query<(&Orbit, &mut Transform)>) {
     let t = time.elapsed_f32();
     for (orbit, mut transform) in &mut orbiting {
         let (s, c) = (orbit.phase + orbit.speed * t).sin_cos();

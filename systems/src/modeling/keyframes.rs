@@ -10,7 +10,7 @@ use limner_engine::{AnimationClip, AnimationPlayer, Assets, ChannelValue, Time, 
 /// animate the same property of a node, their values are blended by
 /// `AnimationPlayer::weight` (normalized over them; rotations as a normalized weighted sum
 /// in one hemisphere). A property only one player animates takes its value exactly.
-pub fn play_animations(
+pub(crate) fn play_animations(
     time: Res<Time>,
     clips: Res<Assets<AnimationClip>>,
     players: Query<(Entity, &AnimationPlayer)>,
@@ -69,7 +69,7 @@ pub fn play_animations(
 }
 
 /// One player's value for one property of one node.
-pub struct Contribution {
+pub(crate) struct Contribution {
     target: Entity,
     kind: std::mem::Discriminant<ChannelValue>,
     value: ChannelValue,

@@ -243,7 +243,7 @@ type SurfaceQuery<'w, 's, C> = Query<
 /// Modeling: (re)builds the mesh of every curve, surface, L-system and terrain component
 /// that was added or changed since the last frame (see the module docs).
 #[allow(clippy::too_many_arguments)]
-pub fn build_models(
+pub(crate) fn build_models(
     commands: Commands,
     meshes: ResMut<Assets<Mesh>>,
     stats: ResMut<RenderStats>,
@@ -341,7 +341,7 @@ pub fn edge_mesh(mesh: &Mesh, offset: f32, color: Vec4) -> Result<Mesh> {
 /// Modeling (after [`build_models`]): keeps each [`Wireframe`]'s child line mesh in step
 /// with the entity's mesh asset (rebuilt when its handle or version changes, or the
 /// wireframe's parameters do).
-pub fn draw_wireframes(
+pub(crate) fn draw_wireframes(
     mut commands: Commands,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<Material>>,

@@ -9,11 +9,16 @@
 //!   [`tessellate`] makes meshes of them; [`teapot`] is Newell's teapot.
 //! - [`lsystem`] and [`turtle`]: rewriting systems and the 3D turtle that draws them.
 //! - [`noise`], [`terrain`], [`procedural`]: Perlin noise, heightfields, noise textures.
-//! - [`shapes`]: the fixed primitives; [`animation`], [`keyframes`]: motion.
+//! - [`shapes`]: the fixed primitives; [`animation`]: motion components ([`Spin`],
+//!   [`Orbit`]).
+//!
+//! The Modeling systems themselves (spinning, orbiting, playing glTF clips and code-authored
+//! tracks, rebuilding changed shapes, wireframes) are crate-private: `CpuPipeline` and
+//! `GpuPipeline` add them.
 
 pub mod animation;
 pub mod curves;
-pub mod keyframes;
+pub(crate) mod keyframes;
 pub mod live;
 pub mod lsystem;
 pub mod noise;
@@ -23,15 +28,17 @@ pub mod surfaces;
 pub mod teapot;
 pub mod terrain;
 pub mod tessellate;
-pub mod tracks;
+pub(crate) mod tracks;
 pub mod turtle;
 
-pub use animation::{Orbit, Spin, orbit, spin};
+pub use animation::{Orbit, Spin};
+pub(crate) use animation::{orbit, spin};
 pub use curves::{
     BSplineCurve, BezierCurve, Curve, LagrangeCurve, NurbsCurve, RationalBezierCurve, follow_curve,
 };
-pub use keyframes::play_animations;
-pub use live::{CurveStyle, LSystemModel, Patches, SurfaceStyle, Wireframe, build_models};
+pub(crate) use keyframes::play_animations;
+pub(crate) use live::build_models;
+pub use live::{CurveStyle, LSystemModel, Patches, SurfaceStyle, Wireframe};
 pub use lsystem::LSystem;
 pub use noise::{Fractal, Perlin, fbm2, fbm3, perlin2, perlin3, turbulence2, turbulence3};
 pub use procedural::{Procedural, procedural_texture};

@@ -12,7 +12,7 @@ use limner_engine::{
 
 /// Sets every [`Animator`] entity's animated properties to the weighted blend of its
 /// layers at `Time::elapsed`. Exclusive: custom tracks write any component.
-pub fn play_clips(world: &mut World, animated: &mut QueryState<(Entity, &Animator)>) {
+pub(crate) fn play_clips(world: &mut World, animated: &mut QueryState<(Entity, &Animator)>) {
     let elapsed = world.resource::<Time>().elapsed_f32();
     // The query's state is the system's own (kept between frames: making it anew costs
     // allocations every frame).
@@ -119,7 +119,7 @@ pub fn play_clips(world: &mut World, animated: &mut QueryState<(Entity, &Animato
 }
 
 /// Places every [`FollowPath`] entity at its path's point for `Time::elapsed`.
-pub fn follow_paths(time: Res<Time>, mut moving: Query<(&FollowPath, &mut Transform)>) {
+pub(crate) fn follow_paths(time: Res<Time>, mut moving: Query<(&FollowPath, &mut Transform)>) {
     let t = time.elapsed_f32();
     for (path, mut transform) in &mut moving {
         if let Some(p) = path.position(t) {
@@ -131,7 +131,10 @@ pub fn follow_paths(time: Res<Time>, mut moving: Query<(&FollowPath, &mut Transf
 /// Turns every [`LookAt`] entity's −Z towards its target (+Y up; straight up or down
 /// keeps the rotation). An entity target is read at its current `Transform` translation
 /// (its position in the same parent's space).
-pub fn look_at(mut lookers: Query<(Entity, &LookAt)>, mut transforms: Query<&mut Transform>) {
+pub(crate) fn look_at(
+    mut lookers: Query<(Entity, &LookAt)>,
+    mut transforms: Query<&mut Transform>,
+) {
     for (entity, look) in &mut lookers {
         let target = match *look {
             LookAt::Point(p) => Some(p),
