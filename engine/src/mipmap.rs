@@ -65,7 +65,7 @@ pub static SRGB_TO_LINEAR: LazyLock<[f32; 256]> = LazyLock::new(|| {
 });
 
 /// A linear value in `[0, 1]` to its nearest sRGB byte.
-pub fn linear_to_srgb_byte(v: f32) -> u8 {
+pub(crate) fn linear_to_srgb_byte(v: f32) -> u8 {
     let v = v.clamp(0.0, 1.0);
     let s = if v <= 0.003_130_8 {
         v * 12.92
@@ -139,7 +139,7 @@ fn reduce(width: u32, height: u32, src: &[[f32; 4]]) -> (u32, u32, Vec<[f32; 4]>
 
 /// The levels below a `width × height` base image (levels 1 to `level_count − 1`), each
 /// reduced from the one before in linear color and encoded as `color_space` says.
-pub fn build_chain(
+pub(crate) fn build_chain(
     width: u32,
     height: u32,
     texels: &[[u8; 4]],

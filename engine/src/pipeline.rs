@@ -1,5 +1,14 @@
 //! The data the stages hand each other, one resource per hand-over (see ARCHITECTURE.md).
 //! Each is rebuilt every frame into buffers kept from the previous one.
+//!
+//! This is also the API of systems of one's own: a system added to a stage
+//! (`App::add_systems`) runs after that stage's built-in systems and may read whatever the
+//! stages so far wrote (`Res<VisibilityBuffer>`, `Res<ColorBuffer>`, ...). The mutators
+//! (`VisibilityBuffer::begin_frame`, `ColorBuffer::prepare`, ...) are public only because
+//! the stages live in another crate (`limner-systems`); they belong to the stage that owns
+//! each resource. A system that writes a resource takes on the contract stated on its
+//! type: most buffers are cleared only where the last frame drew, so their row spans
+//! ([`RowSpan`]) must cover every pixel that differs from the cleared value.
 
 use crate::assets::Handle;
 use crate::camera::Viewport;
