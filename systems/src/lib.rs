@@ -26,15 +26,18 @@ pub mod scan_conversion;
 // The stages and what they share: crate-private (docs/API.md).
 pub(crate) mod blend_order;
 pub(crate) mod blending;
+// Left over since the module became crate-private: the test-only `ibl::F0_DIELECTRIC` and
+// `lanes::PhongScene::{with_avx, is_gray}` (to be made `cfg(test)`), and the unused
+// re-export of `context::ShadedPoint`.
+#[cfg_attr(not(test), expect(dead_code, reason = "test-only helpers, see above"))]
+#[expect(unused_imports, reason = "a re-export nobody uses, see above")]
+pub(crate) mod lighting;
 pub(crate) mod morph;
 pub(crate) mod output;
 pub(crate) mod projection;
 pub(crate) mod raster;
 pub(crate) mod recycle;
 pub(crate) mod sampling;
-// Test-only helpers, unused since the module became crate-private:
-// `ibl::F0_DIELECTRIC`, `lanes::PhongScene::{with_avx, is_gray}` (to be made `cfg(test)`).
-#[cfg_attr(not(test), expect(dead_code, reason = "test-only helpers, see above"))]
 pub(crate) mod shading;
 pub(crate) mod streaming;
 pub(crate) mod supersampling;
@@ -98,7 +101,7 @@ pub(crate) fn add_scene_stages(app: &mut App) {
 impl Plugin for CpuPipeline {
     fn build(&self, app: &mut App) {
         add_scene_stages(app);
-        app.world_mut().init_resource::<shading::LightingInputs>();
+        app.world_mut().init_resource::<lighting::LightingInputs>();
         app.add_builtin_systems(
             Stage::Projection,
             (
@@ -117,7 +120,12 @@ impl Plugin for CpuPipeline {
         )
         .add_builtin_systems(
             Stage::Shading,
-            (shading::shade_pixels, shading::fog::fog_surfaces).chained(),
+            (
+                lighting::prepare_lighting,
+                shading::shade_pixels,
+                shading::fog::fog_surfaces,
+            )
+                .chained(),
         )
         .add_builtin_systems(Stage::Texturing, blending::blend_transparent)
         .add_builtin_systems(Stage::Output, output::encode_frame);
