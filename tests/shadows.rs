@@ -387,12 +387,14 @@ fn bad_shadow_settings_are_typed_errors() {
     }
 }
 
-/// Every shadow scene above on both backends, within the cross-check tolerance.
-#[cfg(feature = "gpu")]
-#[test]
-fn cpu_and_gpu_agree_on_every_shadow_scene() {
+/// A shadow scene of [`scene_with_box`]: name, light, box center and half-extents, settings.
+type BoxScene = (&'static str, Source, Vec3, Vec3, ShadowSettings);
+
+/// The shadow scenes above that the GPU renders too: a directional light, a spot light,
+/// a point light (six faces), a thin wall lit from the side, three cascades.
+fn box_scenes() -> [BoxScene; 5] {
     let d = Vec3::new(1.0, -2.0, 0.5).normalize();
-    let scenes: [(&str, Source, Vec3, Vec3, ShadowSettings); 5] = [
+    [
         (
             "directional",
             Source::Directional(d),
@@ -431,7 +433,14 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
                 ..settings(1)
             },
         ),
-    ];
+    ]
+}
+
+/// Every shadow scene above on both backends, within the cross-check tolerance.
+#[cfg(feature = "gpu")]
+#[test]
+fn cpu_and_gpu_agree_on_every_shadow_scene() {
+    let scenes = box_scenes();
     if let Some((cpu, gpu)) = common::gpu::both(240, 160, cascade_scene) {
         common::gpu::assert_close("shadow_cascades_perspective", &cpu, &gpu);
     }
@@ -450,6 +459,76 @@ fn cpu_and_gpu_agree_on_every_shadow_scene() {
             return;
         };
         common::gpu::assert_close(&format!("shadow_{name}"), &cpu, &gpu);
+    }
+}
+
+/// The GPU backend counts each shadow view's written texels (depth test passed) with an
+/// occlusion query; the CPU rasterizer counts the same texels for the same draws in the
+/// same order (casters in entity order, each mesh's triangles in index order: the order a
+/// depth test sees them on both), with the same fixed-point rules (8 sub-texel bits,
+/// top-left rule, texel centers). They may differ only where the GPU's own floating-point
+/// transform and snapping moves an edge by a sub-texel step across a texel center, or
+/// where two depths are within rounding of each other (the box's front and back faces
+/// meet along its silhouette, in a strip far thinner than that step): texels within 1/256
+/// texel of an edge. An edge `L` texels long has at most `2L/256 + 1` of them, `L` is at
+/// most the map's diagonal (`√2 · size`), and the plane and the box have 23 edges (5 and
+/// 18, face diagonals included): the bound is `23 · (3 · size / 256 + 1)`, 575 texels for
+/// a 2048² map. Measured on lavapipe: equal in 10 of the 12 views, 1 and 19 texels apart in
+/// the others. Counting tested fragments instead, which the CPU also reports, would be
+/// off by 18 800 texels or more in every view where the box covers the plane.
+#[cfg(feature = "gpu")]
+#[test]
+fn cpu_and_gpu_count_the_same_shadow_texels() {
+    let shadow_views = |app: &App| {
+        let profile = app.profile();
+        let frame = profile.frames().last().expect("a frame").clone();
+        let [view] = frame.views.as_slice() else {
+            panic!("one camera view: {:?}", frame.views.len());
+        };
+        (view.shadow_views.clone(), view.counters)
+    };
+    for (name, source, center, half, shadows) in box_scenes() {
+        let Some(mut gpu) = common::gpu::gpu_app(SIZE, SIZE) else {
+            return;
+        };
+        let mut cpu = limner::cpu_app(SIZE, SIZE).unwrap();
+        scene_with_box(&mut cpu, source, center, half, shadows);
+        scene_with_box(&mut gpu, source, center, half, shadows);
+        cpu.render().unwrap();
+        gpu.render().unwrap();
+        let (c, c_stats) = shadow_views(&cpu);
+        let (g, g_stats) = shadow_views(&gpu);
+        assert_eq!(c.len(), g.len(), "{name}: shadow views");
+        assert!(!g.is_empty(), "{name}");
+        let mut total = (0, 0);
+        for (k, (c, g)) in c.iter().zip(&g).enumerate() {
+            assert_eq!(c.size, g.size, "{name} view {k}");
+            // The GPU counts no tested fragments, only written ones.
+            assert_eq!(g.fragments, 0, "{name} view {k}");
+            assert!(c.fragments_passed <= c.fragments, "{name} view {k}: {c:?}");
+            let bound = 23 * (u64::from(c.size) * 3 / 256 + 1);
+            let diff = c.fragments_passed.abs_diff(g.fragments_passed);
+            assert!(
+                diff <= bound,
+                "{name} view {k}: CPU {} and GPU {} texels written differ by {diff} > {bound}",
+                c.fragments_passed,
+                g.fragments_passed
+            );
+            // Every view that rasterizes a caster draws it on the GPU (which counts the
+            // triangles it draws, before the device clips them: a cube face's view may
+            // draw a plane that lies outside it).
+            assert!(c.triangles == 0 || g.triangles > 0, "{name} view {k}");
+            assert_eq!(
+                c.fragments_passed > 0,
+                g.fragments_passed > 0,
+                "{name} view {k}"
+            );
+            total = (total.0 + c.fragments_passed, total.1 + g.fragments_passed);
+        }
+        assert!(total.1 > 0, "{name}: the GPU wrote no texel");
+        assert_eq!(c_stats.shadow_fragments_passed, total.0, "{name}");
+        assert_eq!(g_stats.shadow_fragments_passed, total.1, "{name}");
+        assert_eq!(g_stats.shadow_fragments, 0, "{name}");
     }
 }
 

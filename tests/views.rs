@@ -177,11 +177,10 @@ fn cpu_and_gpu_agree_on_a_texture_target() {
     assert!(lit.count() > 100, "the GPU frame shows the inner scene");
 }
 
-#[test]
-fn the_profiler_records_every_view_pass_and_every_shadow_view() {
-    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
-    let screen = monitor_scene(&mut app);
-    // A spot light casting shadows: one shadow view in each camera's pass that sees it.
+/// The monitor scene and a spot light casting shadows (a 128² map): one shadow view in
+/// each camera's pass that sees it. Returns the target texture and the light.
+fn shadowed_monitor_scene(app: &mut App) -> (Handle<Texture>, Entity) {
+    let screen = monitor_scene(app);
     let shadows = ShadowSettings {
         map_size: 128,
         ..ShadowSettings::default()
@@ -190,6 +189,13 @@ fn the_profiler_records_every_view_pass_and_every_shadow_view() {
         Light::spot(5.0, 20.0, 0.6, 0.7).with_shadows(shadows),
         Transform::from_xyz(0.0, 0.0, 4.0).looking_at(Vec3::ZERO, Vec3::Y),
     ));
+    (screen, light)
+}
+
+#[test]
+fn the_profiler_records_every_view_pass_and_every_shadow_view() {
+    let mut app = limner::cpu_app(SIZE, SIZE).unwrap();
+    let (screen, light) = shadowed_monitor_scene(&mut app);
     for _ in 0..3 {
         app.render().unwrap();
     }
@@ -243,7 +249,16 @@ fn the_profiler_records_every_view_pass_and_every_shadow_view() {
         assert_eq!((shadow.light, shadow.size), (light, 128));
         assert_eq!(shadow.triangles, view.counters.shadow_triangles);
         assert_eq!(shadow.fragments, view.counters.shadow_fragments);
+        assert_eq!(
+            shadow.fragments_passed,
+            view.counters.shadow_fragments_passed
+        );
         assert!(shadow.triangles > 0 && shadow.fragments > 0);
+        assert!(shadow.fragments_passed > 0 && shadow.fragments_passed <= shadow.fragments);
+        assert_eq!(
+            shadow.timing,
+            limner::engine::pipeline::ShadowTiming::Workers
+        );
         assert!(shadow.projection_ns > 0 && shadow.rasterization_ns > 0);
         assert!(
             last.tasks
@@ -258,4 +273,65 @@ fn the_profiler_records_every_view_pass_and_every_shadow_view() {
     assert_eq!(table.matches("shadow 0: light").count(), 2, "{table}");
     let csv = profile.csv();
     assert_eq!(csv.lines().filter(|l| l.contains(",view,")).count(), 2 * 3);
+}
+
+/// The same on the GPU backend: each pass's shadow view reports the casters' triangles, the
+/// texels its occlusion query counted (as many as the CPU pipeline writes for the same
+/// scene: `tests/shadows.rs` holds the two to the rasterizers' rounding), and its times:
+/// preparing the casters, and the depth pass on the device's timestamps where the adapter
+/// has them (lavapipe does), else the CPU time recording it.
+#[cfg(feature = "gpu")]
+#[test]
+fn the_gpu_backend_profiles_every_shadow_view() {
+    use limner::engine::pipeline::ShadowTiming;
+    let Some(mut gpu) = common::gpu::gpu_app(SIZE, SIZE) else {
+        return;
+    };
+    let mut cpu = limner::cpu_app(SIZE, SIZE).unwrap();
+    shadowed_monitor_scene(&mut cpu);
+    let (screen, light) = shadowed_monitor_scene(&mut gpu);
+    for _ in 0..3 {
+        cpu.render().unwrap();
+        gpu.render().unwrap();
+    }
+    let last = |app: &App| app.profile().frames().last().unwrap().clone();
+    let (c, g) = (last(&cpu), last(&gpu));
+    assert_eq!(g.views.len(), 2);
+    assert_eq!(g.views[0].target, CameraTarget::Texture(screen));
+    let mut frame_total = 0;
+    for (pass, (c_view, view)) in c.views.iter().zip(&g.views).enumerate() {
+        let [shadow] = view.shadow_views.as_slice() else {
+            panic!("pass {pass}: {:?}", view.shadow_views);
+        };
+        let [c_shadow] = c_view.shadow_views.as_slice() else {
+            panic!("CPU pass {pass}: {:?}", c_view.shadow_views);
+        };
+        assert_eq!((shadow.light, shadow.size), (light, 128));
+        assert_eq!(shadow.triangles, view.counters.shadow_triangles);
+        assert_eq!(
+            shadow.fragments_passed,
+            view.counters.shadow_fragments_passed
+        );
+        assert!(
+            shadow.triangles > 0 && shadow.fragments_passed > 0,
+            "{shadow:?}"
+        );
+        // The monitor quad in the spot light's cone, nothing in front of it: the same
+        // texels on both backends.
+        assert_eq!(
+            shadow.fragments_passed, c_shadow.fragments_passed,
+            "pass {pass}"
+        );
+        assert_eq!((shadow.fragments, view.counters.shadow_fragments), (0, 0));
+        assert_ne!(shadow.timing, ShadowTiming::Workers);
+        assert!(
+            shadow.projection_ns > 0 && shadow.rasterization_ns > 0,
+            "{shadow:?}"
+        );
+        frame_total += shadow.fragments_passed;
+    }
+    assert_eq!(g.counters.shadow_fragments_passed, frame_total);
+    let table = gpu.profile().views_table();
+    assert_eq!(table.matches("shadow 0: light").count(), 2, "{table}");
+    assert!(table.contains("(GPU shadow views:"), "{table}");
 }

@@ -80,6 +80,7 @@ impl App {
         world.init_resource::<crate::pipeline::ShadowViews>();
         world.init_resource::<crate::pipeline::ShadowGeometry>();
         world.init_resource::<crate::pipeline::ShadowMaps>();
+        world.init_resource::<crate::pipeline::DeviceShadowStats>();
         world.init_resource::<ProjectedGeometry>();
         world.init_resource::<crate::pipeline::DrawTable>();
         world.init_resource::<VisibilityBuffer>();
@@ -398,10 +399,15 @@ impl App {
     }
 
     /// A pass's profile as the world shows it after the pass: the view and its shadow views
-    /// (their times are the profiler's, filled in when the frame ends).
+    /// (the CPU pipeline's times are the profiler's, filled in when the frame ends; the GPU
+    /// backend's are its own measurements, [`crate::pipeline::DeviceShadowStats`]).
     fn view_profile(&self, view: &crate::pipeline::ViewStats) -> crate::profiler::ViewProfile {
         let shadows = self.world.resource::<crate::pipeline::ShadowViews>();
         let maps = &self.world.resource::<crate::pipeline::ShadowMaps>().maps;
+        let device = &self
+            .world
+            .resource::<crate::pipeline::DeviceShadowStats>()
+            .views;
         let shadow_views = shadows
             .lights
             .iter()
@@ -410,15 +416,31 @@ impl App {
                 (first..first + light.view_count as usize).map(|v| (light.light, v))
             })
             .map(|(light, v)| {
-                // The CPU pipeline's maps (the GPU backend leaves them empty).
+                let size = shadows.views.get(v).map_or(0, |view| view.size);
+                // The GPU backend's measurements (the CPU pipeline leaves them empty), else
+                // the CPU pipeline's maps (the GPU backend leaves those empty).
+                if let Some(d) = device.get(v) {
+                    return crate::profiler::ShadowViewProfile {
+                        light,
+                        size,
+                        triangles: d.triangles,
+                        fragments: 0,
+                        fragments_passed: d.fragments_passed.unwrap_or(0),
+                        projection_ns: d.prepare_ns,
+                        rasterization_ns: d.pass_ns,
+                        timing: d.timing,
+                    };
+                }
                 let map = maps.get(v).filter(|_| maps.len() == shadows.views.len());
                 crate::profiler::ShadowViewProfile {
                     light,
-                    size: shadows.views.get(v).map_or(0, |view| view.size),
+                    size,
                     triangles: map.map_or(0, |m| m.triangles),
                     fragments: map.map_or(0, |m| m.fragments),
+                    fragments_passed: map.map_or(0, |m| m.fragments_passed),
                     projection_ns: 0,
                     rasterization_ns: 0,
+                    timing: crate::pipeline::ShadowTiming::Workers,
                 }
             })
             .collect();

@@ -186,6 +186,9 @@ pub struct ShadowMap {
     pub triangles: u64,
     /// Texels inside a triangle that reached the depth test.
     pub fragments: u64,
+    /// Of those, nearer than what the texel held (written into the map): what an
+    /// occlusion query counts, and what the GPU backend reports ([`DeviceShadowStats`]).
+    pub fragments_passed: u64,
 }
 
 /// Output of Rasterization for the shadow views: one depth map per view.
@@ -193,6 +196,47 @@ pub struct ShadowMap {
 pub struct ShadowMaps {
     /// Parallel to [`ShadowViews::views`].
     pub maps: Vec<ShadowMap>,
+}
+
+/// How a shadow view's time was measured ([`crate::profiler::ShadowViewProfile`]).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub enum ShadowTiming {
+    /// The CPU pipeline: the workers' busy time on the view's tasks (projection,
+    /// rasterization).
+    #[default]
+    Workers,
+    /// The GPU backend with timestamp queries: the device's time for the view's depth pass
+    /// (its vertex and depth work), from the pass's begin and end timestamps.
+    DeviceTimestamps,
+    /// The GPU backend on a device without timestamp queries: the CPU time recording the
+    /// view's depth pass (not the device's work).
+    Encoding,
+}
+
+/// One shadow view's depth pass as the GPU backend measured it.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct DeviceShadowView {
+    /// Caster triangles drawn into the map (the meshes' triangles; the device clips them).
+    pub triangles: u64,
+    /// Texels whose depth test passed (an occlusion query over the pass: one sample per
+    /// texel, the maps are not multisampled); `None` where the device's queries only say
+    /// whether any sample passed (wgpu's GL backend).
+    pub fragments_passed: Option<u64>,
+    /// CPU time spent preparing its casters' instances, nanoseconds.
+    pub prepare_ns: u64,
+    /// Time of its depth pass, nanoseconds, measured as `timing` says.
+    pub pass_ns: u64,
+    /// What `pass_ns` measures.
+    pub timing: ShadowTiming,
+}
+
+/// The GPU backend's measurements of its shadow passes, written by its Output stage after
+/// the frame's readback: parallel to [`ShadowViews::views`] (empty on the CPU pipeline,
+/// whose [`ShadowMaps`] and profiler tasks hold the same).
+#[derive(Resource, Debug, Default, Clone)]
+pub struct DeviceShadowStats {
+    /// One entry per shadow view rendered this pass.
+    pub views: Vec<DeviceShadowView>,
 }
 
 /// A triangle in screen space, ready to rasterize: 24.8 fixed-point pixel coordinates
@@ -692,8 +736,11 @@ pub struct RenderStats {
     /// the casters' triangles drawn into them).
     pub shadow_triangles: u64,
     /// Shadow-map texels inside a caster triangle that reached the depth test (CPU only:
-    /// the GPU backend does not read its maps back).
+    /// the GPU backend cannot count fragments that fail the test).
     pub shadow_fragments: u64,
+    /// Of those, nearer than what the texel held, i.e. written into the map (both
+    /// backends: the GPU backend counts them with an occlusion query per shadow view).
+    pub shadow_fragments_passed: u64,
 }
 
 impl std::ops::AddAssign for RenderStats {
@@ -716,6 +763,7 @@ impl std::ops::AddAssign for RenderStats {
             shadow_views: _,
             shadow_triangles: _,
             shadow_fragments: _,
+            shadow_fragments_passed: _,
         } = other; // a new field must be added here too
         self.meshes_tessellated += other.meshes_tessellated;
         self.entities_submitted += other.entities_submitted;
@@ -733,6 +781,7 @@ impl std::ops::AddAssign for RenderStats {
         self.shadow_views += other.shadow_views;
         self.shadow_triangles += other.shadow_triangles;
         self.shadow_fragments += other.shadow_fragments;
+        self.shadow_fragments_passed += other.shadow_fragments_passed;
     }
 }
 

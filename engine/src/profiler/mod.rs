@@ -109,20 +109,32 @@ pub struct ViewProfile {
 }
 
 /// One shadow view (a cascade, a spot map or a cube face) in a pass.
+///
+/// On the CPU pipeline the counts are the rasterizer's and the times the workers' busy time
+/// on the view's tasks ([`Profiler::shadow_task`]). On the GPU backend (`timing` says which
+/// clock): `triangles` are the casters' mesh triangles drawn, `fragments_passed` an
+/// occlusion query's count, `fragments` 0 (a device does not count fragments that fail the
+/// depth test), `projection_ns` the CPU time preparing the casters' instances and
+/// `rasterization_ns` the depth pass (vertex and depth work) timed by the device's
+/// timestamps, or, without timestamp queries, the CPU time recording it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShadowViewProfile {
     /// The shadow-casting light.
     pub light: Entity,
     /// Texels per side of its map.
     pub size: u32,
-    /// Caster triangles rasterized into the map (CPU pipeline).
+    /// Caster triangles rasterized into the map (CPU: after clipping; GPU: drawn).
     pub triangles: u64,
-    /// Texels that reached the depth test (CPU pipeline).
+    /// Texels that reached the depth test (CPU pipeline only).
     pub fragments: u64,
-    /// Busy time of the workers projecting its casters, nanoseconds (CPU pipeline).
+    /// Of those, the ones that passed it and were written (both backends).
+    pub fragments_passed: u64,
+    /// Busy time of the workers projecting its casters, nanoseconds (GPU: preparing them).
     pub projection_ns: u64,
-    /// Busy time of the workers rasterizing its map, nanoseconds (CPU pipeline).
+    /// Busy time of the workers rasterizing its map, nanoseconds (GPU: its depth pass).
     pub rasterization_ns: u64,
+    /// How the two times were measured.
+    pub timing: crate::pipeline::ShadowTiming,
 }
 
 /// A stage's share of one frame.

@@ -4,6 +4,7 @@
 use super::summary::ProfileSummary;
 use super::thread_name;
 use crate::error::{LimnerError, Result};
+use crate::pipeline::ShadowTiming;
 use crate::stage::Stage;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -77,8 +78,11 @@ impl ProfileSummary<'_> {
     }
 
     /// Per view pass (by its index in the frame) and its shadow views: mean wall time, mean
-    /// triangles rasterized and fragments tested; for shadow views the workers' busy time
-    /// projecting and rasterizing them and their triangles and texels tested. Empty for
+    /// triangles rasterized, fragments tested and fragments that passed the depth test;
+    /// for shadow views the workers' busy time projecting and rasterizing them and their
+    /// triangles and texels tested and written (on the GPU backend: the CPU time preparing
+    /// the view and its depth pass's device time, or its encoding time where the device has
+    /// no timestamp queries, as a note under the table says; no texels tested). Empty for
     /// frames of one view without shadows.
     pub fn views_table(&self) -> String {
         let frames: Vec<_> = self.frames().collect();
@@ -92,9 +96,11 @@ impl ProfileSummary<'_> {
         }
         let _ = writeln!(
             out,
-            "{:<44} {:>9} {:>12} {:>12}",
-            "view", "mean ms", "triangles", "fragments"
+            "{:<44} {:>9} {:>12} {:>12} {:>12}",
+            "view", "mean ms", "triangles", "fragments", "passed"
         );
+        // Which clocks timed the shadow views (a note under the table for the GPU's).
+        let (mut device, mut encoding) = (false, false);
         let mean = |values: &mut dyn Iterator<Item = u64>| {
             let (sum, n) = values.fold((0u128, 0u64), |(s, n), v| (s + u128::from(v), n + 1));
             if n == 0 { 0.0 } else { sum as f64 / n as f64 }
@@ -104,11 +110,12 @@ impl ProfileSummary<'_> {
             let Some(last) = views.last() else { continue };
             let _ = writeln!(
                 out,
-                "{:<44} {:>9.3} {:>12.0} {:>12.0}",
+                "{:<44} {:>9.3} {:>12.0} {:>12.0} {:>12.0}",
                 view_label(i, last),
                 mean(&mut views.iter().map(|v| v.time_ns)) / 1e6,
                 mean(&mut views.iter().map(|v| v.counters.triangles_rasterized)),
                 mean(&mut views.iter().map(|v| v.counters.fragments_tested)),
+                mean(&mut views.iter().map(|v| v.counters.fragments_passed)),
             );
             let shadows = views
                 .iter()
@@ -121,12 +128,27 @@ impl ProfileSummary<'_> {
                 let name = format!("  shadow {k}: light {} ({}²)", s.light, s.size);
                 let _ = writeln!(
                     out,
-                    "{name:<44} {:>9.3} {:>12.0} {:>12.0}",
+                    "{name:<44} {:>9.3} {:>12.0} {:>12.0} {:>12.0}",
                     mean(&mut of.iter().map(|s| s.projection_ns + s.rasterization_ns)) / 1e6,
                     mean(&mut of.iter().map(|s| s.triangles)),
                     mean(&mut of.iter().map(|s| s.fragments)),
+                    mean(&mut of.iter().map(|s| s.fragments_passed)),
                 );
+                device |= s.timing == ShadowTiming::DeviceTimestamps;
+                encoding |= s.timing == ShadowTiming::Encoding;
             }
+        }
+        if device {
+            let _ = writeln!(
+                out,
+                "(GPU shadow views: CPU time preparing them + their depth passes' device time, from timestamp queries)"
+            );
+        }
+        if encoding {
+            let _ = writeln!(
+                out,
+                "(GPU shadow views: CPU time preparing them and recording their depth passes; the device has no timestamp queries)"
+            );
         }
         out
     }

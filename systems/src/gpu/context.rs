@@ -118,9 +118,18 @@ impl GpuContext {
         })?;
         let info = adapter.get_info();
         let name = format!("{} ({:?})", info.name, info.backend);
+        // Timestamp queries time the shadow passes where the adapter has them (optional:
+        // without them the CPU time recording a pass is reported instead);
+        // `LIMNER_GPU_TIMESTAMPS=0` leaves them off.
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+            && std::env::var("LIMNER_GPU_TIMESTAMPS").map_or(true, |v| v != "0");
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("limner"),
-            required_features: wgpu::Features::empty(),
+            required_features: if timestamps {
+                wgpu::Features::TIMESTAMP_QUERY
+            } else {
+                wgpu::Features::empty()
+            },
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
             ..Default::default()
         }))

@@ -28,7 +28,8 @@ pub use context::GpuContext;
 use glam::{Mat4, Vec3};
 use limner_engine::camera::Viewport;
 use limner_engine::pipeline::{
-    ActiveView, Draw, FrameErrors, RenderStats, ShadowViews, View, VisibleSet, normal_matrix,
+    ActiveView, DeviceShadowStats, DeviceShadowView, Draw, FrameErrors, RenderStats, ShadowViews,
+    View, VisibleSet, normal_matrix,
 };
 use limner_engine::{
     AmbientLight, Assets, Fog, FogFalloff, Frame, GlobalTransform, Handle, Light, LightKind,
@@ -263,6 +264,11 @@ pub struct GpuState {
     shadow_group: Option<wgpu::BindGroup>,
     /// The casters' draws, view by view.
     shadow_draws: Vec<shadows::ShadowDraw>,
+    /// The shadow passes' occlusion and timestamp queries (taken while `draw` records).
+    shadow_queries: Option<shadows::ShadowQueries>,
+    /// Per shadow view: its triangles and preparing time (`extract`), then its texels and
+    /// pass time (`read_back`, from the queries), handed to [`DeviceShadowStats`].
+    shadow_measures: Vec<DeviceShadowView>,
     /// Output's tone mapping pass.
     tone: tonemap::TonePass,
     /// The format the draw pipelines write: `color_format`, or [`tonemap::HDR_FORMAT`]
@@ -395,6 +401,8 @@ impl GpuState {
             shadow_pipeline,
             shadow_group: None,
             shadow_draws: Vec::new(),
+            shadow_queries: Some(shadows::ShadowQueries::new(ctx)),
+            shadow_measures: Vec::new(),
             tone: tonemap::TonePass::new(ctx),
             draw_format: wgpu::TextureFormat::Rgba8UnormSrgb,
             samples: 1,
@@ -744,6 +752,7 @@ fn prepare_shadows(
 ) -> bool {
     state.shadow_draws.clear();
     state.shadow_sizes.clear();
+    state.shadow_measures.clear();
     let mut count = views.views.len();
     if count > shadows::MAX_SHADOW_VIEWS {
         errors.push(ctx.error(format!(
@@ -767,6 +776,8 @@ fn prepare_shadows(
             .write_buffer(&state.shadow_views, 0, bytemuck::cast_slice(&packed));
     }
     for (v, view) in views_of_frame.iter().enumerate() {
+        let start = std::time::Instant::now();
+        let mut triangles = 0;
         state.shadow_sizes.push(view.size);
         for caster in &view.casters {
             let Some(mesh) = meshes.get(caster.mesh) else {
@@ -779,8 +790,9 @@ fn prepare_shadows(
             if blended || mesh.topology() != Topology::Triangles || !caster.world.is_finite() {
                 continue;
             }
-            // The GPU rasterizes them; their texels are not counted (no readback).
-            stats.shadow_triangles += mesh.triangle_count() as u64;
+            // The GPU clips and rasterizes them; their texels are counted by the pass's
+            // occlusion query (`read_back`).
+            triangles += mesh.triangle_count() as u64;
             let key = (caster.mesh, false);
             state
                 .meshes
@@ -801,6 +813,12 @@ fn prepare_shadows(
                 }),
             }
         }
+        stats.shadow_triangles += triangles;
+        state.shadow_measures.push(DeviceShadowView {
+            triangles,
+            prepare_ns: start.elapsed().as_nanos() as u64,
+            ..Default::default()
+        });
     }
     remade
 }
@@ -1006,8 +1024,13 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
             label: Some("limner frame"),
         });
     // The shadow maps first: the main pass samples them.
-    if state.viewport.is_some() {
-        shadows::record_passes(&mut encoder, state, &state.shadow_sizes);
+    if let Some(mut queries) = state.shadow_queries.take() {
+        let views = match state.viewport {
+            Some(_) => &state.shadow_sizes[..],
+            None => &[],
+        };
+        shadows::record_passes(&mut encoder, state, views, &mut queries);
+        state.shadow_queries = Some(queries);
     }
     // While tone mapping, the frame is drawn in linear HDR and tone mapped into the target.
     let hdr = targets.hdr.as_ref().filter(|_| state.tone.active);
@@ -1132,23 +1155,33 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
 }
 
 /// Stage Output (GPU): waits for the frame, maps the readback buffers and copies color and
-/// depth into the [`Frame`], dropping the row padding. Errors wgpu reported become frame errors.
+/// depth into the [`Frame`], dropping the row padding, and the shadow passes' query
+/// results (mapped in the same wait) into [`DeviceShadowStats`] and the texel counter.
+/// Errors wgpu reported become frame errors.
 pub fn read_back(
     ctx: Res<GpuContext>,
     mut state: ResMut<GpuState>,
     target: Res<RenderTarget>,
     mut frame: ResMut<Frame>,
+    (mut shadow_stats, mut stats): (ResMut<DeviceShadowStats>, ResMut<RenderStats>),
     mut errors: ResMut<FrameErrors>,
 ) {
     frame.resize(target.width(), target.height());
+    shadow_stats.views.clear();
     let state = &mut *state;
     let Some(targets) = state.targets.as_ref().filter(|_| state.pending) else {
         return;
     };
     state.pending = false;
-    for buffer in [&targets.color_readback, &targets.depth_readback] {
+    let queries = state.shadow_queries.as_mut();
+    let query_buffer = queries.as_ref().and_then(|q| q.pending());
+    for buffer in [&targets.color_readback, &targets.depth_readback]
+        .into_iter()
+        .chain(query_buffer)
+    {
         buffer.map_async(wgpu::MapMode::Read, .., |_| {});
     }
+    let measured = query_buffer.is_some();
     let wait = wgpu::PollType::Wait {
         submission_index: None,
         timeout: Some(std::time::Duration::from_secs(60)),
@@ -1181,6 +1214,17 @@ pub fn read_back(
     }
     if let Err(e) = result {
         errors.push(ctx.error(format!("reading the frame back: {e}")));
+    }
+    if let Some(queries) = queries.filter(|_| measured) {
+        let views = &mut state.shadow_measures;
+        match queries.read(views) {
+            Ok(()) => {
+                stats.shadow_fragments_passed +=
+                    views.iter().filter_map(|v| v.fragments_passed).sum::<u64>();
+                shadow_stats.views.extend_from_slice(views);
+            }
+            Err(e) => errors.push(ctx.error(format!("reading the shadow queries back: {e}"))),
+        }
     }
     for e in ctx.take_errors() {
         errors.push(e);

@@ -3,12 +3,21 @@
 //! culling) into one layer of a `Depth32Float` texture array; the main pass compares
 //! against it through a comparison sampler (`shadow_visibility` in `shader.wgsl`, the same
 //! taps and biases as `shading/shadows.rs`).
+//!
+//! Each pass is measured ([`ShadowQueries`]): an occlusion query counts the texels whose
+//! depth test passed (what the CPU rasterizer's `fragments_passed` counts), and, where the
+//! device has `TIMESTAMP_QUERY`, the pass's begin and end timestamps time it on the device
+//! (else the CPU time recording it is kept). Both are resolved into one buffer after the
+//! passes and copied into a mapped buffer that `read_back` maps with the frame's color and
+//! depth, so reading them costs no extra wait.
 
 use super::DEPTH_FORMAT;
 use super::GpuContext;
 use super::meshes::{MeshKey, vertex_layout};
 use bytemuck::{Pod, Zeroable};
-use limner_engine::pipeline::{LightShadow, LightShadowKind, ShadowView, ShadowViews};
+use limner_engine::pipeline::{
+    DeviceShadowView, LightShadow, LightShadowKind, ShadowTiming, ShadowView, ShadowViews,
+};
 
 /// Most shadow views (cascades, spot maps, cube faces) a frame may have on the GPU (a
 /// uniform array); more are reported as an error.
@@ -208,17 +217,155 @@ pub(super) fn pass_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
         })
 }
 
-/// Records one depth-only pass per shadow view.
+/// Bytes of the query results: the occlusion counts, then (at an aligned offset) the
+/// begin and end timestamps, 8 bytes each.
+const OCCLUSION_BYTES: u64 = MAX_SHADOW_VIEWS as u64 * wgpu::QUERY_SIZE as u64;
+const RESULT_BYTES: u64 = OCCLUSION_BYTES * 3;
+const _: () = assert!(OCCLUSION_BYTES.is_multiple_of(wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT));
+
+/// The shadow passes' queries and the buffers their results come back in, made once and
+/// used by every frame (sized for [`MAX_SHADOW_VIEWS`]).
+pub(super) struct ShadowQueries {
+    /// One occlusion query per view; `None` on wgpu's GL backend, whose occlusion queries
+    /// only say whether any sample passed.
+    occlusion: Option<wgpu::QuerySet>,
+    /// Two timestamps per view (begin, end of its pass); `None` without `TIMESTAMP_QUERY`.
+    timestamps: Option<wgpu::QuerySet>,
+    /// Nanoseconds per timestamp tick.
+    period_ns: f64,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Views the last frame's passes measured (0: nothing to read back).
+    recorded: usize,
+    /// The CPU time recording each of those passes, nanoseconds.
+    encode_ns: Vec<u64>,
+}
+
+impl ShadowQueries {
+    pub(super) fn new(ctx: &GpuContext) -> Self {
+        let set = |ty, count, label| {
+            ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some(label),
+                ty,
+                count,
+            })
+        };
+        let n = MAX_SHADOW_VIEWS as u32;
+        let occlusion = (ctx.info.backend != wgpu::Backend::Gl)
+            .then(|| set(wgpu::QueryType::Occlusion, n, "limner shadow texels"));
+        let timestamps = ctx
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+            .then(|| set(wgpu::QueryType::Timestamp, 2 * n, "limner shadow times"));
+        let buffer = |usage, label| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: RESULT_BYTES,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            occlusion,
+            timestamps,
+            period_ns: f64::from(ctx.queue.get_timestamp_period()),
+            resolve: buffer(
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                "limner shadow queries",
+            ),
+            readback: buffer(
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                "limner shadow queries readback",
+            ),
+            recorded: 0,
+            encode_ns: Vec::with_capacity(MAX_SHADOW_VIEWS),
+        }
+    }
+
+    /// Whether the passes are timed by the device.
+    pub(super) fn timing(&self) -> ShadowTiming {
+        match self.timestamps {
+            Some(_) => ShadowTiming::DeviceTimestamps,
+            None => ShadowTiming::Encoding,
+        }
+    }
+
+    /// Resolves the queries of the `views` passes just recorded and copies them into the
+    /// readback buffer.
+    fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder, views: usize) {
+        self.recorded = views;
+        if views == 0 {
+            return;
+        }
+        let n = views as u32;
+        if let Some(set) = &self.occlusion {
+            encoder.resolve_query_set(set, 0..n, &self.resolve, 0);
+        }
+        if let Some(set) = &self.timestamps {
+            encoder.resolve_query_set(set, 0..2 * n, &self.resolve, OCCLUSION_BYTES);
+        }
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, RESULT_BYTES);
+    }
+
+    /// The readback buffer to map with the frame's, if the last frame measured any pass.
+    pub(super) fn pending(&self) -> Option<&wgpu::Buffer> {
+        (self.recorded > 0).then_some(&self.readback)
+    }
+
+    /// Reads the mapped results into `views` (one entry per pass, triangles and preparing
+    /// time already filled in) and unmaps the buffer.
+    pub(super) fn read(&mut self, views: &mut [DeviceShadowView]) -> Result<(), String> {
+        let recorded = std::mem::take(&mut self.recorded);
+        let result = self.readback.get_mapped_range(..).map(|bytes| {
+            let value = |i: usize| {
+                let mut le = [0u8; 8];
+                le.copy_from_slice(&bytes[8 * i..8 * i + 8]);
+                u64::from_le_bytes(le)
+            };
+            let timing = self.timing();
+            for (v, view) in views.iter_mut().enumerate().take(recorded) {
+                view.fragments_passed = self.occlusion.as_ref().map(|_| value(v));
+                view.timing = timing;
+                view.pass_ns = match timing {
+                    ShadowTiming::DeviceTimestamps => {
+                        let at = MAX_SHADOW_VIEWS + 2 * v;
+                        let ticks = value(at + 1).saturating_sub(value(at));
+                        (ticks as f64 * self.period_ns) as u64
+                    }
+                    _ => self.encode_ns.get(v).copied().unwrap_or(0),
+                };
+            }
+        });
+        self.readback.unmap();
+        result.map_err(|e| e.to_string())
+    }
+}
+
+/// Records one depth-only pass per shadow view, each measured by `queries`.
 pub(super) fn record_passes(
     encoder: &mut wgpu::CommandEncoder,
     state: &super::GpuState,
     views: &[u32],
+    queries: &mut ShadowQueries,
 ) {
+    queries.encode_ns.clear();
     let (Some(targets), Some(group)) = (state.shadow_targets.as_ref(), state.shadow_group.as_ref())
     else {
+        queries.resolve(encoder, 0);
         return;
     };
     for (v, &size) in views.iter().enumerate() {
+        let start = std::time::Instant::now();
+        let timestamp_writes =
+            queries
+                .timestamps
+                .as_ref()
+                .map(|query_set| wgpu::RenderPassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: Some(2 * v as u32),
+                    end_of_pass_write_index: Some(2 * v as u32 + 1),
+                });
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("limner shadow pass"),
             color_attachments: &[],
@@ -230,14 +377,17 @@ pub(super) fn record_passes(
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
+            timestamp_writes,
+            occlusion_query_set: queries.occlusion.as_ref(),
             multiview_mask: None,
         });
         pass.set_viewport(0.0, 0.0, size as f32, size as f32, 0.0, 1.0);
         pass.set_scissor_rect(0, 0, size, size);
         pass.set_pipeline(&state.shadow_pipeline);
         pass.set_bind_group(0, group, &[]);
+        if queries.occlusion.is_some() {
+            pass.begin_occlusion_query(v as u32);
+        }
         for draw in state.shadow_draws.iter().filter(|d| d.view as usize == v) {
             let Some(mesh) = state.meshes.get(&draw.mesh) else {
                 continue;
@@ -253,5 +403,11 @@ pub(super) fn record_passes(
                 draw.first_instance..draw.first_instance + draw.count,
             );
         }
+        if queries.occlusion.is_some() {
+            pass.end_occlusion_query();
+        }
+        drop(pass);
+        queries.encode_ns.push(start.elapsed().as_nanos() as u64);
     }
+    queries.resolve(encoder, views.len());
 }

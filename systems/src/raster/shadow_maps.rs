@@ -23,7 +23,7 @@ pub fn rasterize_shadow_maps(
 ) {
     let maps = &mut *maps;
     maps.maps.resize_with(views.views.len(), Default::default);
-    let mut tested = 0;
+    let (mut tested, mut passed) = (0, 0);
     for (v, ((view, triangles), map)) in views
         .views
         .iter()
@@ -43,7 +43,7 @@ pub fn rasterize_shadow_maps(
         };
         let band_len = (BAND_ROWS * size) as usize;
         map.triangles = triangles.len() as u64;
-        map.fragments = pool.install(|| {
+        (map.fragments, map.fragments_passed) = pool.install(|| {
             bins.sort::<false>(triangles, whole, size.div_ceil(BAND_ROWS) as usize);
             let bins = &*bins;
             map.depth
@@ -57,21 +57,27 @@ pub fn rasterize_shadow_maps(
                         y1: (y0 + BAND_ROWS).min(size),
                         ..whole
                     };
-                    let mut tested = 0u64;
+                    let mut counts = (0u64, 0u64);
                     for index in bins.band(band) {
-                        tested += depth_triangle(&triangles[index as usize], rect, y0, size, depth);
+                        let (t, p) =
+                            depth_triangle(&triangles[index as usize], rect, y0, size, depth);
+                        counts = (counts.0 + t, counts.1 + p);
                     }
-                    tested
+                    counts
                 })
-                .sum::<u64>()
+                .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
         });
         tested += map.fragments;
+        passed += map.fragments_passed;
     }
     stats.shadow_fragments += tested;
+    stats.shadow_fragments_passed += passed;
 }
 
 /// Writes one triangle's depth into the band of rows starting at `y0`; returns the texels
-/// tested.
+/// tested and, of those, the ones it was nearer in (written). Each band takes its
+/// triangles in submission order, the order a GPU's depth test sees them in, so the second
+/// count is what an occlusion query counts for the same draws.
 #[inline]
 fn depth_triangle(
     tri: &limner_engine::pipeline::ScreenTriangle,
@@ -79,13 +85,13 @@ fn depth_triangle(
     y0: u32,
     width: u32,
     depth: &mut [f32],
-) -> u64 {
+) -> (u64, u64) {
     let Some(coverage) = Coverage::new(tri, rect) else {
-        return 0;
+        return (0, 0);
     };
     let steps = coverage.steps();
     let z = tri.z;
-    let mut tested = 0u64;
+    let (mut tested, mut passed) = (0u64, 0u64);
     coverage.rows(|y, run, mut e| {
         let row = ((y - y0) * width) as usize;
         tested += u64::from(run.end - run.start);
@@ -93,13 +99,15 @@ fn depth_triangle(
             let l = coverage.lambda(&e);
             let d = l[0] * z[0] + l[1] * z[1] + l[2] * z[2];
             let texel = &mut depth[row + x as usize];
-            if d < *texel {
+            let nearer = d < *texel;
+            if nearer {
                 *texel = d;
             }
+            passed += u64::from(nearer);
             for i in 0..3 {
                 e[i] += steps[i];
             }
         }
     });
-    tested
+    (tested, passed)
 }

@@ -1257,6 +1257,7 @@ mod tests {
                 depth: (0..size * size).map(|_| rng.unit()).collect(),
                 triangles: 0,
                 fragments: 0,
+                fragments_passed: 0,
             }],
         };
         (views, maps)
