@@ -4,6 +4,17 @@
 //! software rasterizer, in one run. Criterion measures each; then an interleaved run (frames
 //! alternating between the renderers) prints the medians and the ratios. Timed per frame: move the camera, render, have tightly packed
 //! RGBA8 bytes in memory (readback included for the GPU).
+//!
+//! The 4× MSAA group (issue 19) runs in the same interleaved frames: the CPU pipeline with
+//! `Antialiasing::msaa(4)` (`cpu-msaa4`, what `limner bench --msaa 4` sets) and the
+//! wgpu Phong peer with 4-sample attachments resolved by its pass (`wgpu-phong-msaa4`);
+//! their lines follow the table's usual lines. Environment:
+//! - `LIMNER_BENCH_MSAA=0` leaves the MSAA group out;
+//! - `LIMNER_BENCH_ONLY=10000_1920x1080` runs only the sizes whose name
+//!   (`{triangles}_{w}x{h}`) contains it;
+//! - `LIMNER_BENCH_FRAMES=N` times N interleaved frames instead of 30 (for a quick check:
+//!   BENCHMARK.md wants at least 30 for numbers);
+//! - `LIMNER_BENCH_DUMP=1` writes each renderer's last frame to `target/bench-frames/`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3};
@@ -46,6 +57,18 @@ fn spheres_view(f: u64, w: u32, h: u32) -> (Mat4, Vec3) {
         100.0,
     );
     (proj * camera.to_matrix().inverse(), camera.translation)
+}
+
+/// Whether the 4× MSAA group runs (`LIMNER_BENCH_MSAA=0` leaves it out).
+fn msaa_group() -> bool {
+    std::env::var("LIMNER_BENCH_MSAA").map_or(true, |v| v != "0")
+}
+
+/// The CPU pipeline on the scene with 4× MSAA (`limner bench --msaa 4`).
+fn limner_msaa_scene(triangles: usize, w: u32, h: u32) -> Option<(App, Animated)> {
+    let (mut app, animated) = limner_scene(Backend::Cpu, triangles, w, h)?;
+    app.set_antialiasing(limner::engine::Antialiasing::msaa(4).unwrap());
+    Some((app, animated))
 }
 
 fn limner_frame(app: &mut App, animated: &Animated, f: u64) -> usize {
@@ -176,14 +199,25 @@ fn p95(mut v: Vec<Duration>) -> Duration {
     v[((0.95 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
 }
 
-/// Frames alternate between the renderers; 3 warm-up frames, then 30 timed.
+/// Frames alternate between the renderers; 3 warm-up frames, then 30 timed
+/// (`LIMNER_BENCH_FRAMES`).
 fn interleaved(triangles: usize, w: u32, h: u32) {
+    let timed = std::env::var("LIMNER_BENCH_FRAMES")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or(30);
+    let msaa = msaa_group();
     let mut cpu = limner_scene(Backend::Cpu, triangles, w, h);
     let mut gpu = limner_scene(Backend::Gpu, triangles, w, h);
     let mut phong = wgpu_phong::WgpuPhong::new(triangles, w, h);
     let mut euc = peer::Euc::new(triangles, w, h);
-    let mut times: [Vec<Duration>; 4] = Default::default();
-    for f in 0..33u64 {
+    let mut cpu_msaa = msaa.then(|| limner_msaa_scene(triangles, w, h)).flatten();
+    let mut phong_msaa = msaa
+        .then(|| wgpu_phong::WgpuPhong::with_samples(triangles, w, h, 4))
+        .flatten();
+    let mut times: [Vec<Duration>; 6] = Default::default();
+    for f in 0..3 + timed {
         let mut time = |k: usize, run: &mut dyn FnMut() -> usize| {
             let t = Instant::now();
             black_box(run());
@@ -201,22 +235,30 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
             time(2, &mut || phong.frame(f));
         }
         time(3, &mut || euc.frame(f));
+        if let Some((app, a)) = cpu_msaa.as_mut() {
+            time(4, &mut || limner_frame(app, a, f));
+        }
+        if let Some(phong) = phong_msaa.as_mut() {
+            time(5, &mut || phong.frame(f));
+        }
     }
     // LIMNER_BENCH_DUMP=1 writes the last frame of each renderer, to see they draw the same.
     if std::env::var_os("LIMNER_BENCH_DUMP").is_some() {
         let dir = std::path::Path::new("target/bench-frames");
         std::fs::create_dir_all(dir).unwrap();
         let tag = format!("{triangles}_{w}x{h}");
-        for (name, app) in [("cpu", &cpu), ("gpu", &gpu)] {
+        for (name, app) in [("cpu", &cpu), ("gpu", &gpu), ("cpu-msaa4", &cpu_msaa)] {
             if let Some((app, _)) = app {
                 app.frame()
                     .save_png(dir.join(format!("{tag}_limner-{name}.png")))
                     .unwrap();
             }
         }
-        if let Some(phong) = &phong {
-            let path = dir.join(format!("{tag}_wgpu-phong.png"));
-            image::save_buffer(path, &phong.pixels, w, h, image::ColorType::Rgba8).unwrap();
+        for (name, phong) in [("wgpu-phong", &phong), ("wgpu-phong-msaa4", &phong_msaa)] {
+            if let Some(phong) = phong {
+                let path = dir.join(format!("{tag}_{name}.png"));
+                image::save_buffer(path, &phong.pixels, w, h, image::ColorType::Rgba8).unwrap();
+            }
         }
         let bytes: Vec<u8> = euc
             .color
@@ -245,7 +287,8 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
             );
         }
     }
-    let cpu_ms = (!times[0].is_empty()).then(|| ms(median(times[0].clone())));
+    let med = |k: usize| (!times[k].is_empty()).then(|| ms(median(times[k].clone())));
+    let cpu_ms = med(0);
     for (k, name) in [(1, "limner-gpu"), (2, "wgpu-phong"), (3, "euc")] {
         if let (Some(c), false) = (cpu_ms, times[k].is_empty()) {
             println!(
@@ -254,10 +297,34 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
             );
         }
     }
+    // The MSAA group after the usual lines (scripts read the eight lines after `spheres`).
+    for (k, name) in [(4, "cpu-msaa4"), (5, "wgpu-phong-msaa4")] {
+        if !times[k].is_empty() {
+            println!(
+                "  {name:<16} {:>9.2} {:>9.2}",
+                ms(median(times[k].clone())),
+                ms(p95(times[k].clone()))
+            );
+        }
+    }
+    let ratios = [
+        (4, 5, "cpu-msaa4 / wgpu-phong-msaa4"),
+        (4, 0, "cpu-msaa4 / cpu-1x"),
+        (5, 2, "wgpu-phong-msaa4 / wgpu-phong-1x"),
+    ];
+    for (a, b, name) in ratios {
+        if let (Some(a), Some(b)) = (med(a), med(b)) {
+            println!("  {name} = {:.2}", a / b);
+        }
+    }
 }
 
 fn frame(c: &mut Criterion) {
+    let only = std::env::var("LIMNER_BENCH_ONLY").unwrap_or_default();
     for (triangles, w, h) in SIZES {
+        if !format!("{triangles}_{w}x{h}").contains(&only) {
+            continue;
+        }
         let mut group = c.benchmark_group(format!("frame/spheres_{triangles}_{w}x{h}"));
         group
             .sample_size(10)
@@ -292,6 +359,26 @@ fn frame(c: &mut Criterion) {
                 black_box(euc.frame(f))
             })
         });
+        if msaa_group() {
+            if let Some((mut app, animated)) = limner_msaa_scene(triangles, w, h) {
+                let mut f = 0;
+                group.bench_function("limner-cpu-msaa4", |b| {
+                    b.iter(|| {
+                        f += 1;
+                        black_box(limner_frame(&mut app, &animated, f))
+                    })
+                });
+            }
+            if let Some(mut phong) = wgpu_phong::WgpuPhong::with_samples(triangles, w, h, 4) {
+                let mut f = 0;
+                group.bench_function("wgpu-phong-msaa4", |b| {
+                    b.iter(|| {
+                        f += 1;
+                        black_box(phong.frame(f))
+                    })
+                });
+            }
+        }
         group.finish();
         interleaved(triangles, w, h);
     }

@@ -4,6 +4,11 @@
 //! wgpu → Vulkan → lavapipe, the bar the performance issue measures the CPU pipeline against.
 //! Timed per frame: write the camera, draw the 100 spheres, copy the color target into a
 //! tightly packed RGBA8 `Vec<u8>` in memory.
+//!
+//! [`WgpuPhong::with_samples`] with 4 is the same program with 4× MSAA, as a plain wgpu
+//! program does it: 4-sample color and depth attachments, the color resolved by the
+//! render pass into the one-sample target that is read back (the multisampled attachments
+//! are neither stored nor read).
 
 use glam::Vec3;
 use limner::scenes::spheres_segments;
@@ -59,6 +64,8 @@ pub struct WgpuPhong {
     index_count: u32,
     albedo: [[f32; 4]; 100],
     color_view: wgpu::TextureView,
+    /// The 4-sample color attachment resolved into `color_view` (MSAA only).
+    ms_color_view: Option<wgpu::TextureView>,
     depth_view: wgpu::TextureView,
     color: wgpu::Texture,
     readback: wgpu::Buffer,
@@ -72,6 +79,11 @@ impl WgpuPhong {
     /// Opens the first Vulkan adapter (a GPU, or lavapipe) and uploads the scene; `None`
     /// (with the reason on stderr) when there is none.
     pub fn new(triangles: usize, w: u32, h: u32) -> Option<Self> {
+        Self::with_samples(triangles, w, h, 1)
+    }
+
+    /// [`new`](Self::new) drawing with `samples` samples per pixel (1 or 4).
+    pub fn with_samples(triangles: usize, w: u32, h: u32, samples: u32) -> Option<Self> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = wgpu::Backends::VULKAN;
         let instance = wgpu::Instance::new(desc);
@@ -186,7 +198,10 @@ impl WgpuPhong {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: Default::default(),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
             fragment: Some(wgpu::FragmentState {
                 module: &shader,
                 entry_point: Some("fs_main"),
@@ -200,7 +215,7 @@ impl WgpuPhong {
             multiview_mask: None,
             cache: None,
         });
-        let target = |format, usage| {
+        let target = |format, usage, sample_count| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: None,
                 size: wgpu::Extent3d {
@@ -209,7 +224,7 @@ impl WgpuPhong {
                     depth_or_array_layers: 1,
                 },
                 mip_level_count: 1,
-                sample_count: 1,
+                sample_count,
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage,
@@ -219,10 +234,19 @@ impl WgpuPhong {
         let color = target(
             wgpu::TextureFormat::Rgba8Unorm,
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            1,
         );
+        let ms_color = (samples > 1).then(|| {
+            target(
+                wgpu::TextureFormat::Rgba8Unorm,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+                samples,
+            )
+        });
         let depth = target(
             wgpu::TextureFormat::Depth32Float,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
+            samples,
         );
         let padded_row = (w * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
@@ -235,6 +259,7 @@ impl WgpuPhong {
             adapter: format!("{} ({:?})", info.name, info.backend),
             index_count: mesh.indices().len() as u32,
             color_view: color.create_view(&Default::default()),
+            ms_color_view: ms_color.map(|t| t.create_view(&Default::default())),
             depth_view: depth.create_view(&Default::default()),
             device,
             queue,
@@ -261,13 +286,19 @@ impl WgpuPhong {
         self.queue
             .write_buffer(&self.uniform, 0, bytemuck::cast_slice(&uniform));
         let mut encoder = self.device.create_command_encoder(&Default::default());
+        // Under MSAA the pass draws into the 4-sample attachment and resolves it into the
+        // one-sample target (the samples themselves are not kept).
+        let (view, resolve_target, store) = match &self.ms_color_view {
+            Some(ms) => (ms, Some(&self.color_view), wgpu::StoreOp::Discard),
+            None => (&self.color_view, None, wgpu::StoreOp::Store),
+        };
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: None,
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.color_view,
+                    view,
                     depth_slice: None,
-                    resolve_target: None,
+                    resolve_target,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
                             r: 0.05,
@@ -275,7 +306,7 @@ impl WgpuPhong {
                             b: 0.08,
                             a: 1.0,
                         }),
-                        store: wgpu::StoreOp::Store,
+                        store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
