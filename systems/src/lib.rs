@@ -26,11 +26,6 @@ pub mod scan_conversion;
 // The stages and what they share: crate-private (docs/API.md).
 pub(crate) mod blend_order;
 pub(crate) mod blending;
-// Left over since the module became crate-private: the test-only `ibl::F0_DIELECTRIC` and
-// `lanes::PhongScene::{with_avx, is_gray}` (to be made `cfg(test)`), and the unused
-// re-export of `context::ShadedPoint`.
-#[cfg_attr(not(test), expect(dead_code, reason = "test-only helpers, see above"))]
-#[expect(unused_imports, reason = "a re-export nobody uses, see above")]
 pub(crate) mod lighting;
 pub(crate) mod morph;
 pub(crate) mod output;
@@ -42,8 +37,6 @@ pub(crate) mod shading;
 pub(crate) mod streaming;
 pub(crate) mod supersampling;
 pub(crate) mod surface;
-// Its re-export of `sampling::{SRGB_TO_LINEAR, sample, wrap}` has no user left.
-#[expect(unused_imports, reason = "a re-export nobody uses, see above")]
 pub(crate) mod texturing;
 pub(crate) mod transform;
 pub(crate) mod visibility;

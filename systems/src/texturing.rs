@@ -7,5 +7,3 @@
 //! pass ([`crate::blending::blend_transparent`]), which lights each fragment with the shared
 //! lighting model ([`crate::lighting::ShadeContext::surface_color`]). Texture sampling itself (wrap modes,
 //! filters, sRGB decoding) is [`crate::sampling`], shared by every stage that samples.
-
-pub use crate::sampling::{SRGB_TO_LINEAR, sample, wrap};

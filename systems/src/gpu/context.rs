@@ -28,7 +28,7 @@ impl std::fmt::Debug for GpuContext {
 }
 
 /// The backends `LIMNER_BACKENDS` names, or `None` when it is unset.
-pub fn backends_from_env() -> Result<Option<wgpu::Backends>> {
+pub(crate) fn backends_from_env() -> Result<Option<wgpu::Backends>> {
     match std::env::var("LIMNER_BACKENDS") {
         Err(_) => Ok(None),
         Ok(list) => parse_backends(&list).map(Some),

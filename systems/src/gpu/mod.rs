@@ -1,15 +1,15 @@
 //! The wgpu backend: the same World rendered on a GPU, or on Mesa's lavapipe where there is
 //! none. Modeling, Transform and Visibility run as on the CPU; then
-//! - Projection: [`extract`] copies what the frame needs into wgpu buffers. Meshes
+//! - Projection: `extract` copies what the frame needs into wgpu buffers. Meshes
 //!   (`meshes.rs`) and textures (`materials.rs`) upload once and again only when their asset's
 //!   version changes; per-frame data (camera, lights, instances, materials) goes to uniform
 //!   and storage buffers; opaque and alpha-masked draws of the same mesh, material and
 //!   pipeline (`pipelines.rs`) become one instanced draw call; alpha-blended draws follow,
-//!   back to front ([`crate::blend_order`]);
-//! - Rasterization: [`draw`] records and submits the render pass (vertex and fragment
+//!   back to front (`blend_order.rs`);
+//! - Rasterization: `draw` records and submits the render pass (vertex and fragment
 //!   shaders in `shader.wgsl` do projection, rasterization, shading and texturing) and the
 //!   copies of color and depth into readback buffers;
-//! - Output: [`read_back`] maps them into the same [`Frame`] the CPU path fills.
+//! - Output: `read_back` maps them into the same [`Frame`] the CPU path fills.
 
 mod antialiasing;
 pub mod context;
@@ -204,7 +204,7 @@ impl Storage {
 
 /// Lights the GPU shader takes per frame (a uniform array: lavapipe reads uniforms with a
 /// uniform index far faster than storage buffers). More are reported as an error.
-pub const MAX_LIGHTS: usize = 64;
+pub(crate) const MAX_LIGHTS: usize = 64;
 
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -564,7 +564,7 @@ type SceneAssets<'w> = (
 /// Stage Projection (GPU): uploads changed meshes and textures, writes the frame's uniform
 /// and storage buffers and groups the draws into instanced batches.
 #[allow(clippy::too_many_arguments)]
-pub fn extract(
+pub(crate) fn extract(
     ctx: Res<GpuContext>,
     mut state: ResMut<GpuState>,
     target: Res<RenderTarget>,
@@ -859,7 +859,7 @@ fn upload_draw(
 
 /// Orders the draws into `batches` and returns their instances: opaque and masked draws
 /// grouped by mesh, material and pipeline (one instanced call each), then blended draws back
-/// to front ([`blend_order`]), consecutive ones sharing mesh, material and pipeline merged.
+/// to front (`blend_order.rs`), consecutive ones sharing mesh, material and pipeline merged.
 fn batch(view: &View, keyed: Vec<Keyed>, batches: &mut Vec<Batch>) -> Vec<GpuInstance> {
     let (mut opaque, mut blended): (Vec<Keyed>, Vec<Keyed>) =
         keyed.into_iter().partition(|k| !k.pipeline.blends());
@@ -1013,7 +1013,7 @@ fn write_frame_buffers(
 
 /// Stage Rasterization (GPU): records the render pass (clear, then one instanced draw per
 /// batch: opaque and masked first, blended last, back to front) and the copies of color and depth into the readback buffers, and submits them.
-pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
+pub(crate) fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
     let state = &mut *state;
     let Some(targets) = state.targets.as_ref() else {
         return;
@@ -1158,7 +1158,7 @@ pub fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
 /// depth into the [`Frame`], dropping the row padding, and the shadow passes' query
 /// results (mapped in the same wait) into [`DeviceShadowStats`] and the texel counter.
 /// Errors wgpu reported become frame errors.
-pub fn read_back(
+pub(crate) fn read_back(
     ctx: Res<GpuContext>,
     mut state: ResMut<GpuState>,
     target: Res<RenderTarget>,

@@ -21,7 +21,7 @@
 //! the sample viewer's form, with the diffuse weight `1 − (FssEss + FmsEms)` that conserves
 //! energy): a white non-metal in a uniform environment reflects exactly its radiance.
 
-use super::pbr::{self, DIELECTRIC_F0};
+use super::pbr;
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::{Vec3, Vec4};
@@ -550,7 +550,8 @@ pub fn brdf(n_dot_v: f32, roughness: f32) -> [f32; 2] {
 }
 
 /// `F₀` of a dielectric, re-exported for the tests' closed forms.
-pub const F0_DIELECTRIC: f32 = DIELECTRIC_F0;
+#[cfg(test)]
+pub const F0_DIELECTRIC: f32 = pbr::DIELECTRIC_F0;
 
 #[cfg(test)]
 mod tests {

@@ -672,6 +672,7 @@ impl<'a> PhongScene<'a> {
 
     /// The same scene with the blocks on AVX registers where the processor has AVX (the
     /// default), or on SSE registers only (`false`); the results are identical.
+    #[cfg(test)]
     pub fn with_avx(self, avx: bool) -> Self {
         Self {
             avx: avx::AvxToken::detect().filter(|_| avx),
@@ -680,6 +681,7 @@ impl<'a> PhongScene<'a> {
     }
 
     /// Whether the light is summed in one channel (see [`PhongScene::new`]).
+    #[cfg(test)]
     pub fn is_gray(&self) -> bool {
         self.gray
     }

@@ -20,7 +20,7 @@ pub mod shadows;
 
 use crate::surface::DrawAssets;
 use bevy_ecs::prelude::*;
-pub use context::{BaseColor, Interpolant, ShadeContext, ShadedPoint, TriangleShader};
+pub use context::{BaseColor, Interpolant, ShadeContext, TriangleShader};
 use glam::{Vec3, Vec4};
 use limner_engine::pipeline::{ActiveView, FrameErrors, ProjectedGeometry, View};
 use limner_engine::{

@@ -6,7 +6,7 @@
 //! - [`curves`]: Bézier (de Casteljau, Bernstein, rational, subdivision, degree elevation),
 //!   Lagrange, B-splines (uniform and general, de Boor) and NURBS curves.
 //! - [`surfaces`]: Bézier patches, NURBS surfaces, revolutions, sweeps and lofts;
-//!   [`tessellate`] makes meshes of them; [`teapot`] is Newell's teapot.
+//!   [`tessellate()`] makes meshes of them; [`teapot`] is Newell's teapot.
 //! - [`lsystem`] and [`turtle`]: rewriting systems and the 3D turtle that draws them.
 //! - [`noise`], [`terrain`], [`procedural`]: Perlin noise, heightfields, noise textures.
 //! - [`shapes`]: the fixed primitives; [`animation`]: motion components ([`Spin`],

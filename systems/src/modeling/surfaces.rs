@@ -4,7 +4,7 @@
 //! along a path, and lofts through a sequence of section curves.
 //!
 //! Every surface implements [`Surface`]: a point and its two partial derivatives at `(u, v)`
-//! in `f64`. [`crate::modeling::tessellate`] turns any of them into a mesh whose normals are
+//! in `f64`. [`crate::modeling::tessellate()`] turns any of them into a mesh whose normals are
 //! `S_u × S_v`, the surface's own, not averaged face normals.
 
 use super::curves::bezier::{de_casteljau, de_casteljau_grid};
