@@ -339,6 +339,20 @@ impl Band<'_> {
         });
     }
 
+    /// Depth-tests and writes one sample of a sample plane at depth `z`.
+    #[inline]
+    fn sample_fragment(&mut self, index: u32, x: u32, y: u32, z: f32) {
+        self.tested += 1;
+        let i = (y - self.y0) as usize * self.width as usize + x as usize;
+        if z < self.depth[i] {
+            self.passed += 1;
+            self.depth[i] = z;
+            self.ids[i] = index;
+            let span = &mut self.spans[(y - self.y0) as usize];
+            (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
+        }
+    }
+
     /// Depth-tests and writes one fragment at screen-space barycentrics `l` (after the
     /// alpha test, for masked draws).
     #[inline]
@@ -368,10 +382,7 @@ impl Band<'_> {
             (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
             self.depth[i] = z;
             self.ids[i] = index;
-            // Sample planes (multisampling) keep no barycentrics.
-            if let Some(slot) = self.bary.get_mut(i) {
-                *slot = b;
-            }
+            self.bary[i] = b;
         }
     }
 }

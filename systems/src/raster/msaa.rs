@@ -12,8 +12,8 @@
 //! empty) the pixel is listed as an edge pixel and left out of the per-pixel fields. The
 //! frame's depth is the nearest sample's.
 
+use super::Coverage;
 use super::{AlphaContext, Band, Bins, PixelRect, lanes};
-use super::{Coverage, for_each_covered_pixel};
 use super::{SAMPLE_OFFSETS_4, barycentrics_at_pixel, for_each_sampled_pixel, shifted};
 use crate::surface::surface_of;
 use limner_engine::pipeline::{
@@ -21,6 +21,7 @@ use limner_engine::pipeline::{
 };
 use limner_engine::{AlphaMode, Profiler, Stage};
 use rayon::prelude::*;
+use wide::{CmpEq, f32x4, i32x4};
 
 /// Rows per parallel band: a band's four sample planes of depth and triangle ids
 /// (`BAND_ROWS · width · 32` bytes) stay in a core's cache while its triangles are drawn.
@@ -158,16 +159,21 @@ fn draw(
             AlphaMode::Opaque => {}
         }
     }
+    if !lanes::fits_lanes(tri) {
+        // Beyond the lanes' exact range (Projection's guard band keeps triangles inside).
+        for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
+            for (s, plane) in planes.iter_mut().enumerate() {
+                if mask & (1 << s) != 0 {
+                    plane.sample_fragment(index, x, y, z[s]);
+                }
+            }
+        });
+        return;
+    }
     for (plane, &offset) in planes.iter_mut().zip(&SAMPLE_OFFSETS_4) {
         let moved = shifted(tri, offset);
-        if lanes::fits_lanes(&moved) {
-            if let Some(coverage) = Coverage::new(&moved, rect) {
-                plane.draw_opaque_lanes(index, &moved, &coverage, rect.x1);
-            }
-        } else {
-            for_each_covered_pixel(&moved, rect, |x, y, l| {
-                plane.fragment(index, &moved, x, y, l, None)
-            });
+        if let Some(coverage) = Coverage::new(&moved, rect) {
+            plane.draw_opaque_lanes(index, &moved, &coverage, rect.x1);
         }
     }
 }
@@ -195,15 +201,7 @@ fn draw_masked(
             if mask & (1 << s) == 0 {
                 continue;
             }
-            plane.tested += 1;
-            let i = (y - plane.y0) as usize * plane.width as usize + x as usize;
-            if z[s] < plane.depth[i] {
-                plane.passed += 1;
-                plane.depth[i] = z[s];
-                plane.ids[i] = index;
-                let span = &mut plane.spans[(y - plane.y0) as usize];
-                (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
-            }
+            plane.sample_fragment(index, x, y, z[s]);
         }
     });
 }
@@ -238,34 +236,189 @@ fn resolve(
                 lanes::center_barycentrics(tri, run.1 as u32, y, &mut bary[at + run.1..at + x]);
             }
         };
-        for x in span.range() {
-            let i = at + x;
-            let t = [
-                planes[0].ids[i],
-                planes[1].ids[i],
-                planes[2].ids[i],
-                planes[3].ids[i],
-            ];
-            let d = planes[0].depth[i]
-                .min(planes[1].depth[i])
-                .min(planes[2].depth[i])
-                .min(planes[3].depth[i]);
-            depth[i] = d;
-            let single = t[0] == t[1] && t[0] == t[2] && t[0] == t[3];
-            let id = if single { t[0] } else { NO_TRIANGLE };
+        // Pixel `x`'s triangle (or none, for an edge pixel), ending the run before it.
+        let pixel = |run: &mut (u32, usize),
+                     x: usize,
+                     samples: [u32; 4],
+                     single: bool,
+                     ids: &mut [u32],
+                     bary: &mut [[f32; 2]],
+                     edges: &mut Vec<EdgePixel>| {
+            let id = if single { samples[0] } else { NO_TRIANGLE };
             if id != run.0 {
-                end_run(run, x, bary);
-                run = (id, x);
+                end_run(*run, x, bary);
+                *run = (id, x);
             }
-            ids[i] = id;
+            ids[at + x] = id;
             if !single {
                 edges.push(EdgePixel {
                     x: x as u32,
                     y,
-                    triangles: t,
+                    triangles: samples,
                 });
             }
+        };
+        let range = span.range();
+        let mut x = range.start;
+        while x < range.end {
+            let i = at + x;
+            if x + 4 <= range.end {
+                // Four pixels at once: the nearest sample's depth, and which pixels' samples
+                // all show one triangle.
+                let depths = planes
+                    .each_ref()
+                    .map(|p| f32x4::from(<[f32; 4]>::try_from(&p.depth[i..i + 4]).expect("four")));
+                let nearest = depths[0].min(depths[1]).min(depths[2]).min(depths[3]);
+                depth[i..i + 4].copy_from_slice(&nearest.to_array());
+                let t = planes.each_ref().map(|p| {
+                    let quad: [u32; 4] = p.ids[i..i + 4].try_into().expect("four");
+                    i32x4::from(bytemuck::cast::<_, [i32; 4]>(quad))
+                });
+                let single =
+                    (t[0].cmp_eq(t[1]) & t[0].cmp_eq(t[2]) & t[0].cmp_eq(t[3])).move_mask() as u32;
+                let first: [u32; 4] = bytemuck::cast(t[0].to_array());
+                // Inside a triangle: all four single and of the run going on.
+                if single == 0b1111 && first == [run.0; 4] {
+                    ids[i..i + 4].copy_from_slice(&first);
+                    x += 4;
+                    continue;
+                }
+                let t: [[u32; 4]; 4] = t.map(|v| bytemuck::cast(v.to_array()));
+                for (k, first) in first.into_iter().enumerate() {
+                    let samples = [first, t[1][k], t[2][k], t[3][k]];
+                    pixel(
+                        &mut run,
+                        x + k,
+                        samples,
+                        single >> k & 1 != 0,
+                        ids,
+                        bary,
+                        edges,
+                    );
+                }
+                x += 4;
+                continue;
+            }
+            let samples = planes.each_ref().map(|p| p.ids[i]);
+            depth[i] = planes.iter().fold(f32::INFINITY, |d, p| d.min(p.depth[i]));
+            let single = samples.iter().all(|&t| t == samples[0]);
+            pixel(&mut run, x, samples, single, ids, bary, edges);
+            x += 1;
         }
         end_run(run, span.range().end, bary);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Four sample planes of one band.
+    struct Planes {
+        depth: Vec<f32>,
+        ids: Vec<u32>,
+        spans: Vec<RowSpan>,
+    }
+
+    impl Planes {
+        fn new(len: usize, rows: usize) -> Self {
+            let nothing = RowSpan {
+                start: u32::MAX,
+                end: 0,
+            };
+            Self {
+                depth: vec![1.0; 4 * len],
+                ids: vec![NO_TRIANGLE; 4 * len],
+                spans: vec![nothing; 4 * rows],
+            }
+        }
+
+        fn bands(&mut self, width: u32, y0: u32, len: usize, rows: usize) -> [Band<'_>; 4] {
+            let mut planes = self
+                .depth
+                .chunks_exact_mut(len)
+                .zip(self.ids.chunks_exact_mut(len))
+                .zip(self.spans.chunks_exact_mut(rows))
+                .map(|((depth, ids), spans)| Band {
+                    width,
+                    y0,
+                    depth,
+                    ids,
+                    bary: &mut [],
+                    spans,
+                    tested: 0,
+                    passed: 0,
+                    alpha: None,
+                });
+            std::array::from_fn(|_| planes.next().expect("four planes"))
+        }
+    }
+
+    #[test]
+    fn sample_planes_in_lanes_are_the_scalar_samples() {
+        let (width, rows, y0) = (53u32, 20u32, 12u32);
+        let rect = PixelRect {
+            x0: 0,
+            y0,
+            x1: width,
+            y1: y0 + rows,
+        };
+        let len = (width * rows) as usize;
+        let mut rng = crate::test_support::Rng(0x0bad_5eed_1234_5678);
+        let mut next = |m: u64| rng.below(m);
+        for case in 0..200 {
+            let (mut a, mut b) = (
+                Planes::new(len, rows as usize),
+                Planes::new(len, rows as usize),
+            );
+            let mut lanes = a.bands(width, y0, len, rows as usize);
+            let mut scalar = b.bands(width, y0, len, rows as usize);
+            let reach = [1, 4, 20, 70][case % 4] * 256;
+            for index in 0..10 {
+                let (cx, cy) = (
+                    next(u64::from(width) * 256) as i32,
+                    (y0 * 256) as i32 + next(u64::from(rows) * 256) as i32,
+                );
+                let mut tri = ScreenTriangle {
+                    x: [0; 3],
+                    y: [0; 3],
+                    z: [0.0; 3],
+                    inv_w: [1.0; 3],
+                };
+                for k in 0..3 {
+                    tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
+                    tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
+                    tri.z[k] = next(1000) as f32 / 1000.0;
+                }
+                let area = (i64::from(tri.x[1]) - i64::from(tri.x[0]))
+                    * (i64::from(tri.y[2]) - i64::from(tri.y[0]))
+                    - (i64::from(tri.x[2]) - i64::from(tri.x[0]))
+                        * (i64::from(tri.y[1]) - i64::from(tri.y[0]));
+                if area < 0 {
+                    tri.x.swap(1, 2);
+                    tri.y.swap(1, 2);
+                }
+                draw(&mut lanes, index, &tri, rect, None);
+                for_each_sampled_pixel(&tri, rect, |x, y, mask, z| {
+                    for (s, plane) in scalar.iter_mut().enumerate() {
+                        if mask & (1 << s) != 0 {
+                            plane.sample_fragment(index, x, y, z[s]);
+                        }
+                    }
+                });
+            }
+            for s in 0..4 {
+                let (l, r) = (&lanes[s], &scalar[s]);
+                assert_eq!(
+                    (l.tested, l.passed),
+                    (r.tested, r.passed),
+                    "case {case} sample {s}"
+                );
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(l.depth), bits(r.depth), "case {case} sample {s}");
+                assert_eq!(l.ids, r.ids, "case {case} sample {s}");
+                assert_eq!(l.spans, r.spans, "case {case} sample {s}");
+            }
+        }
     }
 }

@@ -211,6 +211,41 @@ impl Coverage {
     }
 }
 
+/// A triangle's depth at the 4× sample points, as a plane over its exact edge functions:
+/// `z₀ + E₁·(z₁ − z₀)/A + E₂·(z₂ − z₀)/A` in `f64`, rounded once to `f32`. Every path that
+/// tests or writes a sample's depth (the sample planes' SIMD blocks, their scalar tails,
+/// [`for_each_sampled_pixel`] for masked and blended triangles) evaluates this, so they agree
+/// bit for bit; it needs fewer operations per sample than the pixel centers' barycentric
+/// form, whose `f32` weights the visibility buffer also stores.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthPlane {
+    /// Depth at vertex 0.
+    pub z0: f64,
+    /// Change of depth per unit of edge function 1 (opposite vertex 1).
+    pub a1: f64,
+    /// Change of depth per unit of edge function 2.
+    pub a2: f64,
+}
+
+impl DepthPlane {
+    /// The plane of `tri`, whose doubled fixed-point area is `1 / inv_area`.
+    #[inline]
+    pub fn new(tri: &ScreenTriangle, inv_area: f64) -> Self {
+        let z = tri.z.map(f64::from);
+        Self {
+            z0: z[0],
+            a1: (z[1] - z[0]) * inv_area,
+            a2: (z[2] - z[0]) * inv_area,
+        }
+    }
+
+    /// The depth where edge functions 1 and 2 are `e1` and `e2`.
+    #[inline(always)]
+    pub fn at(&self, e1: i64, e2: i64) -> f32 {
+        (self.z0 + e1 as f64 * self.a1 + e2 as f64 * self.a2) as f32
+    }
+}
+
 /// Calls `covered(x, y, λ)` for every pixel of `rect` whose center the triangle covers,
 /// row by row, with the screen-space (affine) barycentrics `λ` of the center.
 /// The triangle must have positive signed area (as Projection emits them); others cover nothing.
@@ -293,7 +328,7 @@ pub fn sample_bounding_rect(tri: &ScreenTriangle, rect: PixelRect) -> Option<Pix
 /// Calls `covered(x, y, mask, z)` for every pixel of `rect` where the triangle covers at
 /// least one of the four standard sample points (bit `s` of `mask` for sample `s`, by the
 /// same exact edge functions and top-left rule as pixel centers), with the depth `z` at each
-/// sample (meaningful where its bit is set).
+/// sample ([`DepthPlane`]; meaningful where its bit is set).
 #[inline]
 pub fn for_each_sampled_pixel(
     tri: &ScreenTriangle,
@@ -328,7 +363,7 @@ pub fn for_each_sampled_pixel(
         Edge::new(x0, y0, x1, y1),
     ];
     let verts = [(x1, y1, x2, y2), (x2, y2, x0, y0), (x0, y0, x1, y1)];
-    let inv_area = 1.0 / area as f64;
+    let plane = DepthPlane::new(tri, 1.0 / area as f64);
     let half = one / 2;
     // Edge values at each sample of the first pixel.
     let origin: [[i64; 3]; 4] = std::array::from_fn(|s| {
@@ -351,10 +386,7 @@ pub fn for_each_sampled_pixel(
                 });
                 if (0..3).all(|i| e[i] >= edges[i].bias) {
                     mask |= 1 << s;
-                    let l1 = (e[1] as f64 * inv_area) as f32;
-                    let l2 = (e[2] as f64 * inv_area) as f32;
-                    let l = [1.0 - l1 - l2, l1, l2];
-                    z[s] = l[0] * tri.z[0] + l[1] * tri.z[1] + l[2] * tri.z[2];
+                    z[s] = plane.at(e[1], e[2]);
                 }
             }
             if mask != 0 {
