@@ -28,7 +28,10 @@ fn a_thousand_frames_allocate_nothing_new_after_warm_up() {
             v.depth_capacity(),
         ]
     };
-    // Warm-up: the camera path's largest triangle counts come early; buffers settle.
+    // Warm-up: the camera path's largest triangle counts come early; buffers settle, and
+    // the profiler's ring of profiles fills (after that each new profile reuses the
+    // vectors of the one it replaces).
+    app.set_profile_capacity(60);
     for frame in 0..100 {
         animated.advance(&mut app, frame).unwrap();
         app.render().unwrap();
@@ -41,7 +44,7 @@ fn a_thousand_frames_allocate_nothing_new_after_warm_up() {
     let after = resident_bytes();
     assert_eq!(capacities(&app), caps, "stage buffers grew");
     if let (Some(b), Some(a)) = (before, after) {
-        // The profiler's ring is bounded; allow allocator noise of 1 MiB.
+        // Allow allocator noise of 1 MiB.
         assert!(
             a <= b + (1 << 20),
             "resident memory grew from {b} to {a} bytes"

@@ -165,12 +165,6 @@ fn allocations_per_frame(app: &mut App, frames: usize) -> Vec<u64> {
 /// each frame hands its work to the pool once (`WorkerPool::run_on_worker`), from outside it.
 const INJECTOR_BLOCK: u64 = 63;
 
-/// Allocations per frame with the profiler on (the default): `Profiler::end_frame` builds
-/// the frame's profile (its system, stage and task vectors), which `ProfileHistory` and
-/// `FrameStats` keep a copy of, and the workers' task records grow their vectors: 10 per
-/// frame measured here, 13 at most.
-const PROFILER_ALLOCATIONS: u64 = 16;
-
 #[test]
 fn an_unchanging_scene_allocates_nothing_per_frame_after_warm_up() {
     let _alone = alone();
@@ -188,19 +182,14 @@ fn an_unchanging_scene_allocates_nothing_per_frame_after_warm_up() {
             let counts = allocations_per_frame(&mut app, frames);
             let total: u64 = counts.iter().sum();
             let context = format!("{threads} threads, profiling {profiling}: {counts:?}");
-            if profiling {
-                assert!(
-                    counts.iter().all(|&n| n <= PROFILER_ALLOCATIONS),
-                    "{context}"
-                );
-            } else {
-                // Nothing of limner's: only the injector's block, once per 63 frames.
-                assert!(
-                    total <= (frames as u64).div_ceil(INJECTOR_BLOCK),
-                    "{context}"
-                );
-                assert!(counts.iter().all(|&n| n <= 1), "{context}");
-            }
+            // Nothing of limner's, profiled or not (the profiler builds each frame's profile
+            // in the vectors of the one its history drops): only the injector's block, once
+            // per 63 frames.
+            assert!(
+                total <= (frames as u64).div_ceil(INJECTOR_BLOCK),
+                "{context}"
+            );
+            assert!(counts.iter().all(|&n| n <= 1), "{context}");
         }
     }
 }

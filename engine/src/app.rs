@@ -283,7 +283,8 @@ impl App {
             std::mem::take(&mut self.world.resource_mut::<crate::pipeline::FrameViews>().0);
         views.clear();
         let count = offscreen.len() as u32 + 1;
-        let mut profiles = Vec::new();
+        // The recycled profile's pass list, overwritten pass by pass (`run_view`).
+        let mut profiles = (profiler.take_views(), 0);
         let frame_target = *self.world.resource::<RenderTarget>();
         for (index, (camera, texture)) in offscreen.into_iter().enumerate() {
             let size = self
@@ -345,11 +346,24 @@ impl App {
         self.world.resource_mut::<crate::pipeline::FrameViews>().0 = views;
         if profiler.enabled() {
             let counters = *self.world.resource::<RenderStats>();
+            let (mut profiles, passes) = profiles;
+            profiles.truncate(passes);
             let profile = profiler.end_frame(frame, start, counters, profiles);
-            self.world
-                .resource_mut::<ProfileHistory>()
-                .push(profile.clone());
-            self.world.resource_mut::<FrameStats>().0 = Some(profile);
+            // `FrameStats` keeps a copy in its own vectors; the history the profile itself,
+            // and the profile it drops is recycled: no allocation per frame once warm.
+            let dropped = self
+                .world
+                .resource_scope(|world, mut history: Mut<ProfileHistory>| {
+                    let mut stats = world.resource_mut::<FrameStats>();
+                    match &mut stats.0 {
+                        Some(last) => last.clone_from(&profile),
+                        None => stats.0 = Some(profile.clone()),
+                    }
+                    history.push(profile)
+                });
+            if let Some(dropped) = dropped {
+                profiler.recycle(dropped);
+            }
         }
         self.world.resource_mut::<Time>().end_frame();
         // What bevy's App::update does once per update: forget the removals and changes
@@ -379,7 +393,7 @@ impl App {
         &mut self,
         target: crate::CameraTarget,
         views: &mut Vec<crate::pipeline::ViewStats>,
-        profiles: &mut Vec<crate::profiler::ViewProfile>,
+        (profiles, used): &mut (Vec<crate::profiler::ViewProfile>, usize),
     ) {
         *self.world.resource_mut::<RenderStats>() = RenderStats::default();
         let start = std::time::Instant::now();
@@ -394,20 +408,29 @@ impl App {
         let profiler = self.world.resource::<Profiler>();
         if profiler.enabled() {
             profiler.end_pass();
-            profiles.push(self.view_profile(&view));
+            if profiles.len() == *used {
+                profiles.push(Default::default());
+            }
+            self.view_profile(&view, &mut profiles[*used]);
+            *used += 1;
         }
     }
 
     /// A pass's profile as the world shows it after the pass: the view and its shadow views
     /// (the CPU pipeline's times are the profiler's, filled in when the frame ends; the GPU
     /// backend's are its own measurements, [`crate::pipeline::DeviceShadowStats`]).
-    fn view_profile(&self, view: &crate::pipeline::ViewStats) -> crate::profiler::ViewProfile {
+    fn view_profile(
+        &self,
+        view: &crate::pipeline::ViewStats,
+        out: &mut crate::profiler::ViewProfile,
+    ) {
         let shadows = self.world.resource::<crate::pipeline::ShadowViews>();
         let maps = &self.world.resource::<crate::pipeline::ShadowMaps>().maps;
         let device = &self
             .world
             .resource::<crate::pipeline::DeviceShadowStats>()
             .views;
+        out.shadow_views.clear();
         let shadow_views = shadows
             .lights
             .iter()
@@ -442,16 +465,13 @@ impl App {
                     rasterization_ns: 0,
                     timing: crate::pipeline::ShadowTiming::Workers,
                 }
-            })
-            .collect();
-        crate::profiler::ViewProfile {
-            camera: view.camera,
-            target: view.target,
-            time_ns: view.time_ns,
-            counters: view.stats,
-            stages: Default::default(),
-            shadow_views,
-        }
+            });
+        out.shadow_views.extend(shadow_views);
+        out.camera = view.camera;
+        out.target = view.target;
+        out.time_ns = view.time_ns;
+        out.counters = view.stats;
+        out.stages = Default::default();
     }
 
     /// Runs the frame schedule once, on a worker thread when it can.

@@ -92,7 +92,7 @@ pub struct TaskSample {
 }
 
 /// One view's pass in a frame: a camera's, into a texture or the frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct ViewProfile {
     /// The camera (`None`: no valid camera this pass).
     pub camera: Option<Entity>,
@@ -149,7 +149,7 @@ pub struct StageSample {
 }
 
 /// Everything recorded for one frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct FrameProfile {
     /// Frame number (`Time::frame` when it ran).
     pub frame: u64,
@@ -167,6 +167,70 @@ pub struct FrameProfile {
     pub tasks: Vec<TaskSample>,
     /// The stages' counters for this frame.
     pub counters: RenderStats,
+}
+
+impl Default for ViewProfile {
+    /// A pass with no camera, drawing into the frame, nothing measured yet.
+    fn default() -> Self {
+        Self {
+            camera: None,
+            target: crate::camera::CameraTarget::Frame,
+            time_ns: 0,
+            counters: RenderStats::default(),
+            stages: Default::default(),
+            shadow_views: Vec::new(),
+        }
+    }
+}
+
+// `clone_from` field by field, reusing the vectors' memory: the App copies each frame's
+// profile into `FrameStats` this way, with no allocation once the vectors are large enough.
+impl Clone for ViewProfile {
+    fn clone(&self) -> Self {
+        Self {
+            camera: self.camera,
+            target: self.target,
+            time_ns: self.time_ns,
+            counters: self.counters,
+            stages: self.stages,
+            shadow_views: self.shadow_views.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.camera = source.camera;
+        self.target = source.target;
+        self.time_ns = source.time_ns;
+        self.counters = source.counters;
+        self.stages = source.stages;
+        self.shadow_views.clone_from(&source.shadow_views);
+    }
+}
+
+impl Clone for FrameProfile {
+    fn clone(&self) -> Self {
+        Self {
+            frame: self.frame,
+            start_ns: self.start_ns,
+            total_ns: self.total_ns,
+            systems: self.systems.clone(),
+            stages: self.stages,
+            views: self.views.clone(),
+            tasks: self.tasks.clone(),
+            counters: self.counters,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.frame = source.frame;
+        self.start_ns = source.start_ns;
+        self.total_ns = source.total_ns;
+        self.systems.clone_from(&source.systems);
+        self.stages = source.stages;
+        self.views.clone_from(&source.views);
+        self.tasks.clone_from(&source.tasks);
+        self.counters = source.counters;
+    }
 }
 
 impl FrameProfile {
@@ -203,6 +267,11 @@ struct Shared {
     passes: Mutex<Vec<SystemSample>>,
     /// The pass now running.
     pass: AtomicU32,
+    /// A profile the App is done with ([`Profiler::recycle`]): the next frame's vectors are
+    /// its vectors, so that profiling allocates nothing per frame in steady state.
+    spare: Mutex<Option<FrameProfile>>,
+    /// Per pass and stage, the end of its last system (scratch of `end_frame`).
+    ends: Mutex<Vec<[u64; 8]>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -222,6 +291,8 @@ impl Default for Profiler {
             tasks: Mutex::new(Vec::new()),
             passes: Mutex::new(Vec::new()),
             pass: AtomicU32::new(0),
+            spare: Mutex::new(None),
+            ends: Mutex::new(Vec::new()),
         }))
     }
 }
@@ -323,6 +394,22 @@ impl Profiler {
         self.0.pass.store(pass + 1, Ordering::Relaxed);
     }
 
+    /// Hands back a profile nobody needs any more (the one [`ProfileHistory`] dropped): the
+    /// next frames' profiles are built in its vectors.
+    pub fn recycle(&self, profile: FrameProfile) {
+        *lock(&self.0.spare) = Some(profile);
+    }
+
+    /// The spare profile's view list (see [`Profiler::recycle`]), for the App to describe
+    /// the next frame's passes in: its entries keep their shadow-view vectors, to be
+    /// overwritten in place.
+    pub fn take_views(&self) -> Vec<ViewProfile> {
+        lock(&self.0.spare)
+            .as_mut()
+            .map(|p| std::mem::take(&mut p.views))
+            .unwrap_or_default()
+    }
+
     /// Collects the frame's timings (called by `App::render` after the last pass; a pass
     /// not ended by [`end_pass`](Self::end_pass) is ended here). `views` are the passes'
     /// descriptions; their stage times and shadow views' times are filled in here.
@@ -340,21 +427,24 @@ impl Profiler {
             self.end_pass();
         }
         let end_ns = self.now_ns();
-        let mut systems = std::mem::take(&mut *lock(&self.0.passes));
-        systems.sort_by_key(|s| (s.start_ns, s.system));
+        // The frame's samples move out, the spare's emptied vectors take their place.
+        let spare = lock(&self.0.spare).take();
+        let (mut systems, mut tasks) =
+            spare.map_or_else(Default::default, |p| (p.systems, p.tasks));
+        systems.clear();
+        tasks.clear();
+        std::mem::swap(&mut systems, &mut *lock(&self.0.passes));
+        std::mem::swap(&mut tasks, &mut *lock(&self.0.tasks));
+        // Unique keys: an unstable sort gives the stable one's order, without its buffer.
+        systems.sort_unstable_by_key(|s| (s.start_ns, s.system, s.view));
         let infos = lock(&self.0.systems);
         let stage_of = |s: &SystemSample| infos[s.system as usize].0.stage as usize;
         // Per pass and stage: the span of its systems; a frame's stage is the sum.
         let passes = systems.iter().map(|s| s.view + 1).max().unwrap_or(0) as usize;
-        views.resize_with(passes.max(views.len()), || ViewProfile {
-            camera: None,
-            target: crate::camera::CameraTarget::Frame,
-            time_ns: 0,
-            counters: RenderStats::default(),
-            stages: Default::default(),
-            shadow_views: Vec::new(),
-        });
-        let mut ends = vec![[0u64; 8]; views.len()];
+        views.resize_with(passes.max(views.len()), ViewProfile::default);
+        let mut ends = lock(&self.0.ends);
+        ends.clear();
+        ends.resize(views.len(), [0u64; 8]);
         for s in &systems {
             let (view, stage) = (s.view as usize, stage_of(s));
             let sample = &mut views[view].stages[stage];
@@ -367,7 +457,7 @@ impl Profiler {
         }
         drop(infos);
         let mut stages = [StageSample::default(); 8];
-        for (view, ends) in views.iter_mut().zip(&ends) {
+        for (view, ends) in views.iter_mut().zip(ends.iter()) {
             for ((sample, end), total) in view.stages.iter_mut().zip(ends).zip(&mut stages) {
                 if sample.start_ns == 0 {
                     continue;
@@ -380,7 +470,7 @@ impl Profiler {
                 }
             }
         }
-        let tasks = std::mem::take(&mut *lock(&self.0.tasks));
+        drop(ends);
         for t in &tasks {
             let Some(shadow) = t.shadow_view else {
                 continue;
@@ -457,12 +547,14 @@ impl ProfileHistory {
         }
     }
 
-    /// Appends a frame, dropping the oldest when full.
-    pub fn push(&mut self, frame: FrameProfile) {
-        if self.frames.len() == self.capacity {
-            self.frames.pop_front();
-        }
+    /// Appends a frame; returns the oldest when it had to make room.
+    pub fn push(&mut self, frame: FrameProfile) -> Option<FrameProfile> {
+        let dropped = match self.frames.len() == self.capacity {
+            true => self.frames.pop_front(),
+            false => None,
+        };
         self.frames.push_back(frame);
+        dropped
     }
 
     /// The recorded frames, oldest first.
