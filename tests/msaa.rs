@@ -168,6 +168,44 @@ fn msaa_coverage_on_sample_points_follows_the_top_left_rule() {
 }
 
 #[test]
+fn msaa_hides_blended_surfaces_behind_opaque_samples() {
+    // An opaque white rectangle over the left half, a half-transparent red quad behind it
+    // over the whole frame: the blend pass tests each sample against the opaque depth, so
+    // the red shows only where no opaque sample is in front.
+    let mut app = msaa_app();
+    camera(&mut app);
+    let (w, h) = ((W * 256) as i32, (H * 256) as i32);
+    let left = [
+        [(0, 0), (w / 2, 0), (0, h)],
+        [(w / 2, 0), (w / 2, h), (0, h)],
+    ];
+    spawn_triangles(&mut app, &left, Vec4::ONE, -1.0);
+    // One triangle beyond the frame (a blended mesh's own inner edges are composed
+    // triangle by triangle, an approximation of their own).
+    let whole = [(-w, -h), (5 * w, -h), (-w, 5 * h)];
+    let positions: Vec<Vec3> = whole.iter().map(|&p| world(p, -2.0)).collect();
+    let mesh = app.add_mesh(Mesh::new(positions, (0..3).collect()).unwrap());
+    let glass = app.add_material(Material {
+        double_sided: true,
+        alpha_mode: AlphaMode::Blend,
+        ..Material::unlit(Vec4::new(1.0, 0.0, 0.0, 0.5))
+    });
+    app.spawn((Mesh3d(mesh), MeshMaterial(glass), Transform::IDENTITY));
+    let frame = app.render().unwrap();
+    let red = common::srgb_encode(0.5);
+    for y in 0..H {
+        for x in 0..W {
+            let px = frame.pixel(x, y).unwrap();
+            if x < W / 2 {
+                assert_eq!(px, [255, 255, 255, 255], "opaque pixel ({x}, {y})");
+            } else {
+                assert_eq!(&px[..3], &[red, 0, 0], "glass pixel ({x}, {y})");
+            }
+        }
+    }
+}
+
+#[test]
 fn msaa_shared_edges_have_no_seams() {
     // Quads and fans split into triangles at random grid points: each sample belongs to
     // exactly one triangle, so pixels inside the mesh have all four.

@@ -460,16 +460,15 @@ pub struct VisibilityBuffer {
     pub samples: SampleBuffer,
 }
 
-/// Rasterization's per-sample output under 4× multisampling. Each sample keeps its own
-/// depth and triangle; the [`VisibilityBuffer`]'s per-pixel fields then describe only the
-/// pixels whose four samples show one triangle (shaded once, as without multisampling),
-/// while the others, the *edge pixels*, are listed in [`edges`](Self::edges) for Shading
-/// to shade once per distinct triangle and weight by sample count. The frame's depth
-/// (the `VisibilityBuffer`'s) is the nearest of each pixel's four samples.
-///
-/// Layout: band after band of [`band_rows`](Self::band_rows) rows (the last padded), and
-/// within a band sample plane after sample plane, each row-major
-/// ([`index`](Self::index)).
+/// Rasterization's per-sample output under 4× multisampling. Each sample has its own
+/// depth and triangle while a band is rasterized (in a worker's scratch planes, which stay
+/// in its caches); what outlives the band is kept here: the [`VisibilityBuffer`]'s per-pixel
+/// fields describe the pixels whose four samples show one triangle (shaded once, as without
+/// multisampling), the others, the *edge pixels*, are listed in [`edges`](Self::edges) with
+/// their samples' triangles for Shading to shade once per distinct triangle and weight by
+/// sample count; the frame's depth (the `VisibilityBuffer`'s) is the nearest of each
+/// pixel's four samples. Only a frame with blended draws keeps every sample's depth
+/// ([`depth_at`](Self::depth_at)), which the blend pass tests its fragments against.
 #[derive(Debug, Default, Clone)]
 pub struct SampleBuffer {
     /// Samples per pixel: 4, or 0 while unused.
@@ -478,12 +477,9 @@ pub struct SampleBuffer {
     pub width: u32,
     /// Rows per band.
     pub band_rows: u32,
-    /// Depth per sample (1.0 cleared).
-    pub depth: Vec<f32>,
-    /// Triangle per sample, or [`NO_TRIANGLE`].
-    pub triangle: Vec<u32>,
-    /// Per band, per sample plane, per row: the columns drawn (what the next frame clears).
-    pub spans: Vec<RowSpan>,
+    /// Per band: each sample's depth, sample plane after sample plane, each row-major
+    /// (1.0 where nothing was drawn); empty in a frame without blended draws.
+    pub depth: Vec<Vec<f32>>,
     /// Per band, its edge pixels in row-major order.
     pub edges: Vec<Vec<EdgePixel>>,
 }
@@ -501,37 +497,30 @@ pub struct EdgePixel {
 
 impl SampleBuffer {
     /// Sizes the buffer for `count` samples of `width × height` pixels in bands of
-    /// `band_rows`, keeping the contents (and their spans) where the shape is unchanged.
+    /// `band_rows`.
     pub fn prepare(&mut self, count: u32, width: u32, height: u32, band_rows: u32) {
         let bands = height.div_ceil(band_rows) as usize;
-        let n = bands * band_rows as usize * width as usize * count as usize;
-        let rows = bands * band_rows as usize * count as usize;
-        if self.count != count
-            || self.width != width
-            || self.band_rows != band_rows
-            || self.depth.len() != n
-            || self.spans.len() != rows
-        {
-            self.count = count;
-            self.width = width;
-            self.band_rows = band_rows;
-            self.depth.clear();
-            self.depth.resize(n, 1.0);
-            self.triangle.clear();
-            self.triangle.resize(n, NO_TRIANGLE);
-            self.spans.clear();
-            self.spans.resize(rows, RowSpan::EMPTY);
-        }
+        (self.count, self.width, self.band_rows) = (count, width, band_rows);
+        self.depth.resize_with(bands, Vec::new);
         self.edges.resize_with(bands, Vec::new);
     }
 
-    /// Index of sample `s` of pixel `(x, y)` in [`depth`](Self::depth) and
-    /// [`triangle`](Self::triangle).
+    /// Whether every sample's depth is kept this frame.
+    pub fn keeps_depth(&self) -> bool {
+        self.depth.first().is_some_and(|band| !band.is_empty())
+    }
+
+    /// The depth of sample `s` of pixel `(x, y)` (1.0 where nothing was drawn, and in a
+    /// frame that keeps no sample depths).
     #[inline]
-    pub fn index(&self, x: u32, y: u32, s: u32) -> usize {
+    pub fn depth_at(&self, x: u32, y: u32, s: u32) -> f32 {
         let (band, row) = (y / self.band_rows, y % self.band_rows);
         let plane = (self.band_rows * self.width) as usize;
-        (band * self.count + s) as usize * plane + (row * self.width + x) as usize
+        self.depth
+            .get(band as usize)
+            .and_then(|d| d.get(s as usize * plane + (row * self.width + x) as usize))
+            .copied()
+            .unwrap_or(1.0)
     }
 
     /// Releases everything (multisampling turned off).

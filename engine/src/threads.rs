@@ -30,6 +30,11 @@ impl WorkerPool {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .thread_name(|i| format!("limner-worker-{i}"))
+            // Each worker takes its profiler id as it starts, not when it first runs a task
+            // (which, on a busy machine, may be long after warm-up: an allocation mid-run).
+            .start_handler(|_| {
+                crate::profiler::current_thread();
+            })
             .build()
             .map_err(|_| LimnerError::InvalidParameter {
                 name: "threads",

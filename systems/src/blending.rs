@@ -145,7 +145,7 @@ pub fn blend_transparent(
                             let front = (0..4)
                                 .filter(|&s| {
                                     mask & (1 << s) != 0
-                                        && z[s as usize] < sampled.depth[sampled.index(x, y, s)]
+                                        && z[s as usize] < sampled.depth_at(x, y, s)
                                 })
                                 .count();
                             if front > 0 {

@@ -60,6 +60,7 @@ pub fn rasterize(
     aa: Res<Antialiasing>,
     mut stats: ResMut<RenderStats>,
     mut bins: Local<Bins>,
+    mut sample_scratch: Local<msaa::SampleScratch>,
 ) {
     let n = aa.supersampling();
     let (width, height) = (target.width() * n, target.height() * n);
@@ -96,9 +97,24 @@ pub fn rasterize(
         draws: &draws,
     });
     if aa.multisampled() {
+        // The blend pass tests blended fragments against every sample's depth.
+        let keep_depth = assets
+            .table
+            .draws
+            .iter()
+            .any(|d| d.material.alpha_mode == AlphaMode::Blend);
         let (tested, passed) = pool.install(|| {
             msaa::rasterize(
-                vis, width, height, viewport, triangles, &mut bins, alpha, &profiler,
+                vis,
+                width,
+                height,
+                viewport,
+                triangles,
+                &mut bins,
+                &mut sample_scratch,
+                keep_depth,
+                alpha,
+                &profiler,
             )
         });
         stats.fragments_tested += tested;

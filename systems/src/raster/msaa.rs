@@ -27,8 +27,56 @@ use wide::{CmpEq, f32x4, i32x4};
 /// (`BAND_ROWS · width · 32` bytes) stay in a core's cache while its triangles are drawn.
 pub(super) const BAND_ROWS: u32 = super::BAND_ROWS;
 
-/// Rasterizes `triangles` with four samples per pixel into `vis` (see the module docs).
-/// Returns the fragments tested and passed (per sample).
+/// One worker's four sample planes of a band, kept between bands and frames: a band's
+/// samples are needed only while it is rasterized and resolved, so they stay in the
+/// worker's caches instead of passing through memory in frame-sized planes.
+#[derive(Default)]
+struct SamplePlanes {
+    depth: Vec<f32>,
+    ids: Vec<u32>,
+    /// Per plane and row, the columns the last band drawn here drew (cleared before the
+    /// next).
+    spans: Vec<RowSpan>,
+}
+
+impl SamplePlanes {
+    /// Sized for bands of `band_len` pixels (cleared when the size changes).
+    fn size(&mut self, band_len: usize) {
+        if self.depth.len() != 4 * band_len || self.spans.len() != 4 * BAND_ROWS as usize {
+            self.depth = vec![1.0; 4 * band_len];
+            self.ids = vec![NO_TRIANGLE; 4 * band_len];
+            self.spans = vec![RowSpan::EMPTY; 4 * BAND_ROWS as usize];
+        }
+    }
+
+    /// Four planes of `band_len` pixels, `BAND_ROWS` rows each, cleared where the last
+    /// band drew.
+    fn begin_band(&mut self, band_len: usize, width: usize) {
+        self.size(band_len);
+        for (k, span) in self.spans.iter().enumerate() {
+            let (s, row) = (k / BAND_ROWS as usize, k % BAND_ROWS as usize);
+            let at = s * band_len + row * width;
+            self.ids[at..][span.range()].fill(NO_TRIANGLE);
+            self.depth[at..][span.range()].fill(1.0);
+        }
+        // Widened per sample by min/max from "nothing yet", made canonical after drawing.
+        self.spans.fill(RowSpan {
+            start: u32::MAX,
+            end: 0,
+        });
+    }
+}
+
+/// The workers' sample planes (see [`SamplePlanes`]), by rayon thread index, each locked
+/// only by its own thread.
+#[derive(Default)]
+pub(crate) struct SampleScratch {
+    workers: Vec<std::sync::Mutex<SamplePlanes>>,
+}
+
+/// Rasterizes `triangles` with four samples per pixel into `vis` (see the module docs);
+/// with `keep_depth` (a frame with blended draws) every sample's depth is kept for the
+/// blend pass. Returns the fragments tested and passed (per sample).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn rasterize(
     vis: VisibilityBufferMut<'_>,
@@ -37,6 +85,8 @@ pub(super) fn rasterize(
     viewport: PixelRect,
     triangles: &[ScreenTriangle],
     bins: &mut Bins,
+    scratch: &mut SampleScratch,
+    keep_depth: bool,
     alpha: Option<AlphaContext<'_>>,
     profiler: &Profiler,
 ) -> (u64, u64) {
@@ -51,44 +101,36 @@ pub(super) fn rasterize(
     );
     let bins = &*bins;
     let w = width as usize;
+    if scratch.workers.len() < rayon::current_num_threads() {
+        scratch
+            .workers
+            .resize_with(rayon::current_num_threads(), Default::default);
+    }
+    // Every worker's planes sized here, not by the first band it happens to draw.
+    for planes in &mut scratch.workers {
+        let planes = planes.get_mut().unwrap_or_else(|p| p.into_inner());
+        planes.size(band_len);
+    }
+    let scratch = &*scratch;
     vis.depth
         .par_chunks_mut(band_len)
         .zip(vis.triangle.par_chunks_mut(band_len))
         .zip(vis.barycentrics.par_chunks_mut(band_len))
         .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
         .zip(vis.depth_dirty.par_chunks_mut(BAND_ROWS as usize))
-        .zip(samples.depth.par_chunks_mut(4 * band_len))
-        .zip(samples.triangle.par_chunks_mut(4 * band_len))
-        .zip(samples.spans.par_chunks_mut(4 * BAND_ROWS as usize))
+        .zip(samples.depth.par_iter_mut())
         .zip(samples.edges.par_iter_mut())
         .enumerate()
         .map(
-            |(
-                band,
-                (
-                    (
-                        ((((((depth, ids), bary), spans), depth_spans), sample_depth), sample_ids),
-                        sample_spans,
-                    ),
-                    edges,
-                ),
-            )| {
+            |(band, ((((((depth, ids), bary), spans), depth_spans), kept), edges))| {
                 let _timing = profiler.task(Stage::Rasterization);
                 let rows = depth.len() / w;
                 edges.clear();
-                // Clear what the previous frame drew: the per-pixel fields, then each plane.
+                // Clear what the previous frame drew in the per-pixel fields.
                 for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
                     let at = row * w;
                     ids[at..][span.range()].fill(NO_TRIANGLE);
                     depth[at..][depth_span.range()].fill(1.0);
-                }
-                for (s, plane_spans) in sample_spans.chunks_exact(BAND_ROWS as usize).enumerate() {
-                    let base = s * band_len;
-                    for (row, span) in plane_spans.iter().enumerate() {
-                        let at = base + row * w;
-                        sample_ids[at..][span.range()].fill(NO_TRIANGLE);
-                        sample_depth[at..][span.range()].fill(1.0);
-                    }
                 }
                 let y0 = band as u32 * BAND_ROWS;
                 let rect = PixelRect {
@@ -97,21 +139,29 @@ pub(super) fn rasterize(
                     y0: y0.max(viewport.y0),
                     y1: (y0 + rows as u32).min(viewport.y1),
                 };
-                sample_spans.fill(RowSpan {
-                    start: u32::MAX,
-                    end: 0,
-                });
                 if rect.y0 >= rect.y1 {
-                    sample_spans.fill(RowSpan::EMPTY);
                     spans.fill(RowSpan::EMPTY);
                     depth_spans.fill(RowSpan::EMPTY);
+                    if keep_depth {
+                        kept.clear();
+                        kept.resize(4 * band_len, 1.0);
+                    } else {
+                        kept.clear();
+                    }
                     return (0, 0);
                 }
+                let mut held = rayon::current_thread_index()
+                    .and_then(|i| scratch.workers.get(i))
+                    .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
+                let mut own = SamplePlanes::default();
+                let sample = held.as_deref_mut().unwrap_or(&mut own);
+                sample.begin_band(band_len, w);
                 // The four sample planes of the band, each drawn like a one-sample band.
-                let mut planes = sample_depth
+                let mut planes = sample
+                    .depth
                     .chunks_exact_mut(band_len)
-                    .zip(sample_ids.chunks_exact_mut(band_len))
-                    .zip(sample_spans.chunks_exact_mut(BAND_ROWS as usize))
+                    .zip(sample.ids.chunks_exact_mut(band_len))
+                    .zip(sample.spans.chunks_exact_mut(BAND_ROWS as usize))
                     .map(|((depth, ids), spans)| Band {
                         width,
                         y0,
@@ -137,6 +187,12 @@ pub(super) fn rasterize(
                 }
                 resolve(&planes, triangles, y0, rows, ids, bary, depth, spans, edges);
                 depth_spans[..rows].copy_from_slice(&spans[..rows]);
+                if keep_depth {
+                    kept.clear();
+                    kept.extend_from_slice(&sample.depth);
+                } else {
+                    kept.clear();
+                }
                 (tested, passed)
             },
         )

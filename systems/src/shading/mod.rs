@@ -138,7 +138,13 @@ pub fn shade_pixels(
     let cache = &mut *cache;
     cache.frame += 1;
     if cache.workers.len() < pool.threads() {
-        cache.workers.resize_with(pool.threads(), Default::default);
+        // Every worker's slots at once: a worker that first shades after warm-up (on a busy
+        // machine one may not have run yet) allocates nothing then.
+        cache.workers.resize_with(pool.threads(), || {
+            let mut slots = WorkerSlots::default();
+            slots.for_frame(0);
+            std::sync::Mutex::new(slots)
+        });
     }
     let cache = &*cache;
     let (count, samples): (u64, u64) = pool.install(|| {
