@@ -70,8 +70,8 @@ struct Scene {
 }
 
 /// A small scene that touches every stage: a textured spinning cube, an orbiting sphere, a
-/// blended quad, a line mesh, a ground; a spot light with a (small) shadow map and a
-/// directional light; a 32 × 24 target.
+/// blended quad, a line mesh, a ground; a spot light with a (small) shadow map, a
+/// directional light with three cascades and a shadowed point light; a 32 × 24 target.
 fn build(app: &mut App) -> Scene {
     let checker = app.add_texture(Texture::checker(4, 4, [220; 4], [30, 60, 120, 255]).unwrap());
     let cube = app.add_mesh(shapes::cube(1.0).unwrap());
@@ -125,9 +125,19 @@ fn build(app: &mut App) -> Scene {
         Light::spot(6.0, 12.0, 0.6, 0.8).with_shadows(ShadowSettings::with_map_size(32)),
         Transform::from_xyz(0.0, 4.0, 0.5).looking_at(Vec3::ZERO, Vec3::Y),
     ));
+    // Every kind of shadow: the spot's map, the directional light's cascades (fitted to
+    // the camera every frame) and a point light's six faces.
+    let cascaded = ShadowSettings {
+        cascades: 3,
+        ..ShadowSettings::with_map_size(32)
+    };
     app.spawn((
-        Light::directional(0.4),
+        Light::directional(0.4).with_shadows(cascaded),
         Transform::IDENTITY.looking_to(Vec3::new(0.3, -1.0, -0.2), Vec3::Y),
+    ));
+    app.spawn((
+        Light::point(3.0, 8.0).with_shadows(ShadowSettings::with_map_size(16)),
+        Transform::from_xyz(-1.5, 2.0, 1.0),
     ));
     let camera = app.spawn((
         Camera::perspective(0.9, 0.1, 50.0).unwrap(),
@@ -206,7 +216,9 @@ fn ten_thousand_changing_frames_keep_memory_flat() {
     let red = app.add_material(Material::from_color(Vec4::new(0.9, 0.1, 0.1, 1.0)));
     let mut spawned: std::collections::VecDeque<Entity> = Default::default();
     let mut measured = None;
-    let warm_up = frames.min(1000) / 2;
+    // Warm-up: one whole turn of the camera (2π / 0.01 ≈ 629 frames), which the directional
+    // light's cascades follow, so every buffer has met its largest size.
+    let warm_up = 700.min(frames / 2);
     for frame in 0..frames {
         let t = frame as f32 * 0.01;
         let world = app.world_mut();

@@ -27,6 +27,10 @@ pub struct ShadowScratch {
     outputs: Vec<(Vec<Vec4>, Vec<ScreenTriangle>)>,
     /// The job list's allocation, empty between frames ([`crate::recycle`]).
     jobs: Vec<Job<'static>>,
+    /// Triangle lists of views that went away, kept for views that come.
+    spare_views: Vec<Vec<ScreenTriangle>>,
+    /// Triangles per view this frame.
+    totals: Vec<usize>,
 }
 
 /// Projects every shadow view's casters into [`ShadowGeometry`]; casters in parallel,
@@ -42,13 +46,20 @@ pub fn project_shadow_casters(
     mut stats: ResMut<RenderStats>,
     mut scratch: Local<ShadowScratch>,
 ) {
-    let out = &mut *out;
-    out.views.resize_with(views.views.len(), Vec::new);
+    let (out, scratch) = (&mut *out, &mut *scratch);
+    // One triangle list per view; lists of views that went away wait in `spare_views`.
+    let wanted = views.views.len();
+    while out.views.len() > wanted {
+        scratch.spare_views.extend(out.views.pop());
+    }
+    while out.views.len() < wanted {
+        out.views
+            .push(scratch.spare_views.pop().unwrap_or_default());
+    }
     out.views.iter_mut().for_each(Vec::clear);
     if views.views.is_empty() {
         return;
     }
-    let scratch = &mut *scratch;
     let mut jobs: Vec<Job<'_>> = crate::recycle::recycle(std::mem::take(&mut scratch.jobs));
     for (v, view) in views.views.iter().enumerate() {
         let viewport = Viewport {
@@ -79,6 +90,17 @@ pub fn project_shadow_casters(
     if scratch.outputs.len() < jobs.len() {
         scratch.outputs.resize_with(jobs.len(), Default::default);
     }
+    // Casters change places among the jobs as they move between views (cube faces,
+    // cascades): every slot is made large enough for the largest caster, not the one it
+    // holds this frame, so that a steady scene in motion stops allocating.
+    let most_vertices = jobs.iter().map(|j| j.mesh.positions().len()).max();
+    let most_triangles = jobs.iter().map(|j| j.mesh.indices().len() / 3).max();
+    for (clip, triangles) in &mut scratch.outputs {
+        clip.clear();
+        triangles.clear();
+        clip.reserve(most_vertices.unwrap_or(0));
+        triangles.reserve(most_triangles.unwrap_or(0));
+    }
     let outputs = &mut scratch.outputs[..jobs.len()];
     pool.install(|| {
         jobs.par_iter()
@@ -88,6 +110,17 @@ pub fn project_shadow_casters(
                 project_caster(job, clip, triangles);
             });
     });
+    // Each view's list made as large as the fullest view's: casters moving from one view
+    // to another (a cube face, a cascade) then need no new memory.
+    scratch.totals.clear();
+    scratch.totals.resize(out.views.len(), 0);
+    for (job, (_, triangles)) in jobs.iter().zip(outputs.iter()) {
+        scratch.totals[job.view] += triangles.len();
+    }
+    let fullest = scratch.totals.iter().copied().max().unwrap_or(0);
+    for list in &mut out.views {
+        list.reserve(fullest);
+    }
     for (job, (_, triangles)) in jobs.iter().zip(outputs.iter()) {
         out.views[job.view].extend_from_slice(triangles);
         stats.shadow_triangles += triangles.len() as u64;

@@ -7,9 +7,17 @@
 
 use super::{BAND_ROWS, Bins, Coverage, PixelRect};
 use bevy_ecs::prelude::*;
-use limner_engine::pipeline::{RenderStats, ShadowGeometry, ShadowMaps, ShadowViews};
+use limner_engine::pipeline::{RenderStats, ShadowGeometry, ShadowMap, ShadowMaps, ShadowViews};
 use limner_engine::{Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
+
+/// What the shadow rasterizer keeps between frames.
+#[derive(Default)]
+pub struct MapScratch {
+    bins: Bins,
+    /// Maps of views that went away, with their memory, for views that come.
+    spare: Vec<ShadowMap>,
+}
 
 /// Renders every shadow view's triangles into its [`ShadowMaps`] entry.
 pub fn rasterize_shadow_maps(
@@ -19,10 +27,19 @@ pub fn rasterize_shadow_maps(
     geometry: Res<ShadowGeometry>,
     mut maps: ResMut<ShadowMaps>,
     mut stats: ResMut<RenderStats>,
-    mut bins: Local<Bins>,
+    mut scratch: Local<MapScratch>,
 ) {
     let maps = &mut *maps;
-    maps.maps.resize_with(views.views.len(), Default::default);
+    let MapScratch { bins, spare } = &mut *scratch;
+    // One map per view; maps of views that went away wait in `spare` with their memory for
+    // views that come (casters leaving a cube face, a cascade less: no allocation then).
+    let wanted = views.views.len();
+    while maps.maps.len() > wanted {
+        spare.extend(maps.maps.pop());
+    }
+    while maps.maps.len() < wanted {
+        maps.maps.push(spare.pop().unwrap_or_default());
+    }
     let (mut tested, mut passed) = (0, 0);
     for (v, ((view, triangles), map)) in views
         .views

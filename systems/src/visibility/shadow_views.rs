@@ -139,7 +139,7 @@ pub fn fit_shadow_views(
                     continue;
                 };
                 let mut splits = [0.0; 4];
-                for (i, (vp, shape, far)) in cascades.into_iter().enumerate() {
+                for (i, (vp, shape, far)) in cascades.used().enumerate() {
                     splits[i] = far;
                     add(vp, shape);
                 }
@@ -198,6 +198,7 @@ pub fn fit_shadow_views(
 }
 
 /// The parts of a [`ShadowView`] besides its matrix and casters.
+#[derive(Default)]
 struct ViewShape {
     texel: f32,
     orthographic: bool,
@@ -271,7 +272,7 @@ fn fit_cascades(
     direction: Vec3,
     settings: &ShadowSettings,
     casters: &[Caster],
-) -> Option<Vec<(Mat4, ViewShape, f32)>> {
+) -> Option<Cascades> {
     let direction = direction.try_normalize()?;
     let inverse = camera.view_projection.inverse();
     let rays = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, y)| {
@@ -316,13 +317,13 @@ fn fit_cascades(
         .map(|(_, c, r)| c.dot(direction) - r)
         .fold(f32::INFINITY, f32::min);
     let size = settings.map_size as f32;
-    let mut cascades = Vec::with_capacity(n);
+    let mut cascades = Cascades::default();
     for i in 0..n {
         let (d0, d1) = (split(i), if i + 1 == n { end } else { split(i + 1) });
-        let corners: Vec<Vec3> = rays
-            .iter()
-            .flat_map(|&ray| [at_depth(ray, d0), at_depth(ray, d1)])
-            .collect();
+        let corners: [Vec3; 8] = std::array::from_fn(|k| {
+            let ray = rays[k / 2];
+            at_depth(ray, if k % 2 == 0 { d0 } else { d1 })
+        });
         let center = corners.iter().copied().sum::<Vec3>() / corners.len() as f32;
         let radius = corners
             .iter()
@@ -351,7 +352,22 @@ fn fit_cascades(
             forward: direction,
             origin: Vec3::ZERO,
         };
-        cascades.push((projection * rotation, shape, d1));
+        cascades.views[i] = (projection * rotation, shape, d1);
+        cascades.count = i + 1;
     }
     Some(cascades)
+}
+
+/// Up to four cascades, in a fixed array (fitted every frame: no allocation).
+#[derive(Default)]
+struct Cascades {
+    /// Each cascade's matrix, shape and far depth; the first `count` are used.
+    views: [(Mat4, ViewShape, f32); 4],
+    count: usize,
+}
+
+impl Cascades {
+    fn used(self) -> impl Iterator<Item = (Mat4, ViewShape, f32)> {
+        self.views.into_iter().take(self.count)
+    }
 }
