@@ -67,6 +67,30 @@ impl SamplePlanes {
     }
 }
 
+impl SamplePlanes {
+    /// The four planes as one-sample bands of `width`-pixel rows from row `y0` (bands of
+    /// `band_len` pixels, [`BAND_ROWS`] rows).
+    fn bands(&mut self, width: u32, y0: u32, band_len: usize) -> [Band<'_>; 4] {
+        let mut planes = self
+            .depth
+            .chunks_exact_mut(band_len)
+            .zip(self.ids.chunks_exact_mut(band_len))
+            .zip(self.spans.chunks_exact_mut(BAND_ROWS as usize))
+            .map(|((depth, ids), spans)| Band {
+                width,
+                y0,
+                depth,
+                ids,
+                bary: &mut [],
+                spans,
+                tested: 0,
+                passed: 0,
+                alpha: None,
+            });
+        std::array::from_fn(|_| planes.next().expect("four sample planes"))
+    }
+}
+
 /// The workers' sample planes (see [`SamplePlanes`]), by rayon thread index, each locked
 /// only by its own thread.
 #[derive(Default)]
@@ -157,24 +181,7 @@ pub(super) fn rasterize(
                 let sample = held.as_deref_mut().unwrap_or(&mut own);
                 sample.begin_band(band_len, w);
                 // The four sample planes of the band, each drawn like a one-sample band.
-                let mut planes = sample
-                    .depth
-                    .chunks_exact_mut(band_len)
-                    .zip(sample.ids.chunks_exact_mut(band_len))
-                    .zip(sample.spans.chunks_exact_mut(BAND_ROWS as usize))
-                    .map(|((depth, ids), spans)| Band {
-                        width,
-                        y0,
-                        depth,
-                        ids,
-                        bary: &mut [],
-                        spans,
-                        tested: 0,
-                        passed: 0,
-                        alpha: None,
-                    });
-                let mut planes: [Band; 4] =
-                    std::array::from_fn(|_| planes.next().expect("four sample planes"));
+                let mut planes = sample.bands(width, y0, band_len);
                 for index in bins.band(band) {
                     draw(&mut planes, index, &triangles[index as usize], rect, alpha);
                 }
@@ -369,50 +376,9 @@ fn resolve(
 mod tests {
     use super::*;
 
-    /// Four sample planes of one band.
-    struct Planes {
-        depth: Vec<f32>,
-        ids: Vec<u32>,
-        spans: Vec<RowSpan>,
-    }
-
-    impl Planes {
-        fn new(len: usize, rows: usize) -> Self {
-            let nothing = RowSpan {
-                start: u32::MAX,
-                end: 0,
-            };
-            Self {
-                depth: vec![1.0; 4 * len],
-                ids: vec![NO_TRIANGLE; 4 * len],
-                spans: vec![nothing; 4 * rows],
-            }
-        }
-
-        fn bands(&mut self, width: u32, y0: u32, len: usize, rows: usize) -> [Band<'_>; 4] {
-            let mut planes = self
-                .depth
-                .chunks_exact_mut(len)
-                .zip(self.ids.chunks_exact_mut(len))
-                .zip(self.spans.chunks_exact_mut(rows))
-                .map(|((depth, ids), spans)| Band {
-                    width,
-                    y0,
-                    depth,
-                    ids,
-                    bary: &mut [],
-                    spans,
-                    tested: 0,
-                    passed: 0,
-                    alpha: None,
-                });
-            std::array::from_fn(|_| planes.next().expect("four planes"))
-        }
-    }
-
     #[test]
     fn sample_planes_in_lanes_are_the_scalar_samples() {
-        let (width, rows, y0) = (53u32, 20u32, 12u32);
+        let (width, rows, y0) = (53u32, BAND_ROWS, 12u32);
         let rect = PixelRect {
             x0: 0,
             y0,
@@ -423,12 +389,11 @@ mod tests {
         let mut rng = crate::test_support::Rng(0x0bad_5eed_1234_5678);
         let mut next = |m: u64| rng.below(m);
         for case in 0..200 {
-            let (mut a, mut b) = (
-                Planes::new(len, rows as usize),
-                Planes::new(len, rows as usize),
-            );
-            let mut lanes = a.bands(width, y0, len, rows as usize);
-            let mut scalar = b.bands(width, y0, len, rows as usize);
+            let (mut a, mut b) = (SamplePlanes::default(), SamplePlanes::default());
+            a.begin_band(len, width as usize);
+            b.begin_band(len, width as usize);
+            let mut lanes = a.bands(width, y0, len);
+            let mut scalar = b.bands(width, y0, len);
             let reach = [1, 4, 20, 70][case % 4] * 256;
             for index in 0..10 {
                 let (cx, cy) = (
