@@ -17,7 +17,7 @@ use crate::surface::{DrawAssets, DrawInputs, surface_of};
 use bevy_ecs::prelude::*;
 use limner_engine::pipeline::{
     ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ScreenTriangle,
-    VisibilityBuffer,
+    VisibilityBuffer, VisibilityBufferMut,
 };
 use limner_engine::{AlphaMode, Antialiasing, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
@@ -75,7 +75,6 @@ pub fn rasterize(
         x1: vp.x + vp.width,
         y1: vp.y + vp.height,
     };
-    let band_len = (BAND_ROWS * width) as usize;
     if !aa.multisampled() && vis.samples.count != 0 {
         vis.samples.release();
     }
@@ -126,26 +125,20 @@ pub fn rasterize(
         let bands = height.div_ceil(BAND_ROWS) as usize;
         bins.sort::<false>(triangles, viewport, BAND_ROWS, bands);
         let bins = &*bins;
-        vis.depth
-            .par_chunks_mut(band_len)
-            .zip(vis.triangle.par_chunks_mut(band_len))
-            .zip(vis.barycentrics.par_chunks_mut(band_len))
-            .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
-            .zip(vis.depth_dirty.par_chunks_mut(BAND_ROWS as usize))
+        PixelRows::of(vis, width, BAND_ROWS)
+            .0
             .enumerate()
-            .map(|(band, ((((depth, ids), bary), spans), depth_spans))| {
+            .map(|(band, mut rows_of_band)| {
                 let _timing = profiler.task(Stage::Rasterization);
-                // Each worker clears the rows it owns, and only what an earlier frame drew
-                // (the rest of each row is clear already): no serial pass over the buffer.
-                // The depth buffer is the one drawn two frames ago (the frame shows the other).
-                // Barycentrics are left as they are: they mean nothing without a triangle.
+                rows_of_band.clear_drawn(width as usize);
+                let PixelRows {
+                    depth,
+                    ids,
+                    bary,
+                    spans,
+                    depth_spans,
+                } = rows_of_band;
                 let w = width as usize;
-                for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
-                    let (range, at) = (span.range(), row * w);
-                    ids[at + range.start..at + range.end].fill(NO_TRIANGLE);
-                    let range = depth_span.range();
-                    depth[at + range.start..at + range.end].fill(1.0);
-                }
                 let y0 = band as u32 * BAND_ROWS;
                 let rows = (depth.len() / w) as u32;
                 let rect = PixelRect {
@@ -188,6 +181,60 @@ pub fn rasterize(
     });
     stats.fragments_tested += tested;
     stats.fragments_passed += passed;
+}
+
+/// One band's rows of the visibility buffer's per-pixel fields, as a worker owns them.
+struct PixelRows<'a> {
+    depth: &'a mut [f32],
+    ids: &'a mut [u32],
+    bary: &'a mut [[f32; 2]],
+    /// Per row, the columns drawn (an earlier frame's on entry).
+    spans: &'a mut [RowSpan],
+    /// Per row, where the depth may be below 1.0 (an earlier frame's on entry).
+    depth_spans: &'a mut [RowSpan],
+}
+
+impl<'a> PixelRows<'a> {
+    /// The visibility buffer's per-pixel fields cut into bands of `band_rows` rows of
+    /// `width` pixels, for the workers, and its sample buffer.
+    fn of(
+        vis: VisibilityBufferMut<'a>,
+        width: u32,
+        band_rows: u32,
+    ) -> (
+        impl IndexedParallelIterator<Item = PixelRows<'a>>,
+        &'a mut limner_engine::pipeline::SampleBuffer,
+    ) {
+        let band_len = (band_rows * width) as usize;
+        let bands = vis
+            .depth
+            .par_chunks_mut(band_len)
+            .zip(vis.triangle.par_chunks_mut(band_len))
+            .zip(vis.barycentrics.par_chunks_mut(band_len))
+            .zip(vis.spans.par_chunks_mut(band_rows as usize))
+            .zip(vis.depth_dirty.par_chunks_mut(band_rows as usize))
+            .map(|((((depth, ids), bary), spans), depth_spans)| PixelRows {
+                depth,
+                ids,
+                bary,
+                spans,
+                depth_spans,
+            });
+        (bands, vis.samples)
+    }
+
+    /// Clears what an earlier frame drew in these rows (the rest of each row is clear
+    /// already): each worker its own rows, no serial pass over the buffer. The depth buffer
+    /// is the one drawn two frames ago (the frame shows the other). Barycentrics are left
+    /// as they are: they mean nothing without a triangle.
+    fn clear_drawn(&mut self, width: usize) {
+        for (row, (span, depth_span)) in self.spans.iter().zip(self.depth_spans.iter()).enumerate()
+        {
+            let at = row * width;
+            self.ids[at..][span.range()].fill(NO_TRIANGLE);
+            self.depth[at..][depth_span.range()].fill(1.0);
+        }
+    }
 }
 
 /// Most triangles binned together by one worker.

@@ -13,7 +13,7 @@
 //! frame's depth is the nearest sample's.
 
 use super::Coverage;
-use super::{AlphaContext, Band, Bins, PixelRect, lanes};
+use super::{AlphaContext, Band, Bins, PixelRect, PixelRows, lanes};
 use super::{SAMPLE_OFFSETS_4, barycentrics_at_pixel, for_each_sampled_pixel, shifted};
 use crate::surface::surface_of;
 use limner_engine::pipeline::{
@@ -114,7 +114,7 @@ pub(super) fn rasterize(
     alpha: Option<AlphaContext<'_>>,
     profiler: &Profiler,
 ) -> (u64, u64) {
-    let samples = vis.samples;
+    let (bands, samples) = PixelRows::of(vis, width, BAND_ROWS);
     samples.prepare(4, width, height, BAND_ROWS);
     let band_len = (BAND_ROWS * width) as usize;
     bins.sort::<true>(
@@ -136,73 +136,68 @@ pub(super) fn rasterize(
         planes.size(band_len);
     }
     let scratch = &*scratch;
-    vis.depth
-        .par_chunks_mut(band_len)
-        .zip(vis.triangle.par_chunks_mut(band_len))
-        .zip(vis.barycentrics.par_chunks_mut(band_len))
-        .zip(vis.spans.par_chunks_mut(BAND_ROWS as usize))
-        .zip(vis.depth_dirty.par_chunks_mut(BAND_ROWS as usize))
+    bands
         .zip(samples.depth.par_iter_mut())
         .zip(samples.edges.par_iter_mut())
         .enumerate()
-        .map(
-            |(band, ((((((depth, ids), bary), spans), depth_spans), kept), edges))| {
-                let _timing = profiler.task(Stage::Rasterization);
-                let rows = depth.len() / w;
-                edges.clear();
-                // Clear what the previous frame drew in the per-pixel fields.
-                for (row, (span, depth_span)) in spans.iter().zip(depth_spans.iter()).enumerate() {
-                    let at = row * w;
-                    ids[at..][span.range()].fill(NO_TRIANGLE);
-                    depth[at..][depth_span.range()].fill(1.0);
-                }
-                let y0 = band as u32 * BAND_ROWS;
-                let rect = PixelRect {
-                    x0: viewport.x0,
-                    x1: viewport.x1,
-                    y0: y0.max(viewport.y0),
-                    y1: (y0 + rows as u32).min(viewport.y1),
-                };
-                if rect.y0 >= rect.y1 {
-                    spans.fill(RowSpan::EMPTY);
-                    depth_spans.fill(RowSpan::EMPTY);
-                    if keep_depth {
-                        kept.clear();
-                        kept.resize(4 * band_len, 1.0);
-                    } else {
-                        kept.clear();
-                    }
-                    return (0, 0);
-                }
-                let mut held = rayon::current_thread_index()
-                    .and_then(|i| scratch.workers.get(i))
-                    .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
-                let mut own = SamplePlanes::default();
-                let sample = held.as_deref_mut().unwrap_or(&mut own);
-                sample.begin_band(band_len, w);
-                // The four sample planes of the band, each drawn like a one-sample band.
-                let mut planes = sample.bands(width, y0, band_len);
-                for index in bins.band(band) {
-                    draw(&mut planes, index, &triangles[index as usize], rect, alpha);
-                }
-                let (mut tested, mut passed) = (0, 0);
-                for plane in &mut planes {
-                    (tested, passed) = (tested + plane.tested, passed + plane.passed);
-                    for span in plane.spans.iter_mut() {
-                        *span = RowSpan::between(span.start, span.end);
-                    }
-                }
-                resolve(&planes, triangles, y0, rows, ids, bary, depth, spans, edges);
-                depth_spans[..rows].copy_from_slice(&spans[..rows]);
+        .map(|(band, ((mut rows_of_band, kept), edges))| {
+            let _timing = profiler.task(Stage::Rasterization);
+            rows_of_band.clear_drawn(w);
+            let PixelRows {
+                depth,
+                ids,
+                bary,
+                spans,
+                depth_spans,
+            } = rows_of_band;
+            let rows = depth.len() / w;
+            edges.clear();
+            let y0 = band as u32 * BAND_ROWS;
+            let rect = PixelRect {
+                x0: viewport.x0,
+                x1: viewport.x1,
+                y0: y0.max(viewport.y0),
+                y1: (y0 + rows as u32).min(viewport.y1),
+            };
+            if rect.y0 >= rect.y1 {
+                spans.fill(RowSpan::EMPTY);
+                depth_spans.fill(RowSpan::EMPTY);
                 if keep_depth {
                     kept.clear();
-                    kept.extend_from_slice(&sample.depth);
+                    kept.resize(4 * band_len, 1.0);
                 } else {
                     kept.clear();
                 }
-                (tested, passed)
-            },
-        )
+                return (0, 0);
+            }
+            let mut held = rayon::current_thread_index()
+                .and_then(|i| scratch.workers.get(i))
+                .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
+            let mut own = SamplePlanes::default();
+            let sample = held.as_deref_mut().unwrap_or(&mut own);
+            sample.begin_band(band_len, w);
+            // The four sample planes of the band, each drawn like a one-sample band.
+            let mut planes = sample.bands(width, y0, band_len);
+            for index in bins.band(band) {
+                draw(&mut planes, index, &triangles[index as usize], rect, alpha);
+            }
+            let (mut tested, mut passed) = (0, 0);
+            for plane in &mut planes {
+                (tested, passed) = (tested + plane.tested, passed + plane.passed);
+                for span in plane.spans.iter_mut() {
+                    *span = RowSpan::between(span.start, span.end);
+                }
+            }
+            resolve(&planes, triangles, y0, rows, ids, bary, depth, spans, edges);
+            depth_spans[..rows].copy_from_slice(&spans[..rows]);
+            if keep_depth {
+                kept.clear();
+                kept.extend_from_slice(&sample.depth);
+            } else {
+                kept.clear();
+            }
+            (tested, passed)
+        })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
