@@ -19,22 +19,6 @@ use limner::engine::{TextureSlot, UvTransform};
 use limner::prelude::*;
 use limner::testing::{Bound, Comparison};
 
-/// A deterministic pseudo-random sequence (xorshift), so the scenes are the same every run.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    /// A value on the 1/256 grid in [lo, hi).
-    fn grid(&mut self, lo: i32, hi: i32) -> f32 {
-        let span = ((hi - lo) * 256) as u64;
-        (lo * 256 + (self.next() % span) as i32) as f32 / 256.0
-    }
-}
-
 #[test]
 fn unlit_triangles_cover_identical_pixels() {
     // Orthographic camera at the origin, 256 × 128 world units on 256 × 128 pixels: world x, y
@@ -44,7 +28,7 @@ fn unlit_triangles_cover_identical_pixels() {
             Camera::orthographic(128.0, 0.5, 1000.0).unwrap(),
             Transform::IDENTITY,
         ));
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut rng = limner::testing::Rng::seeded(0x9E37_79B9_7F4A_7C15);
         let colors = [
             Vec4::new(1.0, 0.0, 0.0, 1.0),
             Vec4::new(0.0, 1.0, 0.0, 1.0),
@@ -60,7 +44,13 @@ fn unlit_triangles_cover_identical_pixels() {
             // Inside the screen: a GPU may clip triangles at the viewport, which moves their
             // vertices off the sub-pixel grid (the screen-edge case is checked with a tolerance
             // in `near_plane_and_screen_edges_agree`).
-            let p = [(); 3].map(|_| Vec3::new(rng.grid(-128, 128), rng.grid(-64, 64), z));
+            let p = [(); 3].map(|_| {
+                Vec3::new(
+                    rng.subpixel(-128, 128) as f32 / 256.0,
+                    rng.subpixel(-64, 64) as f32 / 256.0,
+                    z,
+                )
+            });
             let small = k % 3 == 0; // a third are small, near each other's vertices
             let p = if small {
                 [

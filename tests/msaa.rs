@@ -15,21 +15,6 @@ use limner::prelude::*;
 /// The four standard sample points in 1/256 pixel from the pixel's top-left corner.
 const SAMPLES: [(i128, i128); 4] = [(96, 32), (224, 96), (32, 160), (160, 224)];
 
-/// A deterministic pseudo-random sequence (xorshift).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    /// A whole number of 1/256 pixels in `[lo, hi)` pixels.
-    fn fixed(&mut self, lo: i32, hi: i32) -> i32 {
-        lo * 256 + (self.next() % ((hi - lo) * 256) as u64) as i32
-    }
-}
-
 const W: u32 = 64;
 const H: u32 = 32;
 
@@ -134,14 +119,14 @@ fn check_coverage(name: &str, triangles: &[[(i32, i32); 3]]) {
 
 #[test]
 fn msaa_coverage_counts_the_standard_samples_of_random_triangles() {
-    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let mut rng = limner::testing::Rng::seeded(0x2545_F491_4F6C_DD1D);
     for k in 0..60 {
         let size = [2, 8, 40][k % 3];
-        let (cx, cy) = (rng.fixed(4, W as i32 - 4), rng.fixed(4, H as i32 - 4));
+        let (cx, cy) = (rng.subpixel(4, W as i32 - 4), rng.subpixel(4, H as i32 - 4));
         let t = [(); 3].map(|_| {
             (
-                cx + rng.fixed(-size, size) / 2,
-                cy + rng.fixed(-size, size) / 2,
+                cx + rng.subpixel(-size, size) / 2,
+                cy + rng.subpixel(-size, size) / 2,
             )
         });
         check_coverage(&format!("random triangle {k} {t:?}"), &[t]);
@@ -209,15 +194,15 @@ fn msaa_hides_blended_surfaces_behind_opaque_samples() {
 fn msaa_shared_edges_have_no_seams() {
     // Quads and fans split into triangles at random grid points: each sample belongs to
     // exactly one triangle, so pixels inside the mesh have all four.
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut rng = limner::testing::Rng::seeded(0x9E37_79B9_7F4A_7C15);
     for k in 0..20 {
         let q = [
-            (rng.fixed(1, 20), rng.fixed(1, 12)),
-            (rng.fixed(40, 62), rng.fixed(1, 12)),
-            (rng.fixed(40, 62), rng.fixed(20, 31)),
-            (rng.fixed(1, 20), rng.fixed(20, 31)),
+            (rng.subpixel(1, 20), rng.subpixel(1, 12)),
+            (rng.subpixel(40, 62), rng.subpixel(1, 12)),
+            (rng.subpixel(40, 62), rng.subpixel(20, 31)),
+            (rng.subpixel(1, 20), rng.subpixel(20, 31)),
         ];
-        let c = (rng.fixed(25, 35), rng.fixed(13, 18));
+        let c = (rng.subpixel(25, 35), rng.subpixel(13, 18));
         let fan: Vec<[(i32, i32); 3]> = (0..4).map(|i| [c, q[i], q[(i + 1) % 4]]).collect();
         check_coverage(&format!("fan {k}"), &fan);
         let split = [[q[0], q[1], q[2]], [q[0], q[2], q[3]]];
@@ -449,16 +434,16 @@ mod gpu {
         ];
         let build = |app: &mut App| {
             camera(app);
-            let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+            let mut rng = limner::testing::Rng::seeded(0xD1B5_4A32_D192_ED03);
             for k in 0..80 {
                 let size = [3, 12, 40][k % 3];
-                let (cx, cy) = (rng.fixed(4, W as i32 - 4), rng.fixed(4, H as i32 - 4));
+                let (cx, cy) = (rng.subpixel(4, W as i32 - 4), rng.subpixel(4, H as i32 - 4));
                 // Inside the screen: a GPU may clip triangles at the viewport, which moves
                 // their vertices off the sub-pixel grid.
                 let t = [(); 3].map(|_| {
                     (
-                        (cx + rng.fixed(-size, size) / 2).clamp(0, W as i32 * 256),
-                        (cy + rng.fixed(-size, size) / 2).clamp(0, H as i32 * 256),
+                        (cx + rng.subpixel(-size, size) / 2).clamp(0, W as i32 * 256),
+                        (cy + rng.subpixel(-size, size) / 2).clamp(0, H as i32 * 256),
                     )
                 });
                 spawn_triangles(app, &[t], colors[k % colors.len()], -1.0 - k as f32);

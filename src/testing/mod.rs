@@ -77,4 +77,11 @@ impl Rng {
         let unit = (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
         lo + (hi - lo) * unit
     }
+
+    /// A position in 1/256 pixel (the rasterizers' 24.8 fixed point) in `[lo, hi)` pixels
+    /// (`lo < hi`): screen points that both backends see exactly.
+    pub fn subpixel(&mut self, lo: i32, hi: i32) -> i32 {
+        let span = (i64::from(hi) - i64::from(lo)) as u64 * 256;
+        (i64::from(lo) * 256 + (self.next_u64() % span) as i64) as i32
+    }
 }
