@@ -84,7 +84,8 @@ fn model(rel: &str) -> String {
 
 #[test]
 fn render_writes_a_png_of_a_gltf_file() {
-    let out = std::env::temp_dir().join(format!("limner-cli-duck-{}.png", std::process::id()));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-cli-duck-{}.png", std::process::id()));
     let (ok, stdout, stderr) = limner(&[
         "render",
         &model("Duck/glTF/Duck.gltf"),
@@ -107,7 +108,8 @@ fn render_writes_a_png_of_a_gltf_file() {
 
 #[test]
 fn render_frames_writes_a_gif_and_a_directory() {
-    let dir = std::env::temp_dir().join(format!("limner-cli-anim-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-cli-anim-{}", std::process::id()));
     let gif = dir.with_extension("gif");
     for out in [&gif, &dir] {
         let (ok, _, stderr) = limner(&[
@@ -178,7 +180,8 @@ fn profile_accepts_a_gltf_file() {
 
 #[test]
 fn render_picks_the_camera() {
-    let out = std::env::temp_dir().join(format!("limner-cli-cam-{}.png", std::process::id()));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-cli-cam-{}.png", std::process::id()));
     let duck = model("Duck/glTF/Duck.gltf");
     let args = |camera: &'static str| {
         vec![
@@ -301,7 +304,8 @@ fn render_plays_all_animations_or_refuses_a_bad_choice() {
 /// typed error naming the setting.
 #[test]
 fn render_with_shadows_darkens_the_picture_and_checks_the_map_size() {
-    let dir = std::env::temp_dir().join(format!("limner-cli-shadows-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-cli-shadows-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -351,7 +355,8 @@ fn render_with_shadows_darkens_the_picture_and_checks_the_map_size() {
 /// and absurd exposures with a typed error.
 #[test]
 fn render_tone_maps_records_it_for_assemble_and_checks_the_flags() {
-    let dir = std::env::temp_dir().join(format!("limner-cli-tone-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-cli-tone-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let plain = dir.join("plain.png");
     let mapped = dir.join("mapped.png");

@@ -626,7 +626,8 @@ fn mutated_gltf_files_render_or_fail_with_typed_errors() {
     let seed = env_u64("LIMNER_FUZZ_SEED").unwrap_or(1);
     let samples = samples();
     assert!(samples.len() > 100, "{} samples", samples.len());
-    let root = std::env::temp_dir().join(format!("limner-fuzz-{}", std::process::id()));
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-fuzz-{}", std::process::id()));
     let mut counts = [0u64; 3];
     let mut failures = Vec::new();
     for case in 0..cases {

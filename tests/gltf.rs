@@ -469,7 +469,8 @@ fn info_describes_the_file() {
 
 /// Writes a modified copy of Box.gltf (and its .bin) into a temp dir.
 fn broken_box(name: &str, edit: impl FnOnce(&mut serde_json::Value, &mut Vec<u8>)) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("limner-gltf-{name}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-gltf-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(asset("Box/glTF/Box.gltf")).unwrap()).unwrap();
@@ -491,7 +492,8 @@ fn broken_files_fail_with_the_file_and_the_json_path() {
     // Not there at all.
     assert_eq!(location(open(Path::new("/nonexistent/x.gltf"))), "(file)");
     // Bad JSON.
-    let dir = std::env::temp_dir().join(format!("limner-gltf-json-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("limner-gltf-json-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.gltf");
     std::fs::write(&bad, b"{ \"asset\": { \"version\": \"2.0\" }, ").unwrap();
