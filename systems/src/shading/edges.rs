@@ -5,15 +5,13 @@
 //! of samples it covers; uncovered samples count the clear color. The average of the four
 //! samples' linear colors is the pixel's (the box resolve).
 
-use crate::lighting::{ShadeContext, ShadedPixels, TriangleShader, lanes};
+use super::PreparedCache;
+use crate::lighting::{ShadeContext, ShadedPixels, lanes};
 use crate::raster::barycentrics_at_pixel;
 use glam::Vec4;
 use limner_engine::pipeline::{ColorBuffer, NO_TRIANGLE, VisibilityBuffer};
 use limner_engine::{Profiler, Stage};
 use rayon::prelude::*;
-
-/// Prepared triangles each band keeps, direct-mapped by id.
-const PREPARED_SLOTS: usize = 64;
 
 /// Edge pixels lit together: their triangles' colors are gathered in a buffer of
 /// `4 · EDGE_CHUNK` on the stack (the Phong lanes light them in batches), then resolved.
@@ -27,6 +25,7 @@ pub fn shade_edge_pixels(
     vis: &VisibilityBuffer,
     out: &mut ColorBuffer,
     clear: Vec4,
+    cache: &PreparedCache,
     profiler: &Profiler,
 ) -> (u64, u64) {
     let samples = &vis.samples;
@@ -44,61 +43,61 @@ pub fn shade_edge_pixels(
             let _timing = profiler.task(Stage::Shading);
             let first = band * band_len;
             let (mut shaded, mut reads) = (0u64, 0u64);
-            // Edge pixels along one triangle edge show the same triangles: each prepared
-            // once per band while its slot keeps it (a triangle per pixel cost more than
+            // Edge pixels along one triangle edge show the same triangles, and most of
+            // them were prepared for the pixels inside them already: the worker's slots
+            // of this frame keep them (a triangle prepared per pixel cost more than
             // lighting it).
-            let mut prepared = [TriangleShader::EMPTY; PREPARED_SLOTS];
-            let mut batch = lanes::PhongBatch::default();
-            let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
-            for chunk in edges.chunks(EDGE_CHUNK) {
-                // Each distinct triangle of each pixel once, at the pixel center, in the
-                // order of its first sample, lit into `lit` (Phong pixels in lanes, as
-                // Shading lights runs: the same bits as one at a time).
-                let mut next = 0;
-                let mut gathered = ShadedPixels { color: &mut lit };
-                for edge in chunk {
-                    for (s, &id) in edge.triangles.iter().enumerate() {
-                        if id == NO_TRIANGLE || edge.triangles[..s].contains(&id) {
-                            continue;
-                        }
-                        let slot = &mut prepared[id as usize % PREPARED_SLOTS];
-                        if slot.id != id {
-                            ctx.prepare(id, slot);
-                        }
-                        let tri = &ctx.geometry.triangles[id as usize];
-                        let b = barycentrics_at_pixel(tri, edge.x, edge.y);
-                        // What a surface that cannot be shaded (no mesh) shows.
-                        gathered.color[next] = Vec4::W;
-                        reads += ctx.shade_run(&scene, slot, &[b], next, &mut batch, &mut gathered);
-                        next += 1;
-                    }
-                }
-                batch.flush(&scene, &mut gathered);
-                shaded += next as u64;
-                // The box resolve: each distinct triangle's color (the clear color for
-                // uncovered samples) weighted by its samples.
-                let mut next = 0;
-                for edge in chunk {
-                    let t = edge.triangles;
-                    let mut sum = Vec4::ZERO;
-                    for (s, &id) in t.iter().enumerate() {
-                        if t[..s].contains(&id) {
-                            continue;
-                        }
-                        let count = t.iter().filter(|&&other| other == id).count() as f32;
-                        let c = if id == NO_TRIANGLE {
-                            clear
-                        } else {
+            cache.with_slots(|prepared| {
+                let mut batch = lanes::PhongBatch::default();
+                let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
+                for chunk in edges.chunks(EDGE_CHUNK) {
+                    // Each distinct triangle of each pixel once, at the pixel center, in the
+                    // order of its first sample, lit into `lit` (Phong pixels in lanes, as
+                    // Shading lights runs: the same bits as one at a time).
+                    let mut next = 0;
+                    let mut gathered = ShadedPixels { color: &mut lit };
+                    for edge in chunk {
+                        for (s, &id) in edge.triangles.iter().enumerate() {
+                            if id == NO_TRIANGLE || edge.triangles[..s].contains(&id) {
+                                continue;
+                            }
+                            let slot = prepared.get(id, |slot| ctx.prepare(id, slot));
+                            let tri = &ctx.geometry.triangles[id as usize];
+                            let b = barycentrics_at_pixel(tri, edge.x, edge.y);
+                            // What a surface that cannot be shaded (no mesh) shows.
+                            gathered.color[next] = Vec4::W;
+                            reads +=
+                                ctx.shade_run(&scene, slot, &[b], next, &mut batch, &mut gathered);
                             next += 1;
-                            lit[next - 1]
-                        };
-                        sum += c * count;
+                        }
                     }
-                    let i = edge.y as usize * width + edge.x as usize - first;
-                    color[i] = sum * 0.25;
+                    batch.flush(&scene, &mut gathered);
+                    shaded += next as u64;
+                    // The box resolve: each distinct triangle's color (the clear color for
+                    // uncovered samples) weighted by its samples.
+                    let mut next = 0;
+                    for edge in chunk {
+                        let t = edge.triangles;
+                        let mut sum = Vec4::ZERO;
+                        for (s, &id) in t.iter().enumerate() {
+                            if t[..s].contains(&id) {
+                                continue;
+                            }
+                            let count = t.iter().filter(|&&other| other == id).count() as f32;
+                            let c = if id == NO_TRIANGLE {
+                                clear
+                            } else {
+                                next += 1;
+                                lit[next - 1]
+                            };
+                            sum += c * count;
+                        }
+                        let i = edge.y as usize * width + edge.x as usize - first;
+                        color[i] = sum * 0.25;
+                    }
                 }
-            }
-            (shaded, reads)
+                (shaded, reads)
+            })
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }

@@ -41,6 +41,19 @@ pub struct PreparedCache {
     frame: u64,
 }
 
+impl PreparedCache {
+    /// Runs `f` with the calling worker thread's slots for the frame being shaded (fresh
+    /// ones on a thread outside the pool).
+    pub(crate) fn with_slots<R>(&self, f: impl FnOnce(&mut FrameSlots<'_>) -> R) -> R {
+        let mut own = WorkerSlots::default();
+        let mut held = rayon::current_thread_index()
+            .and_then(|i| self.workers.get(i))
+            .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
+        let worker = held.as_deref_mut().unwrap_or(&mut own);
+        f(&mut worker.for_frame(self.frame))
+    }
+}
+
 /// One worker's prepared triangles, direct-mapped by id.
 #[derive(Default)]
 pub struct WorkerSlots {
@@ -66,7 +79,7 @@ impl WorkerSlots {
 }
 
 /// A worker's slots in one frame.
-struct FrameSlots<'a> {
+pub(crate) struct FrameSlots<'a> {
     /// The frame (from 1 on: 0 marks a slot never filled).
     frame: u64,
     slots: &'a mut [TriangleShader],
@@ -77,7 +90,11 @@ impl FrameSlots<'_> {
     /// Triangle `id` prepared, by `prepare` if its slot holds another triangle or was filled
     /// in an earlier frame.
     #[inline(always)]
-    fn get(&mut self, id: u32, prepare: impl FnOnce(&mut TriangleShader)) -> &TriangleShader {
+    pub(crate) fn get(
+        &mut self,
+        id: u32,
+        prepare: impl FnOnce(&mut TriangleShader),
+    ) -> &TriangleShader {
         let k = id as usize % PREPARED_SLOTS;
         let slot = &mut self.slots[k];
         if slot.id != id || self.filled_in[k] != self.frame {
@@ -156,73 +173,69 @@ pub fn shade_pixels(
                 let _timing = profiler.task(Stage::Shading);
                 // Prepared triangles are kept per worker thread: a triangle spans
                 // several rows, and often several tasks.
-                let mut own = WorkerSlots::default();
-                let mut held = rayon::current_thread_index()
-                    .and_then(|i| cache.workers.get(i))
-                    .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
-                let worker = held.as_deref_mut().unwrap_or(&mut own);
-                let mut prepared = worker.for_frame(cache.frame);
-                let first = task * chunk;
-                let (mut count, mut samples) = (0, 0);
-                let ids = &vis.triangle[first..first + color.len()];
-                let barys = &vis.barycentrics[first..first + color.len()];
-                let scene = ctx.phong_scene();
-                let mut batch = lanes::PhongBatch::default();
-                let mut out = ShadedPixels { color };
-                // Only the columns of each row that Rasterization drew.
-                let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
-                for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
-                    // With the environment as background every column of the viewport is
-                    // drawn.
-                    let y = (task * ROWS_PER_TASK + row) as u32;
-                    let drawn = match &background {
-                        Some(bg) => bg.columns(y).union(drawn),
-                        None => drawn,
-                    };
-                    // Of the columns the last frame drew, the rest goes back to clear.
-                    for stale in span.outside(drawn) {
-                        out.color[row * width..][stale].fill(clear);
-                    }
-                    *span = drawn;
-                    let range = drawn.range();
-                    let (start, end) = (row * width + range.start, row * width + range.end);
-                    let mut k = start;
-                    while k < end {
-                        let id = ids[k];
-                        if id == NO_TRIANGLE {
-                            // A gap between surfaces: the clear color (or the background),
-                            // run by run.
-                            let run = k + run_length(&ids[k..end], id);
-                            match &background {
-                                Some(bg) => {
-                                    for (i, c) in out.color[k..run].iter_mut().enumerate() {
-                                        let x = (k - row * width + i) as u32;
-                                        *c = bg.at(x, y);
-                                    }
-                                }
-                                None => out.color[k..run].fill(clear),
-                            }
-                            k = run;
-                            continue;
+                cache.with_slots(|prepared| {
+                    let first = task * chunk;
+                    let (mut count, mut samples) = (0, 0);
+                    let ids = &vis.triangle[first..first + color.len()];
+                    let barys = &vis.barycentrics[first..first + color.len()];
+                    let scene = ctx.phong_scene();
+                    let mut batch = lanes::PhongBatch::default();
+                    let mut out = ShadedPixels { color };
+                    // Only the columns of each row that Rasterization drew.
+                    let drawn_rows = &vis.spans[task * ROWS_PER_TASK..][..spans.len()];
+                    for (row, (span, &drawn)) in spans.iter_mut().zip(drawn_rows).enumerate() {
+                        // With the environment as background every column of the viewport is
+                        // drawn.
+                        let y = (task * ROWS_PER_TASK + row) as u32;
+                        let drawn = match &background {
+                            Some(bg) => bg.columns(y).union(drawn),
+                            None => drawn,
+                        };
+                        // Of the columns the last frame drew, the rest goes back to clear.
+                        for stale in span.outside(drawn) {
+                            out.color[row * width..][stale].fill(clear);
                         }
-                        // Neighbouring pixels mostly show the same triangle: prepare it
-                        // once and shade the whole run together.
-                        let run = k + run_length(&ids[k..end], id);
-                        let triangle = prepared.get(id, |slot| ctx.prepare(id, slot));
-                        samples += ctx.shade_run(
-                            &scene,
-                            triangle,
-                            &barys[k..run],
-                            k,
-                            &mut batch,
-                            &mut out,
-                        );
-                        count += (run - k) as u64;
-                        k = run;
+                        *span = drawn;
+                        let range = drawn.range();
+                        let (start, end) = (row * width + range.start, row * width + range.end);
+                        let mut k = start;
+                        while k < end {
+                            let id = ids[k];
+                            if id == NO_TRIANGLE {
+                                // A gap between surfaces: the clear color (or the background),
+                                // run by run.
+                                let run = k + run_length(&ids[k..end], id);
+                                match &background {
+                                    Some(bg) => {
+                                        for (i, c) in out.color[k..run].iter_mut().enumerate() {
+                                            let x = (k - row * width + i) as u32;
+                                            *c = bg.at(x, y);
+                                        }
+                                    }
+                                    None => out.color[k..run].fill(clear),
+                                }
+                                k = run;
+                                continue;
+                            }
+                            // Neighbouring pixels mostly show the same triangle: prepare it
+                            // once and shade the whole run together.
+                            let run = k + run_length(&ids[k..end], id);
+                            let triangle = prepared.get(id, |slot| ctx.prepare(id, slot));
+                            samples += ctx.shade_run(
+                                &scene,
+                                triangle,
+                                &barys[k..run],
+                                k,
+                                &mut batch,
+                                &mut out,
+                            );
+                            count += (run - k) as u64;
+                            k = run;
+                        }
                     }
-                }
-                batch.flush(&scene, &mut out);
-                (count, samples)
+                    batch.flush(&scene, &mut out);
+                    (count, samples)
+                })
             })
             .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     });
@@ -230,7 +243,7 @@ pub fn shade_pixels(
     stats.texture_samples += samples;
     if vis.samples.count > 1 {
         let (count, samples) =
-            pool.install(|| edges::shade_edge_pixels(&ctx, vis, out, clear, &profiler));
+            pool.install(|| edges::shade_edge_pixels(&ctx, vis, out, clear, cache, &profiler));
         stats.pixels_shaded += count;
         stats.texture_samples += samples;
     }
