@@ -5,6 +5,7 @@
 //! (`_mm_sfence`) before it returns: they are weakly ordered, and Rust's model of them
 //! requires the fence before any later access (by this thread or, through a later
 //! synchronization, by another) may observe them. Callers need no fence of their own.
+//! Also here: [`prefetch`], the read hint for a record a loop will need shortly.
 
 use glam::Vec4;
 use limner_engine::pipeline::ScreenTriangle;
@@ -84,6 +85,20 @@ pub fn copy_triangles(dst: &mut [ScreenTriangle], src: &[ScreenTriangle]) {
         return;
     }
     dst.copy_from_slice(src);
+}
+
+/// Asks for the cache line of `p`, to be read soon (a hint: it never faults, and costs one
+/// instruction where the line is cached already).
+#[inline(always)]
+pub fn prefetch<T>(p: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of the x86-64 baseline; a prefetch reads nothing.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>((p as *const T).cast::<i8>());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 #[cfg(test)]

@@ -187,6 +187,16 @@ impl ShadeContext<'_> {
         shader
     }
 
+    /// Asks for what preparing triangle `id` reads first: its source record (a frame of a
+    /// million small triangles finds it in memory, not in the caches, for nearly every
+    /// triangle). Ids past the end are ignored.
+    #[inline(always)]
+    pub fn prefetch_source(&self, id: u32) {
+        if let Some(source) = self.geometry.sources.get(id as usize) {
+            crate::streaming::prefetch(source);
+        }
+    }
+
     /// Prepares screen triangle `id` for shading into `shader`, field by field: a
     /// triangle built elsewhere and moved in would be copied by a call to `memcpy` (its
     /// ≈ 190 bytes), once for nearly every pixel of a million-triangle frame.

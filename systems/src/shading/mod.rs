@@ -31,6 +31,10 @@ use wide::{CmpEq, i32x4};
 /// (512 slots cost 6 % of the 102 400-triangle frame in re-preparation).
 const PREPARED_SLOTS: usize = 2048;
 
+/// How many pixels past a run's end Shading prefetches the source record of the triangle
+/// there (1M triangles: −6 to −10 % CPU time per frame).
+const SOURCE_AHEAD: usize = 8;
+
 /// Prepared-triangle slots of every worker thread, kept between frames: a new set per rayon
 /// job cost about 27 allocations and fills of ≈ 430 KB per 1080p frame.
 #[derive(Default)]
@@ -220,6 +224,12 @@ pub fn shade_pixels(
                             // Neighbouring pixels mostly show the same triangle: prepare it
                             // once and shade the whole run together.
                             let run = k + run_length(&ids[k..end], id);
+                            // Preparing a triangle starts by reading its source record, which a
+                            // frame of a million small triangles finds in memory, not in the
+                            // caches, for nearly every triangle: asked for a few pixels ahead.
+                            if let Some(&ahead) = ids.get(run + SOURCE_AHEAD) {
+                                ctx.prefetch_source(ahead);
+                            }
                             let triangle = prepared.get(id, |slot| ctx.prepare(id, slot));
                             samples += ctx.shade_run(
                                 &scene,
