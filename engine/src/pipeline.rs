@@ -276,13 +276,18 @@ pub enum Corners {
 }
 
 /// Where a screen triangle came from, so that later stages can rebuild its attributes.
-/// Kept small (20 bytes): most triangles are not clipped and need no weights of their own.
+/// Kept small (32 bytes): most triangles are not clipped and need no weights of their own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TriangleSource {
     /// Index into [`ProjectedGeometry::draws`].
     pub draw: u32,
     /// Index of the triangle in its mesh's triangle list.
     pub triangle: u32,
+    /// The mesh triangle's vertex indices (`mesh.indices()[3 · triangle ..][..3]`, into the
+    /// mesh's vertex attributes), which Projection has at hand: a reader of a million small
+    /// triangles' attributes would otherwise wait on the mesh's index buffer for nearly
+    /// every one.
+    pub vertices: [u32; 3],
     /// How the screen vertices map to the mesh triangle's.
     pub corners: Corners,
     /// Whether the triangle faces away from the camera (only kept for double-sided materials).

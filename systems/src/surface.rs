@@ -110,9 +110,8 @@ pub fn surface_of(
     [b1, b2]: [f32; 2],
 ) -> Option<Surface> {
     let source = &geometry.sources[id as usize];
-    let mesh = draws[source.draw as usize].mesh?;
-    let t = source.triangle as usize * 3;
-    let indices = mesh.indices();
+    // A draw whose mesh is missing has no surface.
+    draws[source.draw as usize].mesh?;
     let w = geometry.corner_weights(source);
     let weight_derivatives = if draws[source.draw as usize].footprint {
         let (d1, d2) = (w[1] - w[0], w[2] - w[0]);
@@ -123,7 +122,7 @@ pub fn surface_of(
     };
     Some(Surface {
         draw: source.draw as usize,
-        vertices: [indices[t], indices[t + 1], indices[t + 2]],
+        vertices: source.vertices,
         weights: w[0] * (1.0 - b1 - b2) + w[1] * b1 + w[2] * b2,
         back_facing: source.back_facing,
         weight_derivatives,

@@ -216,8 +216,7 @@ impl ShadeContext<'_> {
             return;
         };
         let corners = |values| at_corners(self.geometry, source.corners, values);
-        let t = source.triangle as usize * 3;
-        let vertices = [0, 1, 2].map(|k| mesh.indices()[t + k]);
+        let vertices = source.vertices;
         let world = vertices.map(|i| (i + record.first_vertex) as usize);
         if let Some(colors) = mesh.colors() {
             let c = corners(vertices.map(|i| colors[i as usize]));

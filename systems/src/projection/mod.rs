@@ -42,6 +42,7 @@ const UNUSED_TRIANGLE: ScreenTriangle = ScreenTriangle {
 const UNUSED_SOURCE: TriangleSource = TriangleSource {
     draw: 0,
     triangle: 0,
+    vertices: [0; 3],
     corners: Corners::Same,
     back_facing: false,
 };
@@ -266,6 +267,7 @@ pub fn project_triangles(
             key: TriangleKey {
                 draw: draw_index,
                 triangle: 0,
+                vertices: [0; 3],
                 double_sided,
                 mirrored,
                 faceless: mesh.topology() != Topology::Triangles,
@@ -425,6 +427,7 @@ fn project_draw(
     for (t, tri) in mesh.indices().chunks_exact(3).enumerate() {
         let key = TriangleKey {
             triangle: t as u32,
+            vertices: [tri[0], tri[1], tri[2]],
             ..job.key
         };
         let stream = &mut output.stream;
@@ -481,6 +484,8 @@ fn project_corners(
 struct TriangleKey {
     draw: u32,
     triangle: u32,
+    /// The triangle's vertex indices in its mesh.
+    vertices: [u32; 3],
     /// Keep back faces (the material is double-sided).
     double_sided: bool,
     /// The world matrix mirrors (negative determinant), which reverses the winding.
@@ -612,6 +617,7 @@ fn emit(
     stream.sources.push(TriangleSource {
         draw: key.draw,
         triangle: key.triangle,
+        vertices: key.vertices,
         corners,
         back_facing,
     });
