@@ -110,22 +110,15 @@ impl Resolve {
         n: u32,
     ) -> AaTargets {
         let texture = |format, samples, label| {
-            let t = ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: width * n,
-                    height: height * n,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
+            let size = (width * n, height * n);
+            ctx.render_target(
+                label,
                 format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
-            t.create_view(&Default::default())
+                size,
+                samples,
+                wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+            .create_view(&Default::default())
         };
         let ms = (samples > 1).then(|| {
             (

@@ -69,6 +69,32 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl GpuContext {
+    /// A 2D render target of `width × height` pixels, `samples` per pixel, one mip level,
+    /// usable as `usage` too (every frame-sized target of the backend is made here).
+    pub(crate) fn render_target(
+        &self,
+        label: &str,
+        format: wgpu::TextureFormat,
+        (width, height): (u32, u32),
+        samples: u32,
+        usage: wgpu::TextureUsages,
+    ) -> wgpu::Texture {
+        self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+            view_formats: &[],
+        })
+    }
+
     /// Opens the best adapter among the backends `LIMNER_BACKENDS` names; when it is unset,
     /// Vulkan first (a GPU, or lavapipe) and GL if Vulkan has no adapter.
     pub fn new() -> Result<Self> {

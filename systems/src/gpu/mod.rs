@@ -445,20 +445,13 @@ impl GpuState {
             self.spare_targets.remove(0);
         }
         let texture = |format, label| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
+            ctx.render_target(
+                label,
                 format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
+                (width, height),
+                1,
+                wgpu::TextureUsages::COPY_SRC,
+            )
         };
         let color = texture(self.color_format, "limner color");
         let depth = texture(DEPTH_FORMAT, "limner depth");

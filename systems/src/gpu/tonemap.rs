@@ -149,20 +149,13 @@ impl TonePass {
 
     /// A linear target of `width × height` that this pass reads.
     pub(super) fn target(&self, ctx: &GpuContext, width: u32, height: u32) -> HdrTarget {
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("limner hdr color"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HDR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let texture = ctx.render_target(
+            "limner hdr color",
+            HDR_FORMAT,
+            (width, height),
+            1,
+            wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let view = texture.create_view(&Default::default());
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("limner tone mapping"),
