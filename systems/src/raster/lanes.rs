@@ -199,6 +199,55 @@ pub(super) fn center_barycentrics(tri: &ScreenTriangle, x0: u32, y: u32, out: &m
     }
 }
 
+/// The barycentrics [`super::barycentrics_at_pixel`] gives each `(triangle, x, y)` of
+/// `pixels` (a triangle of `triangles` and a pixel center), bit for bit, into `out`: four
+/// pixels of any triangles at a time, so that their divisions share vectors
+/// (multisampling's edge pixels, each with its own few triangles).
+pub(crate) fn barycentrics_at_pixels(
+    triangles: &[ScreenTriangle],
+    pixels: &[(u32, u32, u32)],
+    out: &mut [[f32; 2]],
+) {
+    let mut groups = pixels.chunks_exact(LANES as usize);
+    let mut slots = out.chunks_exact_mut(LANES as usize);
+    for (group, slots) in (&mut groups).zip(&mut slots) {
+        // Per lane: the exact area and edge values (`i64`), then the scalar path's
+        // floating-point operations on all four at once.
+        let (mut area, mut e1, mut e2) = ([1.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        let mut inv_w = [[0.0f32; 4]; 3];
+        let mut flat = [false; 4];
+        for (k, &(id, x, y)) in group.iter().enumerate() {
+            let tri = &triangles[id as usize];
+            let [ax, bx, cx] = tri.x.map(i64::from);
+            let [ay, by, cy] = tri.y.map(i64::from);
+            let a = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
+            flat[k] = a <= 0;
+            let half = i64::from(SUBPIXEL_ONE / 2);
+            let (px, py) = (
+                (i64::from(x) << SUBPIXEL_BITS) + half,
+                (i64::from(y) << SUBPIXEL_BITS) + half,
+            );
+            area[k] = a as f64;
+            e1[k] = edge_at(cx, cy, ax, ay, px, py) as f64;
+            e2[k] = edge_at(ax, ay, bx, by, px, py) as f64;
+            for (v, w) in inv_w.iter_mut().zip(tri.inv_w) {
+                v[k] = w;
+            }
+        }
+        let inv_area = f64x4::ONE / f64x4::from(area);
+        let l1 = to_f32(f64x4::from(e1) * inv_area);
+        let l2 = to_f32(f64x4::from(e2) * inv_area);
+        let [b1, b2] = perspective_lanes(l1, l2, &inv_w.map(f32x4::from));
+        let (b1, b2) = (b1.to_array(), b2.to_array());
+        for (k, slot) in slots.iter_mut().enumerate() {
+            *slot = if flat[k] { [0.0; 2] } else { [b1[k], b2[k]] };
+        }
+    }
+    for (&(id, x, y), slot) in groups.remainder().iter().zip(slots.into_remainder()) {
+        *slot = super::barycentrics_at_pixel(&triangles[id as usize], x, y);
+    }
+}
+
 impl Band<'_> {
     /// Rasterizes an opaque triangle into the band's rows. Blocks of pixels may reach past
     /// the triangle's bounding box (its edge functions mask them) up to column `limit`.
@@ -478,6 +527,51 @@ mod tests {
                     b.map(f32::to_bits),
                     expected.map(f32::to_bits),
                     "case {case}, pixel {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn barycentrics_of_mixed_pixels_are_the_ones_of_each_pixel() {
+        let mut rng = crate::test_support::Rng(0x7f4a_7c15_9e37_79b9);
+        let mut next = |m: u64| rng.below(m);
+        // Large, small and flat triangles, some far outside the lanes' exact range.
+        let triangles: Vec<ScreenTriangle> = (0..40)
+            .map(|case| {
+                let reach = [2, 9, 60, 400, 30_000][case % 5] * 256;
+                let mut tri = ScreenTriangle {
+                    x: [0; 3],
+                    y: [0; 3],
+                    z: [0.5; 3],
+                    inv_w: [0.0; 3],
+                };
+                for k in 0..3 {
+                    tri.x[k] = 5000 + next(2 * reach) as i32 - reach as i32;
+                    tri.y[k] = 5000 + next(2 * reach) as i32 - reach as i32;
+                    tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
+                }
+                if case % 7 == 0 {
+                    tri.inv_w = [0.0; 3]; // the fallback to screen-space weights
+                }
+                if case % 11 == 0 {
+                    tri.x = [tri.x[0]; 3]; // no area
+                }
+                tri
+            })
+            .collect();
+        for len in 0..30 {
+            let pixels: Vec<(u32, u32, u32)> = (0..len)
+                .map(|_| (next(40) as u32, next(60) as u32, next(60) as u32))
+                .collect();
+            let mut got = vec![[f32::NAN; 2]; len];
+            barycentrics_at_pixels(&triangles, &pixels, &mut got);
+            for (b, &(id, x, y)) in got.iter().zip(&pixels) {
+                let expected = super::super::barycentrics_at_pixel(&triangles[id as usize], x, y);
+                assert_eq!(
+                    b.map(f32::to_bits),
+                    expected.map(f32::to_bits),
+                    "{id} {x} {y}"
                 );
             }
         }

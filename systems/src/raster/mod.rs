@@ -15,6 +15,7 @@ pub mod triangle;
 
 use crate::surface::{DrawAssets, DrawInputs, surface_of};
 use bevy_ecs::prelude::*;
+pub(crate) use lanes::barycentrics_at_pixels;
 use limner_engine::pipeline::{
     ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ScreenTriangle,
     VisibilityBuffer, VisibilityBufferMut,

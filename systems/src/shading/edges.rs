@@ -7,7 +7,7 @@
 
 use super::PreparedCache;
 use crate::lighting::{ShadeContext, ShadedPixels, lanes};
-use crate::raster::barycentrics_at_pixel;
+use crate::raster::barycentrics_at_pixels;
 use glam::Vec4;
 use limner_engine::pipeline::{ColorBuffer, NO_TRIANGLE, VisibilityBuffer};
 use limner_engine::{Profiler, Stage};
@@ -50,26 +50,30 @@ pub fn shade_edge_pixels(
             cache.with_slots(|prepared| {
                 let mut batch = lanes::PhongBatch::default();
                 let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
+                let mut pending = [(0u32, 0u32, 0u32); 4 * EDGE_CHUNK];
+                let mut bary = [[0.0f32; 2]; 4 * EDGE_CHUNK];
                 for chunk in edges.chunks(EDGE_CHUNK) {
                     // Each distinct triangle of each pixel once, at the pixel center, in the
-                    // order of its first sample, lit into `lit` (Phong pixels in lanes, as
-                    // Shading lights runs: the same bits as one at a time).
+                    // order of its first sample: listed, their barycentrics found four at a
+                    // time, then lit into `lit` (Phong pixels in lanes, as Shading lights
+                    // runs: the same bits as one at a time).
                     let mut next = 0;
-                    let mut gathered = ShadedPixels { color: &mut lit };
                     for edge in chunk {
                         for (s, &id) in edge.triangles.iter().enumerate() {
-                            if id == NO_TRIANGLE || edge.triangles[..s].contains(&id) {
-                                continue;
+                            if id != NO_TRIANGLE && !edge.triangles[..s].contains(&id) {
+                                pending[next] = (id, edge.x, edge.y);
+                                next += 1;
                             }
-                            let slot = prepared.get(id, |slot| ctx.prepare(id, slot));
-                            let tri = &ctx.geometry.triangles[id as usize];
-                            let b = barycentrics_at_pixel(tri, edge.x, edge.y);
-                            // What a surface that cannot be shaded (no mesh) shows.
-                            gathered.color[next] = Vec4::W;
-                            reads +=
-                                ctx.shade_run(&scene, slot, &[b], next, &mut batch, &mut gathered);
-                            next += 1;
                         }
+                    }
+                    let (pending, bary) = (&pending[..next], &mut bary[..next]);
+                    barycentrics_at_pixels(&ctx.geometry.triangles, pending, bary);
+                    let mut gathered = ShadedPixels { color: &mut lit };
+                    for (k, (&(id, _, _), b)) in pending.iter().zip(&*bary).enumerate() {
+                        let slot = prepared.get(id, |slot| ctx.prepare(id, slot));
+                        // What a surface that cannot be shaded (no mesh) shows.
+                        gathered.color[k] = Vec4::W;
+                        reads += ctx.shade_run(&scene, slot, &[*b], k, &mut batch, &mut gathered);
                     }
                     batch.flush(&scene, &mut gathered);
                     shaded += next as u64;
