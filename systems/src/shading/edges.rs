@@ -5,103 +5,118 @@
 //! of samples it covers; uncovered samples count the clear color. The average of the four
 //! samples' linear colors is the pixel's (the box resolve).
 
-use super::PreparedCache;
+use super::FrameSlots;
 use crate::lighting::{ShadeContext, ShadedPixels, lanes};
 use crate::raster::barycentrics_at_pixels;
 use glam::Vec4;
-use limner_engine::pipeline::{ColorBuffer, NO_TRIANGLE, VisibilityBuffer};
-use limner_engine::{Profiler, Stage};
-use rayon::prelude::*;
+use limner_engine::pipeline::{EdgePixel, NO_TRIANGLE, SampleBuffer};
 
 /// Edge pixels lit together: their triangles' colors are gathered in a buffer of
 /// `4 · EDGE_CHUNK` on the stack (the Phong lanes light them in batches), then resolved.
 const EDGE_CHUNK: usize = 64;
 
-/// Writes the resolved color of every edge pixel into `out` (whose spans already cover
-/// them: Rasterization's spans hold every pixel with a covered sample). Returns the
-/// triangles shaded and the texel reads.
-pub fn shade_edge_pixels(
+/// Writes the resolved color of the edge pixels in rows `rows` into `color`, those rows'
+/// pixels (from pixel `first` of the frame), right after the pixels
+/// inside triangles there were shaded (their colors' cache lines and their triangles'
+/// prepared slots are still at hand). Rasterization's spans already cover them: they hold
+/// every pixel with a covered sample. Returns the triangles shaded and the texel reads.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn shade_edges_in_rows(
     ctx: &ShadeContext,
-    vis: &VisibilityBuffer,
-    out: &mut ColorBuffer,
+    scene: &lanes::PhongScene,
+    prepared: &mut FrameSlots,
+    samples: &SampleBuffer,
+    rows: std::ops::Range<u32>,
+    color: &mut [Vec4],
+    first: usize,
     clear: Vec4,
-    cache: &PreparedCache,
-    profiler: &Profiler,
 ) -> (u64, u64) {
-    let samples = &vis.samples;
-    let width = vis.width as usize;
-    let band_len = samples.band_rows as usize * width;
-    let scene = ctx.phong_scene();
-    out.color
-        .par_chunks_mut(band_len)
-        .zip(samples.edges.par_iter())
-        .enumerate()
-        .map(|(band, (color, edges))| {
-            if edges.is_empty() {
-                return (0, 0);
-            }
-            let _timing = profiler.task(Stage::Shading);
-            let first = band * band_len;
-            let (mut shaded, mut reads) = (0u64, 0u64);
-            // Edge pixels along one triangle edge show the same triangles, and most of
-            // them were prepared for the pixels inside them already: the worker's slots
-            // of this frame keep them (a triangle prepared per pixel cost more than
-            // lighting it).
-            cache.with_slots(|prepared| {
-                let mut batch = lanes::PhongBatch::default();
-                let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
-                let mut pending = [(0u32, 0u32, 0u32); 4 * EDGE_CHUNK];
-                let mut bary = [[0.0f32; 2]; 4 * EDGE_CHUNK];
-                for chunk in edges.chunks(EDGE_CHUNK) {
-                    // Each distinct triangle of each pixel once, at the pixel center, in the
-                    // order of its first sample: listed, their barycentrics found four at a
-                    // time, then lit into `lit` (Phong pixels in lanes, as Shading lights
-                    // runs: the same bits as one at a time).
-                    let mut next = 0;
-                    for edge in chunk {
-                        for (s, &id) in edge.triangles.iter().enumerate() {
-                            if id != NO_TRIANGLE && !edge.triangles[..s].contains(&id) {
-                                pending[next] = (id, edge.x, edge.y);
-                                next += 1;
-                            }
-                        }
-                    }
-                    let (pending, bary) = (&pending[..next], &mut bary[..next]);
-                    barycentrics_at_pixels(&ctx.geometry.triangles, pending, bary);
-                    let mut gathered = ShadedPixels { color: &mut lit };
-                    for (k, (&(id, _, _), b)) in pending.iter().zip(&*bary).enumerate() {
-                        let slot = prepared.get(id, |slot| ctx.prepare(id, slot));
-                        // What a surface that cannot be shaded (no mesh) shows.
-                        gathered.color[k] = Vec4::W;
-                        reads += ctx.shade_run(&scene, slot, &[*b], k, &mut batch, &mut gathered);
-                    }
-                    batch.flush(&scene, &mut gathered);
-                    shaded += next as u64;
-                    // The box resolve: each distinct triangle's color (the clear color for
-                    // uncovered samples) weighted by its samples.
-                    let mut next = 0;
-                    for edge in chunk {
-                        let t = edge.triangles;
-                        let mut sum = Vec4::ZERO;
-                        for (s, &id) in t.iter().enumerate() {
-                            if t[..s].contains(&id) {
-                                continue;
-                            }
-                            let count = t.iter().filter(|&&other| other == id).count() as f32;
-                            let c = if id == NO_TRIANGLE {
-                                clear
-                            } else {
-                                next += 1;
-                                lit[next - 1]
-                            };
-                            sum += c * count;
-                        }
-                        let i = edge.y as usize * width + edge.x as usize - first;
-                        color[i] = sum * 0.25;
-                    }
+    let (mut shaded, mut reads) = (0, 0);
+    if samples.count <= 1 || samples.band_rows == 0 || rows.is_empty() {
+        return (0, 0);
+    }
+    let bands = rows.start / samples.band_rows..(rows.end - 1) / samples.band_rows + 1;
+    for band in samples
+        .edges
+        .get(bands.start as usize..bands.end as usize)
+        .unwrap_or(&[])
+    {
+        // Each band's edge pixels are listed row by row.
+        let from = band.partition_point(|e| e.y < rows.start);
+        let to = band.partition_point(|e| e.y < rows.end);
+        let edges = &band[from..to];
+        let width = samples.width as usize;
+        let (s, r) = shade_edges(ctx, scene, prepared, edges, color, (first, width), clear);
+        (shaded, reads) = (shaded + s, reads + r);
+    }
+    (shaded, reads)
+}
+
+/// Writes the resolved color of `edges` into `color` (pixel `first` of the frame on, rows
+/// of `width` pixels).
+fn shade_edges(
+    ctx: &ShadeContext,
+    scene: &lanes::PhongScene,
+    prepared: &mut FrameSlots,
+    edges: &[EdgePixel],
+    color: &mut [Vec4],
+    (first, width): (usize, usize),
+    clear: Vec4,
+) -> (u64, u64) {
+    let (mut shaded, mut reads) = (0u64, 0u64);
+    let mut batch = lanes::PhongBatch::default();
+    let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
+    let mut pending = [(0u32, 0u32, 0u32); 4 * EDGE_CHUNK];
+    let mut bary = [[0.0f32; 2]; 4 * EDGE_CHUNK];
+    for chunk in edges.chunks(EDGE_CHUNK) {
+        // Each distinct triangle of each pixel once, at the pixel center, in the order of
+        // its first sample: listed, their barycentrics found four at a time, then lit into
+        // `lit` (Phong pixels in lanes, as Shading lights runs: the same bits as one at a
+        // time). Edge pixels along one triangle edge show the same triangles, mostly
+        // prepared for the pixels inside them already (a triangle prepared per pixel cost
+        // more than lighting it).
+        let mut next = 0;
+        for edge in chunk {
+            for (s, &id) in edge.triangles.iter().enumerate() {
+                if id != NO_TRIANGLE && !edge.triangles[..s].contains(&id) {
+                    pending[next] = (id, edge.x, edge.y);
+                    next += 1;
                 }
-                (shaded, reads)
-            })
-        })
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+            }
+        }
+        let (pending, bary) = (&pending[..next], &mut bary[..next]);
+        barycentrics_at_pixels(&ctx.geometry.triangles, pending, bary);
+        let mut gathered = ShadedPixels { color: &mut lit };
+        for (k, (&(id, _, _), b)) in pending.iter().zip(&*bary).enumerate() {
+            let slot = prepared.get(id, |slot| ctx.prepare(id, slot));
+            // What a surface that cannot be shaded (no mesh) shows.
+            gathered.color[k] = Vec4::W;
+            reads += ctx.shade_run(scene, slot, &[*b], k, &mut batch, &mut gathered);
+        }
+        batch.flush(scene, &mut gathered);
+        shaded += next as u64;
+        // The box resolve: each distinct triangle's color (the clear color for uncovered
+        // samples) weighted by its samples.
+        let mut next = 0;
+        for edge in chunk {
+            let t = edge.triangles;
+            let mut sum = Vec4::ZERO;
+            for (s, &id) in t.iter().enumerate() {
+                if t[..s].contains(&id) {
+                    continue;
+                }
+                let count = t.iter().filter(|&&other| other == id).count() as f32;
+                let c = if id == NO_TRIANGLE {
+                    clear
+                } else {
+                    next += 1;
+                    lit[next - 1]
+                };
+                sum += c * count;
+            }
+            let i = edge.y as usize * width + edge.x as usize - first;
+            color[i] = sum * 0.25;
+        }
+    }
+    (shaded, reads)
 }

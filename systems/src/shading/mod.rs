@@ -244,19 +244,26 @@ pub fn shade_pixels(
                         }
                     }
                     batch.flush(&scene, &mut out);
-                    (count, samples)
+                    // Under multisampling, these rows' edge pixels, while their colors and
+                    // triangles are at hand.
+                    let rows = first / width..(first + out.color.len()) / width;
+                    let (shaded, reads) = edges::shade_edges_in_rows(
+                        &ctx,
+                        &scene,
+                        prepared,
+                        &vis.samples,
+                        rows.start as u32..rows.end as u32,
+                        out.color,
+                        first,
+                        clear,
+                    );
+                    (count + shaded, samples + reads)
                 })
             })
             .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     });
     stats.pixels_shaded += count;
     stats.texture_samples += samples;
-    if vis.samples.count > 1 {
-        let (count, samples) =
-            pool.install(|| edges::shade_edge_pixels(&ctx, vis, out, clear, cache, &profiler));
-        stats.pixels_shaded += count;
-        stats.texture_samples += samples;
-    }
 }
 
 /// The environment drawn behind the surfaces: each viewport pixel's view ray, unprojected
