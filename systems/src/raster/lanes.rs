@@ -498,26 +498,37 @@ mod tests {
         }
     }
 
+    /// A triangle whose corners lie within `reach` subpixels of (5000, 5000), with `1/w`
+    /// from 0.01 to 10 (all zero in every seventh `case`: the fallback to screen-space
+    /// weights).
+    fn random_triangle(
+        next: &mut impl FnMut(u64) -> u64,
+        reach: u64,
+        case: usize,
+    ) -> ScreenTriangle {
+        let mut tri = ScreenTriangle {
+            x: [0; 3],
+            y: [0; 3],
+            z: [0.5; 3],
+            inv_w: [0.0; 3],
+        };
+        for k in 0..3 {
+            tri.x[k] = 5000 + next(2 * reach) as i32 - reach as i32;
+            tri.y[k] = 5000 + next(2 * reach) as i32 - reach as i32;
+            tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
+        }
+        if case.is_multiple_of(7) {
+            tri.inv_w = [0.0; 3];
+        }
+        tri
+    }
+
     #[test]
     fn center_barycentrics_are_the_ones_of_each_pixel() {
         let mut rng = crate::test_support::Rng(0x51ed_270b_2718_2818);
         let mut next = |m: u64| rng.below(m);
         for case in 0..500 {
-            let reach = [2, 9, 60, 400][case % 4] * 256;
-            let mut tri = ScreenTriangle {
-                x: [0; 3],
-                y: [0; 3],
-                z: [0.5; 3],
-                inv_w: [0.0; 3],
-            };
-            for k in 0..3 {
-                tri.x[k] = 5000 + next(2 * reach) as i32 - reach as i32;
-                tri.y[k] = 5000 + next(2 * reach) as i32 - reach as i32;
-                tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
-            }
-            if case % 7 == 0 {
-                tri.inv_w = [0.0; 3]; // the fallback to screen-space weights
-            }
+            let tri = random_triangle(&mut next, [2, 9, 60, 400][case % 4] * 256, case);
             let (x0, y, len) = (next(40) as u32, next(40) as u32, next(23) as usize);
             let mut got = vec![[f32::NAN; 2]; len];
             center_barycentrics(&tri, x0, y, &mut got);
@@ -540,20 +551,7 @@ mod tests {
         let triangles: Vec<ScreenTriangle> = (0..40)
             .map(|case| {
                 let reach = [2, 9, 60, 400, 30_000][case % 5] * 256;
-                let mut tri = ScreenTriangle {
-                    x: [0; 3],
-                    y: [0; 3],
-                    z: [0.5; 3],
-                    inv_w: [0.0; 3],
-                };
-                for k in 0..3 {
-                    tri.x[k] = 5000 + next(2 * reach) as i32 - reach as i32;
-                    tri.y[k] = 5000 + next(2 * reach) as i32 - reach as i32;
-                    tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
-                }
-                if case % 7 == 0 {
-                    tri.inv_w = [0.0; 3]; // the fallback to screen-space weights
-                }
+                let mut tri = random_triangle(&mut next, reach, case);
                 if case % 11 == 0 {
                     tri.x = [tri.x[0]; 3]; // no area
                 }
