@@ -132,6 +132,11 @@ pub fn rasterize(
             .map(|(band, mut rows_of_band)| {
                 let _timing = profiler.task(Stage::Rasterization);
                 rows_of_band.clear_drawn(width as usize);
+                let (y0, rect) = rows_of_band.rect(band, width, viewport);
+                if rect.y0 >= rect.y1 {
+                    rows_of_band.mark_undrawn();
+                    return (0, 0);
+                }
                 let PixelRows {
                     depth,
                     ids,
@@ -139,25 +144,11 @@ pub fn rasterize(
                     spans,
                     depth_spans,
                 } = rows_of_band;
-                let w = width as usize;
-                let y0 = band as u32 * BAND_ROWS;
-                let rows = (depth.len() / w) as u32;
-                let rect = PixelRect {
-                    x0: viewport.x0,
-                    x1: viewport.x1,
-                    y0: y0.max(viewport.y0),
-                    y1: (y0 + rows).min(viewport.y1),
-                };
                 // Widened per fragment by min/max from "nothing yet", made canonical below.
                 spans.fill(RowSpan {
                     start: u32::MAX,
                     end: 0,
                 });
-                if rect.y0 >= rect.y1 {
-                    spans.fill(RowSpan::EMPTY);
-                    depth_spans.fill(RowSpan::EMPTY);
-                    return (0, 0);
-                }
                 let mut rows_out = Band {
                     width,
                     y0,
@@ -222,6 +213,27 @@ impl<'a> PixelRows<'a> {
                 depth_spans,
             });
         (bands, vis.samples)
+    }
+
+    /// Band `band`'s first row (bands of [`BAND_ROWS`] rows; the last may be shorter), and
+    /// its rows (of `width` pixels) inside `viewport` as a rectangle (empty when the band
+    /// lies outside it).
+    fn rect(&self, band: usize, width: u32, viewport: PixelRect) -> (u32, PixelRect) {
+        let y0 = band as u32 * BAND_ROWS;
+        let rows = (self.depth.len() / width.max(1) as usize) as u32;
+        let rect = PixelRect {
+            x0: viewport.x0,
+            x1: viewport.x1,
+            y0: y0.max(viewport.y0),
+            y1: (y0 + rows).min(viewport.y1),
+        };
+        (y0, rect)
+    }
+
+    /// Records that nothing was drawn in these rows (after [`Self::clear_drawn`]).
+    fn mark_undrawn(&mut self) {
+        self.spans.fill(RowSpan::EMPTY);
+        self.depth_spans.fill(RowSpan::EMPTY);
     }
 
     /// Clears what an earlier frame drew in these rows (the rest of each row is clear

@@ -143,6 +143,16 @@ pub(super) fn rasterize(
         .map(|(band, ((mut rows_of_band, kept), edges))| {
             let _timing = profiler.task(Stage::Rasterization);
             rows_of_band.clear_drawn(w);
+            edges.clear();
+            kept.clear();
+            let (y0, rect) = rows_of_band.rect(band, width, viewport);
+            if rect.y0 >= rect.y1 {
+                rows_of_band.mark_undrawn();
+                if keep_depth {
+                    kept.resize(4 * band_len, 1.0);
+                }
+                return (0, 0);
+            }
             let PixelRows {
                 depth,
                 ids,
@@ -151,25 +161,6 @@ pub(super) fn rasterize(
                 depth_spans,
             } = rows_of_band;
             let rows = depth.len() / w;
-            edges.clear();
-            let y0 = band as u32 * BAND_ROWS;
-            let rect = PixelRect {
-                x0: viewport.x0,
-                x1: viewport.x1,
-                y0: y0.max(viewport.y0),
-                y1: (y0 + rows as u32).min(viewport.y1),
-            };
-            if rect.y0 >= rect.y1 {
-                spans.fill(RowSpan::EMPTY);
-                depth_spans.fill(RowSpan::EMPTY);
-                if keep_depth {
-                    kept.clear();
-                    kept.resize(4 * band_len, 1.0);
-                } else {
-                    kept.clear();
-                }
-                return (0, 0);
-            }
             let mut held = rayon::current_thread_index()
                 .and_then(|i| scratch.workers.get(i))
                 .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
@@ -191,10 +182,7 @@ pub(super) fn rasterize(
             resolve(&planes, triangles, y0, rows, ids, bary, depth, spans, edges);
             depth_spans[..rows].copy_from_slice(&spans[..rows]);
             if keep_depth {
-                kept.clear();
                 kept.extend_from_slice(&sample.depth);
-            } else {
-                kept.clear();
             }
             (tested, passed)
         })
