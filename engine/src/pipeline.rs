@@ -482,8 +482,8 @@ pub struct SampleBuffer {
     pub width: u32,
     /// Rows per band.
     pub band_rows: u32,
-    /// Per band: each sample's depth, sample plane after sample plane, each row-major
-    /// (1.0 where nothing was drawn); empty in a frame without blended draws.
+    /// Per band: each pixel's four sample depths side by side, pixels row-major (1.0
+    /// where nothing was drawn); empty in a frame without blended draws.
     pub depth: Vec<Vec<f32>>,
     /// Per band, its edge pixels in row-major order.
     pub edges: Vec<Vec<EdgePixel>>,
@@ -520,10 +520,10 @@ impl SampleBuffer {
     #[inline]
     pub fn depth_at(&self, x: u32, y: u32, s: u32) -> f32 {
         let (band, row) = (y / self.band_rows, y % self.band_rows);
-        let plane = (self.band_rows * self.width) as usize;
+        let pixel = (row * self.width + x) as usize;
         self.depth
             .get(band as usize)
-            .and_then(|d| d.get(s as usize * plane + (row * self.width + x) as usize))
+            .and_then(|d| d.get(4 * pixel + s as usize))
             .copied()
             .unwrap_or(1.0)
     }

@@ -5,7 +5,7 @@
 //! buffer comes out bit-identical to [`super::for_each_covered_pixel`]'s.
 
 use super::Band;
-use super::triangle::{Coverage, DepthPlane, edge_at};
+use super::triangle::{Coverage, edge_at};
 use limner_engine::pipeline::{SUBPIXEL_BITS, SUBPIXEL_ONE, ScreenTriangle};
 use wide::{CmpGe, CmpGt, CmpLt, f32x4, f64x4};
 
@@ -14,7 +14,7 @@ const LANES: u32 = 4;
 
 /// Bits set in each 4-bit lane mask (the baseline x86-64 target has no `popcnt`, and
 /// `count_ones` is a dozen instructions without it).
-const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
+pub(super) const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
 
 /// How many rows ahead of the row being drawn its triangle's barycentrics are prefetched.
 const PREFETCH_ROWS: usize = 2;
@@ -43,7 +43,7 @@ fn prefetch_for_write<T>(p: &T) {
 
 /// All-ones lanes where bit `k` of `bits` is set.
 #[inline(always)]
-fn lane_mask(bits: u32) -> f32x4 {
+pub(super) fn lane_mask(bits: u32) -> f32x4 {
     const MASKS: [[u32; 4]; 16] = {
         let mut masks = [[0; 4]; 16];
         let mut bits = 0;
@@ -83,8 +83,6 @@ struct Lanes {
     inv_area: f64x4,
     z: [f32x4; 3],
     inv_w: [f32x4; 3],
-    /// The depth plane's `z₀, a₁, a₂` ([`DepthPlane`]), for sample planes.
-    plane: [f64x4; 3],
 }
 
 impl Lanes {
@@ -98,10 +96,6 @@ impl Lanes {
             inv_area: f64x4::splat(cov.inv_area),
             z: tri.z.map(f32x4::splat),
             inv_w: tri.inv_w.map(f32x4::splat),
-            plane: {
-                let p = DepthPlane::new(tri, cov.inv_area);
-                [p.z0, p.a1, p.a2].map(f64x4::splat)
-            },
         }
     }
 
@@ -121,7 +115,7 @@ impl Lanes {
 
 /// `f64` lanes to `f32` ones, each rounded as `as f32` rounds it.
 #[inline(always)]
-fn to_f32(v: f64x4) -> f32x4 {
+pub(super) fn to_f32(v: f64x4) -> f32x4 {
     f32x4::from(v.to_array().map(|v| v as f32))
 }
 
@@ -260,24 +254,19 @@ impl Band<'_> {
     ) {
         let lanes = Lanes::new(tri, cov);
         let width = cov.rect.x1 - cov.rect.x0;
-        let narrow = width <= LANES && cov.rect.x0 + LANES <= limit;
-        // Sample planes (multisampling) keep no barycentrics, and their depth is the
-        // triangle's depth plane.
-        match (self.bary.is_empty(), narrow) {
-            (true, true) => self.draw_narrow::<true>(index, &lanes, cov),
-            (true, false) => self.draw_rows::<false, true>(index, tri, &lanes, cov, limit),
-            (false, true) => self.draw_narrow::<false>(index, &lanes, cov),
-            (false, false) if width >= PREFETCH_WIDTH => {
-                self.draw_rows::<true, false>(index, tri, &lanes, cov, limit)
-            }
-            (false, false) => self.draw_rows::<false, false>(index, tri, &lanes, cov, limit),
+        if width <= LANES && cov.rect.x0 + LANES <= limit {
+            self.draw_narrow(index, &lanes, cov);
+        } else if width >= PREFETCH_WIDTH {
+            self.draw_rows::<true>(index, tri, &lanes, cov, limit);
+        } else {
+            self.draw_rows::<false>(index, tri, &lanes, cov, limit);
         }
     }
 
     /// Walks the triangle's rows in blocks of four pixels; with `PREFETCH`, asks for the
-    /// barycentrics' cache lines of the rows ahead; with `SAMPLE`, draws a sample plane.
+    /// barycentrics' cache lines of the rows ahead.
     #[inline(always)]
-    fn draw_rows<const PREFETCH: bool, const SAMPLE: bool>(
+    fn draw_rows<const PREFETCH: bool>(
         &mut self,
         index: u32,
         tri: &ScreenTriangle,
@@ -308,7 +297,7 @@ impl Band<'_> {
             }
             for k in 0..whole {
                 let x = run.start + k * LANES;
-                self.block::<SAMPLE>(index, lanes, row, x, &ev, 0b1111, (&mut lo, &mut hi));
+                self.block(index, lanes, row, x, &ev, 0b1111, (&mut lo, &mut hi));
                 for (e, step) in ev.iter_mut().zip(&lanes.block_steps) {
                     *e += *step;
                 }
@@ -316,19 +305,15 @@ impl Band<'_> {
             let mut x = run.start + whole * LANES;
             if whole < fit {
                 let covered = (1 << (run.end - x)) - 1;
-                self.block::<SAMPLE>(index, lanes, row, x, &ev, covered, (&mut lo, &mut hi));
+                self.block(index, lanes, row, x, &ev, covered, (&mut lo, &mut hi));
                 x = run.end;
             }
             // Every pixel of the run up to here was inside: counted once per row.
             self.tested += u64::from(x - run.start);
             // The last pixels before the rectangle's edge, one at a time.
             let mut e = std::array::from_fn(|i| e[i] + steps[i] * i64::from(x - run.start));
-            let plane = DepthPlane::new(tri, cov.inv_area);
             while x < run.end {
-                match SAMPLE {
-                    true => self.sample_fragment(index, x, y, plane.at(e[1], e[2])),
-                    false => self.fragment(index, tri, x, y, cov.lambda(&e), None),
-                }
+                self.fragment(index, tri, x, y, cov.lambda(&e), None);
                 for i in 0..3 {
                     e[i] += steps[i];
                 }
@@ -340,7 +325,7 @@ impl Band<'_> {
 
     /// The small-triangle path: a bounding box at most one block wide is tested a whole
     /// row at a time from its first column, with no search for where each row enters.
-    fn draw_narrow<const SAMPLE: bool>(&mut self, index: u32, lanes: &Lanes, cov: &Coverage) {
+    fn draw_narrow(&mut self, index: u32, lanes: &Lanes, cov: &Coverage) {
         let r = cov.rect;
         let in_box = (1u32 << (r.x1 - r.x0)) - 1;
         let (mut e, step_y) = (cov.origin(), cov.steps_y());
@@ -351,7 +336,7 @@ impl Band<'_> {
             if covered != 0 {
                 let (mut lo, mut hi) = (u32::MAX, 0);
                 let row = (y - self.y0) as usize * self.width as usize;
-                self.block::<SAMPLE>(index, lanes, row, r.x0, &ev, covered, (&mut lo, &mut hi));
+                self.block(index, lanes, row, r.x0, &ev, covered, (&mut lo, &mut hi));
                 self.widen_span(y, lo, hi);
             }
             for i in 0..3 {
@@ -362,12 +347,10 @@ impl Band<'_> {
 
     /// Depth-tests and writes the `covered` lanes of the four pixels from column `x` of the
     /// row that starts at pixel `row` of the band (edge values `ev`), widening `lo..hi` to
-    /// the columns written; with `SAMPLE`, into a sample plane: the depth from the
-    /// triangle's [`DepthPlane`], no barycentrics. The caller counts the `covered` pixels as
-    /// tested.
+    /// the columns written. The caller counts the `covered` pixels as tested.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn block<const SAMPLE: bool>(
+    fn block(
         &mut self,
         index: u32,
         lanes: &Lanes,
@@ -377,17 +360,11 @@ impl Band<'_> {
         covered: u32,
         (lo, hi): (&mut u32, &mut u32),
     ) {
-        let (depth, l1, l2) = if SAMPLE {
-            let p = &lanes.plane;
-            let depth = to_f32(p[0] + ev[1] * p[1] + ev[2] * p[2]);
-            (depth, f32x4::ZERO, f32x4::ZERO)
-        } else {
-            let l1 = to_f32(ev[1] * lanes.inv_area);
-            let l2 = to_f32(ev[2] * lanes.inv_area);
-            let l0 = f32x4::ONE - l1 - l2;
-            let z = &lanes.z;
-            (l0 * z[0] + l1 * z[1] + l2 * z[2], l1, l2)
-        };
+        let l1 = to_f32(ev[1] * lanes.inv_area);
+        let l2 = to_f32(ev[2] * lanes.inv_area);
+        let l0 = f32x4::ONE - l1 - l2;
+        let z = &lanes.z;
+        let depth = l0 * z[0] + l1 * z[1] + l2 * z[2];
         let at = row + x as usize;
         let old = f32x4::from(<[f32; 4]>::try_from(&self.depth[at..at + 4]).expect("four pixels"));
         let nearer_lanes = depth.cmp_lt(old) & lane_mask(covered);
@@ -396,14 +373,10 @@ impl Band<'_> {
             return;
         }
         let ids: &mut [u32; 4] = (&mut self.ids[at..at + 4]).try_into().expect("four pixels");
-        // Sample planes (multisampling) keep no barycentrics: `bary` is empty.
-        let pairs: Option<&mut [[f32; 2]; 4]> = match SAMPLE {
-            true => None,
-            false => self
-                .bary
-                .get_mut(at..at + 4)
-                .map(|p| p.try_into().expect("four pixels")),
-        };
+        let pairs: Option<&mut [[f32; 2]; 4]> = self
+            .bary
+            .get_mut(at..at + 4)
+            .map(|p| p.try_into().expect("four pixels"));
         let bary = pairs.is_some().then(|| {
             let [b1, b2] = perspective_lanes(l1, l2, &lanes.inv_w);
             let (b1, b2) = (b1.to_array(), b2.to_array());

@@ -23,8 +23,8 @@ use limner_engine::pipeline::{
 use limner_engine::{AlphaMode, Antialiasing, Profiler, RenderTarget, Stage, WorkerPool};
 use rayon::prelude::*;
 pub use triangle::{
-    Coverage, PixelRect, SAMPLE_OFFSETS_4, barycentrics_at_pixel, bounding_rect,
-    for_each_covered_pixel, for_each_sampled_pixel, shifted,
+    Coverage, PixelRect, barycentrics_at_pixel, bounding_rect, for_each_covered_pixel,
+    for_each_sampled_pixel,
 };
 
 /// Rows per parallel band. Taller bands set up fewer triangles twice (once per band they
@@ -413,20 +413,6 @@ impl Band<'_> {
         for_each_covered_pixel(tri, rect, |x, y, l| {
             self.fragment(index, tri, x, y, l, masked)
         });
-    }
-
-    /// Depth-tests and writes one sample of a sample plane at depth `z`.
-    #[inline]
-    fn sample_fragment(&mut self, index: u32, x: u32, y: u32, z: f32) {
-        self.tested += 1;
-        let i = (y - self.y0) as usize * self.width as usize + x as usize;
-        if z < self.depth[i] {
-            self.passed += 1;
-            self.depth[i] = z;
-            self.ids[i] = index;
-            let span = &mut self.spans[(y - self.y0) as usize];
-            (span.start, span.end) = (span.start.min(x), span.end.max(x + 1));
-        }
     }
 
     /// Depth-tests and writes one fragment at screen-space barycentrics `l` (after the

@@ -1,8 +1,10 @@
-//! Rasterization under 4× multisampling. Each of the four standard sample points is
-//! rasterized into its own plane of depth and triangle ids with the one-sample code: sample
-//! `s` of a pixel is the pixel center of the triangle moved by minus the sample's offset
-//! (exact in 24.8 fixed point), so the same integer edge functions, top-left rule and SIMD
-//! blocks decide it. Triangle after triangle, each in all four planes, in submission order.
+//! Rasterization under 4× multisampling. A band's four samples per pixel (Vulkan's
+//! standard locations) are kept together, each pixel's four depths and triangle ids side
+//! by side, and each triangle is walked once for all four: over the pixels where some
+//! sample may be inside (its edge functions raised to their greatest value at a pixel's
+//! samples), each pixel's four samples are tested as one vector, by the same exact
+//! integer edge functions and top-left rule as pixel centers, and depth-tested against the
+//! triangle's depth plane ([`DepthPlane`]). Triangle after triangle, in submission order.
 //! Alpha-masked triangles are tested once per pixel at its center (like a GPU's fragment
 //! shader without sample shading) and then depth-tested per sample.
 //!
@@ -12,90 +14,215 @@
 //! empty) the pixel is listed as an edge pixel and left out of the per-pixel fields. The
 //! frame's depth is the nearest sample's.
 
-use super::Coverage;
-use super::{AlphaContext, Band, Bins, PixelRect, PixelRows, lanes};
-use super::{SAMPLE_OFFSETS_4, barycentrics_at_pixel, for_each_sampled_pixel, shifted};
+use super::triangle::DepthPlane;
+use super::{AlphaContext, Bins, PixelRect, PixelRows, lanes};
+use super::{Coverage, barycentrics_at_pixel, for_each_sampled_pixel};
 use crate::surface::surface_of;
 use limner_engine::pipeline::{
     EdgePixel, NO_TRIANGLE, RowSpan, ScreenTriangle, VisibilityBufferMut,
 };
 use limner_engine::{AlphaMode, Profiler, Stage};
 use rayon::prelude::*;
-use wide::{CmpEq, f32x4, i32x4};
+use wide::{CmpGe, CmpLt, f32x4, f64x4};
 
-/// Rows per parallel band: a band's four sample planes of depth and triangle ids
-/// (`BAND_ROWS · width · 32` bytes) stay in a core's cache while its triangles are drawn.
+/// Rows per parallel band: a band's samples (`BAND_ROWS · width · 32` bytes) stay in a
+/// core's caches while its triangles are drawn.
 pub(super) const BAND_ROWS: u32 = super::BAND_ROWS;
 
-/// One worker's four sample planes of a band, kept between bands and frames: a band's
-/// samples are needed only while it is rasterized and resolved, so they stay in the
-/// worker's caches instead of passing through memory in frame-sized planes.
+/// One worker's samples of a band, kept between bands and frames: a band's samples are
+/// needed only while it is rasterized and resolved, so they stay in the worker's caches
+/// instead of passing through memory in frame-sized buffers.
 #[derive(Default)]
-struct SamplePlanes {
-    depth: Vec<f32>,
-    ids: Vec<u32>,
-    /// Per plane and row, the columns the last band drawn here drew (cleared before the
-    /// next).
+struct SampleBand {
+    /// Per pixel of the band (row-major), its four samples' depths.
+    depth: Vec<[f32; 4]>,
+    /// Per pixel, its four samples' triangles.
+    ids: Vec<[u32; 4]>,
+    /// Per row, the columns where a sample was drawn (the last band's on entry).
     spans: Vec<RowSpan>,
+    width: u32,
+    /// The band's first row.
+    y0: u32,
+    /// Samples depth-tested and passed.
+    tested: u64,
+    passed: u64,
 }
 
-impl SamplePlanes {
+impl SampleBand {
     /// Sized for bands of `band_len` pixels (cleared when the size changes).
     fn size(&mut self, band_len: usize) {
-        if self.depth.len() != 4 * band_len || self.spans.len() != 4 * BAND_ROWS as usize {
-            self.depth = vec![1.0; 4 * band_len];
-            self.ids = vec![NO_TRIANGLE; 4 * band_len];
-            self.spans = vec![RowSpan::EMPTY; 4 * BAND_ROWS as usize];
+        if self.depth.len() != band_len || self.spans.len() != BAND_ROWS as usize {
+            self.depth = vec![[1.0; 4]; band_len];
+            self.ids = vec![[NO_TRIANGLE; 4]; band_len];
+            self.spans = vec![RowSpan::EMPTY; BAND_ROWS as usize];
         }
     }
 
-    /// Four planes of `band_len` pixels, `BAND_ROWS` rows each, cleared where the last
-    /// band drew.
-    fn begin_band(&mut self, band_len: usize, width: usize) {
+    /// Samples for the band of `band_len` pixels in rows of `width` from row `y0`, cleared
+    /// where the last band drew.
+    fn begin_band(&mut self, band_len: usize, width: u32, y0: u32) {
         self.size(band_len);
-        for (k, span) in self.spans.iter().enumerate() {
-            let (s, row) = (k / BAND_ROWS as usize, k % BAND_ROWS as usize);
-            let at = s * band_len + row * width;
-            self.ids[at..][span.range()].fill(NO_TRIANGLE);
-            self.depth[at..][span.range()].fill(1.0);
+        for (row, span) in self.spans.iter().enumerate() {
+            let at = row * width as usize;
+            self.ids[at..][span.range()].fill([NO_TRIANGLE; 4]);
+            self.depth[at..][span.range()].fill([1.0; 4]);
         }
-        // Widened per sample by min/max from "nothing yet", made canonical after drawing.
+        // Widened by min/max from "nothing yet", made canonical after drawing.
         self.spans.fill(RowSpan {
             start: u32::MAX,
             end: 0,
         });
+        (self.width, self.y0, self.tested, self.passed) = (width, y0, 0, 0);
     }
-}
 
-impl SamplePlanes {
-    /// The four planes as one-sample bands of `width`-pixel rows from row `y0` (bands of
-    /// `band_len` pixels, [`BAND_ROWS`] rows).
-    fn bands(&mut self, width: u32, y0: u32, band_len: usize) -> [Band<'_>; 4] {
-        let mut planes = self
-            .depth
-            .chunks_exact_mut(band_len)
-            .zip(self.ids.chunks_exact_mut(band_len))
-            .zip(self.spans.chunks_exact_mut(BAND_ROWS as usize))
-            .map(|((depth, ids), spans)| Band {
-                width,
-                y0,
-                depth,
-                ids,
-                bary: &mut [],
-                spans,
-                tested: 0,
-                passed: 0,
-                alpha: None,
+    /// Depth-tests and writes sample `s` of pixel `(x, y)` at depth `z`.
+    #[inline]
+    fn sample(&mut self, index: u32, x: u32, y: u32, s: usize, z: f32) {
+        self.tested += 1;
+        let row = (y - self.y0) as usize;
+        let i = row * self.width as usize + x as usize;
+        if z < self.depth[i][s] {
+            self.passed += 1;
+            self.depth[i][s] = z;
+            self.ids[i][s] = index;
+            self.widen_span(row, x, x + 1);
+        }
+    }
+
+    /// Widens row `row`'s drawn columns to `lo..hi` (nothing when that is empty).
+    #[inline]
+    fn widen_span(&mut self, row: usize, lo: u32, hi: u32) {
+        let span = &mut self.spans[row];
+        (span.start, span.end) = (span.start.min(lo), span.end.max(hi));
+    }
+
+    /// Draws one triangle.
+    fn draw(
+        &mut self,
+        index: u32,
+        tri: &ScreenTriangle,
+        rect: PixelRect,
+        alpha: Option<AlphaContext<'_>>,
+    ) {
+        if let Some(ctx) = alpha {
+            let draw = ctx.geometry.sources[index as usize].draw as usize;
+            match ctx.draws[draw].material.alpha_mode {
+                AlphaMode::Blend => return,
+                AlphaMode::Mask { .. } => return self.draw_masked(index, tri, rect, ctx),
+                AlphaMode::Opaque => {}
+            }
+        }
+        if !lanes::fits_lanes(tri) {
+            // Beyond the lanes' exact range (Projection's guard band keeps triangles inside).
+            for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
+                for (s, &z) in z.iter().enumerate() {
+                    if mask & (1 << s) != 0 {
+                        self.sample(index, x, y, s, z);
+                    }
+                }
             });
-        std::array::from_fn(|_| planes.next().expect("four sample planes"))
+            return;
+        }
+        if let Some((coverage, offsets)) = Coverage::of_samples(tri, rect) {
+            self.draw_opaque_lanes(index, tri, &coverage, &offsets);
+        }
+    }
+
+    /// An opaque triangle, each pixel's four samples as one vector: per edge the raised
+    /// value at the pixel center plus each sample's offset is the sample's exact edge
+    /// value (whole numbers below 2⁵³, exact in `f64`), so coverage and depth are bit for
+    /// bit [`for_each_sampled_pixel`]'s.
+    fn draw_opaque_lanes(
+        &mut self,
+        index: u32,
+        tri: &ScreenTriangle,
+        cov: &Coverage,
+        offsets: &[[i64; 4]; 3],
+    ) {
+        let offsets = offsets.map(|o| f64x4::from(o.map(|o| o as f64)));
+        let steps = cov.steps().map(|s| f64x4::splat(s as f64));
+        let biases = cov.biases().map(|b| f64x4::splat(b as f64));
+        let plane = DepthPlane::new(tri, cov.inv_area);
+        let [z0, a1, a2] = [plane.z0, plane.a1, plane.a2].map(f64x4::splat);
+        let width = self.width as usize;
+        let ids = [index; 4];
+        cov.rows(|y, run, e| {
+            let row = (y - self.y0) as usize;
+            let at = row * width;
+            let mut ev: [f64x4; 3] =
+                std::array::from_fn(|i| f64x4::splat(e[i] as f64) + offsets[i]);
+            let (mut lo, mut hi) = (u32::MAX, 0);
+            for x in run {
+                let inside =
+                    ev[0].cmp_ge(biases[0]) & ev[1].cmp_ge(biases[1]) & ev[2].cmp_ge(biases[2]);
+                let covered = inside.move_mask() as u32;
+                if covered != 0 {
+                    self.tested += u64::from(lanes::BITS_SET[covered as usize]);
+                    let depth = lanes::to_f32(z0 + ev[1] * a1 + ev[2] * a2);
+                    let i = at + x as usize;
+                    let old = f32x4::from(self.depth[i]);
+                    let nearer_lanes = depth.cmp_lt(old) & lanes::lane_mask(covered);
+                    let nearer = nearer_lanes.move_mask() as u32;
+                    if nearer == 0b1111 {
+                        self.depth[i] = depth.to_array();
+                        self.ids[i] = ids;
+                    } else if nearer != 0 {
+                        self.depth[i] = nearer_lanes.blend(depth, old).to_array();
+                        let old_ids: f32x4 = bytemuck::cast(self.ids[i]);
+                        self.ids[i] =
+                            bytemuck::cast(nearer_lanes.blend(bytemuck::cast(ids), old_ids));
+                    }
+                    if nearer != 0 {
+                        self.passed += u64::from(lanes::BITS_SET[nearer as usize]);
+                        (lo, hi) = (lo.min(x), x + 1);
+                    }
+                }
+                for (e, step) in ev.iter_mut().zip(&steps) {
+                    *e += *step;
+                }
+            }
+            self.widen_span(row, lo, hi);
+        });
+    }
+
+    /// An alpha-masked triangle: the alpha test once per pixel at its center (extrapolated
+    /// where the center is outside), then the depth test per covered sample.
+    fn draw_masked(
+        &mut self,
+        index: u32,
+        tri: &ScreenTriangle,
+        rect: PixelRect,
+        ctx: AlphaContext<'_>,
+    ) {
+        let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
+        for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
+            let b = barycentrics_at_pixel(tri, x, y);
+            let surface = surface_of(ctx.geometry, ctx.draws, index, b);
+            if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
+                self.tested += u64::from(lanes::BITS_SET[mask as usize & 15]);
+                return;
+            }
+            for (s, &z) in z.iter().enumerate() {
+                if mask & (1 << s) != 0 {
+                    self.sample(index, x, y, s, z);
+                }
+            }
+        });
+    }
+
+    /// Makes the drawn spans canonical (empty rows as [`RowSpan::EMPTY`]).
+    fn end_band(&mut self) {
+        for span in &mut self.spans {
+            *span = RowSpan::between(span.start, span.end);
+        }
     }
 }
 
-/// The workers' sample planes (see [`SamplePlanes`]), by rayon thread index, each locked
-/// only by its own thread.
+/// The workers' samples (see [`SampleBand`]), by rayon thread index, each locked only by
+/// its own thread.
 #[derive(Default)]
 pub(crate) struct SampleScratch {
-    workers: Vec<std::sync::Mutex<SamplePlanes>>,
+    workers: Vec<std::sync::Mutex<SampleBand>>,
 }
 
 /// Rasterizes `triangles` with four samples per pixel into `vis` (see the module docs);
@@ -130,10 +257,10 @@ pub(super) fn rasterize(
             .workers
             .resize_with(rayon::current_num_threads(), Default::default);
     }
-    // Every worker's planes sized here, not by the first band it happens to draw.
-    for planes in &mut scratch.workers {
-        let planes = planes.get_mut().unwrap_or_else(|p| p.into_inner());
-        planes.size(band_len);
+    // Every worker's samples sized here, not by the first band it happens to draw.
+    for band in &mut scratch.workers {
+        let band = band.get_mut().unwrap_or_else(|p| p.into_inner());
+        band.size(band_len);
     }
     let scratch = &*scratch;
     bands
@@ -164,100 +291,28 @@ pub(super) fn rasterize(
             let mut held = rayon::current_thread_index()
                 .and_then(|i| scratch.workers.get(i))
                 .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
-            let mut own = SamplePlanes::default();
+            let mut own = SampleBand::default();
             let sample = held.as_deref_mut().unwrap_or(&mut own);
-            sample.begin_band(band_len, w);
-            // The four sample planes of the band, each drawn like a one-sample band.
-            let mut planes = sample.bands(width, y0, band_len);
+            sample.begin_band(band_len, width, y0);
             for index in bins.band(band) {
-                draw(&mut planes, index, &triangles[index as usize], rect, alpha);
+                sample.draw(index, &triangles[index as usize], rect, alpha);
             }
-            let (mut tested, mut passed) = (0, 0);
-            for plane in &mut planes {
-                (tested, passed) = (tested + plane.tested, passed + plane.passed);
-                for span in plane.spans.iter_mut() {
-                    *span = RowSpan::between(span.start, span.end);
-                }
-            }
-            resolve(&planes, triangles, y0, rows, ids, bary, depth, spans, edges);
+            sample.end_band();
+            resolve(sample, triangles, rows, ids, bary, depth, spans, edges);
             depth_spans[..rows].copy_from_slice(&spans[..rows]);
             if keep_depth {
-                kept.extend_from_slice(&sample.depth);
+                kept.extend(sample.depth.iter().flatten());
             }
-            (tested, passed)
+            (sample.tested, sample.passed)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
-}
-
-/// Draws one triangle into the four sample planes.
-fn draw(
-    planes: &mut [Band; 4],
-    index: u32,
-    tri: &ScreenTriangle,
-    rect: PixelRect,
-    alpha: Option<AlphaContext<'_>>,
-) {
-    if let Some(ctx) = alpha {
-        let draw = ctx.geometry.sources[index as usize].draw as usize;
-        match ctx.draws[draw].material.alpha_mode {
-            AlphaMode::Blend => return,
-            AlphaMode::Mask { .. } => return draw_masked(planes, index, tri, rect, ctx),
-            AlphaMode::Opaque => {}
-        }
-    }
-    if !lanes::fits_lanes(tri) {
-        // Beyond the lanes' exact range (Projection's guard band keeps triangles inside).
-        for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
-            for (s, plane) in planes.iter_mut().enumerate() {
-                if mask & (1 << s) != 0 {
-                    plane.sample_fragment(index, x, y, z[s]);
-                }
-            }
-        });
-        return;
-    }
-    for (plane, &offset) in planes.iter_mut().zip(&SAMPLE_OFFSETS_4) {
-        let moved = shifted(tri, offset);
-        if let Some(coverage) = Coverage::new(&moved, rect) {
-            plane.draw_opaque_lanes(index, &moved, &coverage, rect.x1);
-        }
-    }
-}
-
-/// An alpha-masked triangle: the alpha test once per pixel at its center (extrapolated
-/// where the center is outside), then the depth test per covered sample.
-fn draw_masked(
-    planes: &mut [Band; 4],
-    index: u32,
-    tri: &ScreenTriangle,
-    rect: PixelRect,
-    ctx: AlphaContext<'_>,
-) {
-    let draw = &ctx.draws[ctx.geometry.sources[index as usize].draw as usize];
-    for_each_sampled_pixel(tri, rect, |x, y, mask, z| {
-        let b = barycentrics_at_pixel(tri, x, y);
-        let surface = surface_of(ctx.geometry, ctx.draws, index, b);
-        if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
-            for (s, plane) in planes.iter_mut().enumerate() {
-                plane.tested += u64::from(mask >> s & 1);
-            }
-            return;
-        }
-        for (s, plane) in planes.iter_mut().enumerate() {
-            if mask & (1 << s) == 0 {
-                continue;
-            }
-            plane.sample_fragment(index, x, y, z[s]);
-        }
-    });
 }
 
 /// Resolves the band's samples into its per-pixel fields and edge list.
 #[allow(clippy::too_many_arguments)]
 fn resolve(
-    planes: &[Band; 4],
+    band: &SampleBand,
     triangles: &[ScreenTriangle],
-    y0: u32,
     rows: usize,
     ids: &mut [u32],
     bary: &mut [[f32; 2]],
@@ -265,14 +320,12 @@ fn resolve(
     spans: &mut [RowSpan],
     edges: &mut Vec<EdgePixel>,
 ) {
-    let w = planes[0].width as usize;
+    let w = band.width as usize;
     for (row, out_span) in spans.iter_mut().enumerate().take(rows) {
-        let span = planes
-            .iter()
-            .fold(RowSpan::EMPTY, |s, p| s.union(p.spans[row]));
+        let span = band.spans[row];
         *out_span = span;
         let at = row * w;
-        let y = y0 + row as u32;
+        let y = band.y0 + row as u32;
         // The pixels whose samples all show triangle `run.0`, from column `run.1` on: their
         // centers' barycentrics are found together, the triangle set up once.
         let mut run = (NO_TRIANGLE, 0);
@@ -282,20 +335,18 @@ fn resolve(
                 lanes::center_barycentrics(tri, run.1 as u32, y, &mut bary[at + run.1..at + x]);
             }
         };
-        // Pixel `x`'s triangle (or none, for an edge pixel), ending the run before it.
-        let pixel = |run: &mut (u32, usize),
-                     x: usize,
-                     samples: [u32; 4],
-                     single: bool,
-                     ids: &mut [u32],
-                     bary: &mut [[f32; 2]],
-                     edges: &mut Vec<EdgePixel>| {
+        for x in span.range() {
+            let i = at + x;
+            let [d0, d1, d2, d3] = band.depth[i];
+            depth[i] = d0.min(d1).min(d2).min(d3);
+            let samples = band.ids[i];
+            let single = samples == [samples[0]; 4];
             let id = if single { samples[0] } else { NO_TRIANGLE };
             if id != run.0 {
-                end_run(*run, x, bary);
-                *run = (id, x);
+                end_run(run, x, bary);
+                run = (id, x);
             }
-            ids[at + x] = id;
+            ids[i] = id;
             if !single {
                 edges.push(EdgePixel {
                     x: x as u32,
@@ -303,53 +354,6 @@ fn resolve(
                     triangles: samples,
                 });
             }
-        };
-        let range = span.range();
-        let mut x = range.start;
-        while x < range.end {
-            let i = at + x;
-            if x + 4 <= range.end {
-                // Four pixels at once: the nearest sample's depth, and which pixels' samples
-                // all show one triangle.
-                let depths = planes
-                    .each_ref()
-                    .map(|p| f32x4::from(<[f32; 4]>::try_from(&p.depth[i..i + 4]).expect("four")));
-                let nearest = depths[0].min(depths[1]).min(depths[2]).min(depths[3]);
-                depth[i..i + 4].copy_from_slice(&nearest.to_array());
-                let t = planes.each_ref().map(|p| {
-                    let quad: [u32; 4] = p.ids[i..i + 4].try_into().expect("four");
-                    i32x4::from(bytemuck::cast::<_, [i32; 4]>(quad))
-                });
-                let single =
-                    (t[0].cmp_eq(t[1]) & t[0].cmp_eq(t[2]) & t[0].cmp_eq(t[3])).move_mask() as u32;
-                let first: [u32; 4] = bytemuck::cast(t[0].to_array());
-                // Inside a triangle: all four single and of the run going on.
-                if single == 0b1111 && first == [run.0; 4] {
-                    ids[i..i + 4].copy_from_slice(&first);
-                    x += 4;
-                    continue;
-                }
-                let t: [[u32; 4]; 4] = t.map(|v| bytemuck::cast(v.to_array()));
-                for (k, first) in first.into_iter().enumerate() {
-                    let samples = [first, t[1][k], t[2][k], t[3][k]];
-                    pixel(
-                        &mut run,
-                        x + k,
-                        samples,
-                        single >> k & 1 != 0,
-                        ids,
-                        bary,
-                        edges,
-                    );
-                }
-                x += 4;
-                continue;
-            }
-            let samples = planes.each_ref().map(|p| p.ids[i]);
-            depth[i] = planes.iter().fold(f32::INFINITY, |d, p| d.min(p.depth[i]));
-            let single = samples.iter().all(|&t| t == samples[0]);
-            pixel(&mut run, x, samples, single, ids, bary, edges);
-            x += 1;
         }
         end_run(run, span.range().end, bary);
     }
@@ -359,8 +363,11 @@ fn resolve(
 mod tests {
     use super::*;
 
+    /// Random triangles of every size (from under a pixel to past the band) drawn by the
+    /// four-sample walk and, sample by sample, through [`for_each_sampled_pixel`]: the same
+    /// depth bits, triangles, drawn spans and counts.
     #[test]
-    fn sample_planes_in_lanes_are_the_scalar_samples() {
+    fn four_samples_in_lanes_are_the_scalar_samples() {
         let (width, rows, y0) = (53u32, BAND_ROWS, 12u32);
         let rect = PixelRect {
             x0: 0,
@@ -371,12 +378,10 @@ mod tests {
         let len = (width * rows) as usize;
         let mut rng = crate::test_support::Rng(0x0bad_5eed_1234_5678);
         let mut next = |m: u64| rng.below(m);
+        let (mut lanes, mut scalar) = (SampleBand::default(), SampleBand::default());
         for case in 0..200 {
-            let (mut a, mut b) = (SamplePlanes::default(), SamplePlanes::default());
-            a.begin_band(len, width as usize);
-            b.begin_band(len, width as usize);
-            let mut lanes = a.bands(width, y0, len);
-            let mut scalar = b.bands(width, y0, len);
+            lanes.begin_band(len, width, y0);
+            scalar.begin_band(len, width, y0);
             let reach = [1, 4, 20, 70][case % 4] * 256;
             for index in 0..10 {
                 let (cx, cy) = (
@@ -402,27 +407,27 @@ mod tests {
                     tri.x.swap(1, 2);
                     tri.y.swap(1, 2);
                 }
-                draw(&mut lanes, index, &tri, rect, None);
+                lanes.draw(index, &tri, rect, None);
                 for_each_sampled_pixel(&tri, rect, |x, y, mask, z| {
-                    for (s, plane) in scalar.iter_mut().enumerate() {
+                    for (s, &z) in z.iter().enumerate() {
                         if mask & (1 << s) != 0 {
-                            plane.sample_fragment(index, x, y, z[s]);
+                            scalar.sample(index, x, y, s, z);
                         }
                     }
                 });
             }
-            for s in 0..4 {
-                let (l, r) = (&lanes[s], &scalar[s]);
-                assert_eq!(
-                    (l.tested, l.passed),
-                    (r.tested, r.passed),
-                    "case {case} sample {s}"
-                );
-                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(l.depth), bits(r.depth), "case {case} sample {s}");
-                assert_eq!(l.ids, r.ids, "case {case} sample {s}");
-                assert_eq!(l.spans, r.spans, "case {case} sample {s}");
-            }
+            lanes.end_band();
+            scalar.end_band();
+            assert_eq!(
+                (lanes.tested, lanes.passed),
+                (scalar.tested, scalar.passed),
+                "case {case}"
+            );
+            assert!(lanes.passed > 0, "case {case} drew nothing");
+            let bits = |v: &[[f32; 4]]| v.iter().flatten().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&lanes.depth), bits(&scalar.depth), "case {case}");
+            assert_eq!(lanes.ids, scalar.ids, "case {case}");
+            assert_eq!(lanes.spans, scalar.spans, "case {case}");
         }
     }
 }

@@ -136,6 +136,50 @@ impl Coverage {
         })
     }
 
+    /// Sets up a triangle (positive signed area) for the standard 4× samples: over the
+    /// pixels of `rect` whose samples its bounding box may contain, with every edge
+    /// function raised at each pixel center to that edge's greatest value at the pixel's
+    /// four samples. Its rows (see [`Self::rows`]) are then the pixels where some sample
+    /// may be inside (a sample inside is inside each edge); the second value gives, per
+    /// edge and sample, what to add to a raised value for the sample's exact edge value.
+    #[inline(always)]
+    pub fn of_samples(tri: &ScreenTriangle, rect: PixelRect) -> Option<(Self, [[i64; 4]; 3])> {
+        let [x0, x1, x2] = tri.x.map(i64::from);
+        let [y0, y1, y2] = tri.y.map(i64::from);
+        let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+        if area <= 0 {
+            return None;
+        }
+        let r = sample_bounding_rect(tri, rect)?;
+        let half = i64::from(SUBPIXEL_ONE / 2);
+        let (px, py) = (
+            (i64::from(r.x0) << SUBPIXEL_BITS) + half,
+            (i64::from(r.y0) << SUBPIXEL_BITS) + half,
+        );
+        let ends = [(x1, y1, x2, y2), (x2, y2, x0, y0), (x0, y0, x1, y1)];
+        // An edge function moves by `dx·oy − dy·ox` from a pixel center to the sample at
+        // offset `(ox, oy)` (both in 1/256 pixel): whole numbers.
+        let moves: [[i64; 4]; 3] = ends.map(|(ax, ay, bx, by)| {
+            SAMPLE_OFFSETS_4.map(|(ox, oy)| (bx - ax) * oy - (by - ay) * ox)
+        });
+        let most = moves.map(|m| m[0].max(m[1]).max(m[2]).max(m[3]));
+        let mut origin = [0; 3];
+        for i in 0..3 {
+            let (ax, ay, bx, by) = ends[i];
+            origin[i] = edge_at(ax, ay, bx, by, px, py) + most[i];
+        }
+        let offsets = std::array::from_fn(|i| moves[i].map(|m| m - most[i]));
+        Some((
+            Self {
+                edges: ends.map(|(ax, ay, bx, by)| Edge::new(ax, ay, bx, by)),
+                origin,
+                rect: r,
+                inv_area: 1.0 / area as f64,
+            },
+            offsets,
+        ))
+    }
+
     /// Edge values at the center of the bounding box's first pixel `(rect.x0, rect.y0)`.
     pub fn origin(&self) -> [i64; 3] {
         self.origin
@@ -213,7 +257,7 @@ impl Coverage {
 
 /// A triangle's depth at the 4× sample points, as a plane over its exact edge functions:
 /// `z₀ + E₁·(z₁ − z₀)/A + E₂·(z₂ − z₀)/A` in `f64`, rounded once to `f32`. Every path that
-/// tests or writes a sample's depth (the sample planes' SIMD blocks, their scalar tails,
+/// tests or writes a sample's depth (multisampling's SIMD walk over four samples at a time,
 /// [`for_each_sampled_pixel`] for masked and blended triangles) evaluates this, so they agree
 /// bit for bit; it needs fewer operations per sample than the pixel centers' barycentric
 /// form, whose `f32` weights the visibility buffer also stores.
@@ -281,18 +325,6 @@ pub const SAMPLE_OFFSETS_4: [(i64, i64); 4] = {
     }
     o
 };
-
-/// The triangle moved by `−offset` (1/256 pixel): its coverage of pixel centers is the
-/// original's coverage of the points `center + offset` (edge functions do not change under
-/// translation, nor does which edges are top or left).
-#[inline]
-pub fn shifted(tri: &ScreenTriangle, (ox, oy): (i64, i64)) -> ScreenTriangle {
-    ScreenTriangle {
-        x: tri.x.map(|x| x - ox as i32),
-        y: tri.y.map(|y| y - oy as i32),
-        ..*tri
-    }
-}
 
 /// Perspective-correct barycentrics `(b1, b2)` of screen vertices 1 and 2 at the center of
 /// pixel `(x, y)`, from the triangle's fixed-point vertices and `1/w`: exactly what the
