@@ -22,8 +22,9 @@ use limner_engine::pipeline::{
     EdgePixel, NO_TRIANGLE, RowSpan, ScreenTriangle, VisibilityBufferMut,
 };
 use limner_engine::{AlphaMode, Profiler, Stage};
+use quad::Quad;
 use rayon::prelude::*;
-use wide::{CmpGe, CmpLt, f32x4, f64x4};
+use wide::{CmpLt, f32x4, f64x4};
 
 /// Rows per parallel band: a band's samples (`BAND_ROWS · width · 32` bytes) stay in a
 /// core's caches while its triangles are drawn.
@@ -46,6 +47,9 @@ struct SampleBand {
     /// Samples depth-tested and passed.
     tested: u64,
     passed: u64,
+    /// Whether the processor has AVX.
+    #[cfg(target_arch = "x86_64")]
+    avx: Option<quad::AvxToken>,
 }
 
 impl SampleBand {
@@ -73,6 +77,10 @@ impl SampleBand {
             end: 0,
         });
         (self.width, self.y0, self.tested, self.passed) = (width, y0, 0, 0);
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.avx = quad::AvxToken::detect();
+        }
     }
 
     /// Depth-tests and writes sample `s` of pixel `(x, y)` at depth `z`.
@@ -131,7 +139,7 @@ impl SampleBand {
     /// An opaque triangle, each pixel's four samples as one vector: per edge the raised
     /// value at the pixel center plus each sample's offset is the sample's exact edge
     /// value (whole numbers below 2⁵³, exact in `f64`), so coverage and depth are bit for
-    /// bit [`for_each_sampled_pixel`]'s.
+    /// bit [`for_each_sampled_pixel`]'s. With AVX where the processor has it.
     fn draw_opaque_lanes(
         &mut self,
         index: u32,
@@ -139,26 +147,55 @@ impl SampleBand {
         cov: &Coverage,
         offsets: &[[i64; 4]; 3],
     ) {
-        let offsets = offsets.map(|o| f64x4::from(o.map(|o| o as f64)));
-        let steps = cov.steps().map(|s| f64x4::splat(s as f64));
-        let biases = cov.biases().map(|b| f64x4::splat(b as f64));
+        #[cfg(target_arch = "x86_64")]
+        if let Some(token) = self.avx {
+            // SAFETY: the token exists only where the processor has AVX.
+            return unsafe { self.draw_opaque_avx(token, index, tri, cov, offsets) };
+        }
+        self.walk::<f64x4>(index, tri, cov, offsets);
+    }
+
+    /// [`Self::walk`] compiled for AVX, its lanes in 256-bit registers; `_avx` proves the
+    /// processor has them.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn draw_opaque_avx(
+        &mut self,
+        _avx: quad::AvxToken,
+        index: u32,
+        tri: &ScreenTriangle,
+        cov: &Coverage,
+        offsets: &[[i64; 4]; 3],
+    ) {
+        self.walk::<quad::Avx4>(index, tri, cov, offsets);
+    }
+
+    /// The walk of [`Self::draw_opaque_lanes`] in lanes `Q`.
+    #[inline(always)]
+    fn walk<Q: Quad>(
+        &mut self,
+        index: u32,
+        tri: &ScreenTriangle,
+        cov: &Coverage,
+        offsets: &[[i64; 4]; 3],
+    ) {
+        let offsets = offsets.map(|o| Q::from_array(o.map(|o| o as f64)));
+        let steps = cov.steps().map(|s| Q::splat(s as f64));
+        let biases = cov.biases().map(|b| Q::splat(b as f64));
         let plane = DepthPlane::new(tri, cov.inv_area);
-        let [z0, a1, a2] = [plane.z0, plane.a1, plane.a2].map(f64x4::splat);
+        let [z0, a1, a2] = [plane.z0, plane.a1, plane.a2].map(Q::splat);
         let width = self.width as usize;
         let ids = [index; 4];
         cov.rows(|y, run, e| {
             let row = (y - self.y0) as usize;
             let at = row * width;
-            let mut ev: [f64x4; 3] =
-                std::array::from_fn(|i| f64x4::splat(e[i] as f64) + offsets[i]);
+            let mut ev: [Q; 3] = std::array::from_fn(|i| Q::splat(e[i] as f64) + offsets[i]);
             let (mut lo, mut hi) = (u32::MAX, 0);
             for x in run {
-                let inside =
-                    ev[0].cmp_ge(biases[0]) & ev[1].cmp_ge(biases[1]) & ev[2].cmp_ge(biases[2]);
-                let covered = inside.move_mask() as u32;
+                let covered = Q::inside(&ev, &biases);
                 if covered != 0 {
                     self.tested += u64::from(lanes::BITS_SET[covered as usize]);
-                    let depth = lanes::to_f32(z0 + ev[1] * a1 + ev[2] * a2);
+                    let depth = (z0 + ev[1] * a1 + ev[2] * a2).to_f32();
                     let i = at + x as usize;
                     let old = f32x4::from(self.depth[i]);
                     let nearer_lanes = depth.cmp_lt(old) & lanes::lane_mask(covered);
@@ -177,8 +214,8 @@ impl SampleBand {
                         (lo, hi) = (lo.min(x), x + 1);
                     }
                 }
-                for (e, step) in ev.iter_mut().zip(&steps) {
-                    *e += *step;
+                for (e, &step) in ev.iter_mut().zip(&steps) {
+                    *e = *e + step;
                 }
             }
             self.widen_span(row, lo, hi);
@@ -359,13 +396,130 @@ fn resolve(
     }
 }
 
+/// Four `f64` lanes, one pixel's four samples: `wide`'s (two SSE registers on baseline
+/// x86-64) or, where the processor has it, one AVX register. Both perform the same IEEE
+/// operations, so they give the same bits.
+mod quad {
+    use std::ops::{Add, Mul};
+    use wide::{CmpGe, f32x4, f64x4};
+
+    pub(super) trait Quad: Copy + Add<Output = Self> + Mul<Output = Self> {
+        fn splat(v: f64) -> Self;
+        fn from_array(v: [f64; 4]) -> Self;
+        /// Bit `k` set where lane `k` of each `ev[i]` is at least `bias[i]`.
+        fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> u32;
+        /// Each lane rounded to `f32` as `as f32` rounds it.
+        fn to_f32(self) -> f32x4;
+    }
+
+    impl Quad for f64x4 {
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            f64x4::splat(v)
+        }
+        #[inline(always)]
+        fn from_array(v: [f64; 4]) -> Self {
+            f64x4::from(v)
+        }
+        #[inline(always)]
+        fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> u32 {
+            (ev[0].cmp_ge(bias[0]) & ev[1].cmp_ge(bias[1]) & ev[2].cmp_ge(bias[2])).move_mask()
+                as u32
+        }
+        #[inline(always)]
+        fn to_f32(self) -> f32x4 {
+            super::lanes::to_f32(self)
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    pub(super) use avx::{Avx4, AvxToken};
+
+    #[cfg(target_arch = "x86_64")]
+    mod avx {
+        use super::Quad;
+        use std::arch::x86_64::*;
+        use std::ops::{Add, Mul};
+        use wide::f32x4;
+
+        /// Proof that the processor has AVX: its field is private to this module, so the
+        /// only way to get one is [`AvxToken::detect`], which asks
+        /// `is_x86_feature_detected!`. The walk compiled for AVX takes one as an argument,
+        /// so it cannot be called where AVX was not found.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub(in super::super) struct AvxToken(());
+
+        impl AvxToken {
+            /// A token where the processor has AVX (`std` caches the answer).
+            pub(in super::super) fn detect() -> Option<Self> {
+                std::arch::is_x86_feature_detected!("avx").then_some(AvxToken(()))
+            }
+        }
+
+        /// Four `f64` lanes in one AVX register. They are operated on only inside the walk
+        /// compiled for AVX, which takes an [`AvxToken`]: that is what makes every `unsafe`
+        /// block below sound.
+        #[derive(Clone, Copy)]
+        pub(in super::super) struct Avx4(__m256d);
+
+        impl Add for Avx4 {
+            type Output = Avx4;
+            #[inline(always)]
+            fn add(self, o: Avx4) -> Avx4 {
+                // SAFETY: AVX is present (see `Avx4`).
+                Avx4(unsafe { _mm256_add_pd(self.0, o.0) })
+            }
+        }
+
+        impl Mul for Avx4 {
+            type Output = Avx4;
+            #[inline(always)]
+            fn mul(self, o: Avx4) -> Avx4 {
+                // SAFETY: AVX is present (see `Avx4`).
+                Avx4(unsafe { _mm256_mul_pd(self.0, o.0) })
+            }
+        }
+
+        impl Quad for Avx4 {
+            #[inline(always)]
+            fn splat(v: f64) -> Self {
+                // SAFETY: AVX is present (see `Avx4`).
+                Avx4(unsafe { _mm256_set1_pd(v) })
+            }
+            #[inline(always)]
+            fn from_array(v: [f64; 4]) -> Self {
+                // SAFETY: AVX is present (see `Avx4`); the load reads the four `f64` of `v`.
+                Avx4(unsafe { _mm256_loadu_pd(v.as_ptr()) })
+            }
+            #[inline(always)]
+            fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> u32 {
+                // SAFETY: AVX is present (see `Avx4`). The lanes are whole numbers, never
+                // NaN: the ordered comparison is `>=` as SSE's.
+                unsafe {
+                    let a = _mm256_cmp_pd::<_CMP_GE_OQ>(ev[0].0, bias[0].0);
+                    let b = _mm256_cmp_pd::<_CMP_GE_OQ>(ev[1].0, bias[1].0);
+                    let c = _mm256_cmp_pd::<_CMP_GE_OQ>(ev[2].0, bias[2].0);
+                    _mm256_movemask_pd(_mm256_and_pd(_mm256_and_pd(a, b), c)) as u32
+                }
+            }
+            #[inline(always)]
+            fn to_f32(self) -> f32x4 {
+                // SAFETY: AVX is present (see `Avx4`); `f32x4` is four `f32` like `__m128`.
+                // The conversion rounds by the current mode, to nearest as `as f32` does.
+                unsafe { std::mem::transmute::<__m128, f32x4>(_mm256_cvtpd_ps(self.0)) }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// Random triangles of every size (from under a pixel to past the band) drawn by the
-    /// four-sample walk and, sample by sample, through [`for_each_sampled_pixel`]: the same
-    /// depth bits, triangles, drawn spans and counts.
+    /// four-sample walk (in AVX lanes where the processor has them, and in `wide`'s) and,
+    /// sample by sample, through [`for_each_sampled_pixel`]: the same depth bits,
+    /// triangles, drawn spans and counts.
     #[test]
     fn four_samples_in_lanes_are_the_scalar_samples() {
         let (width, rows, y0) = (53u32, BAND_ROWS, 12u32);
@@ -378,9 +532,16 @@ mod tests {
         let len = (width * rows) as usize;
         let mut rng = crate::test_support::Rng(0x0bad_5eed_1234_5678);
         let mut next = |m: u64| rng.below(m);
-        let (mut lanes, mut scalar) = (SampleBand::default(), SampleBand::default());
+        let mut walks = [SampleBand::default(), SampleBand::default()];
+        let mut scalar = SampleBand::default();
         for case in 0..200 {
-            lanes.begin_band(len, width, y0);
+            for walk in &mut walks {
+                walk.begin_band(len, width, y0);
+            }
+            #[cfg(target_arch = "x86_64")]
+            {
+                walks[1].avx = None;
+            }
             scalar.begin_band(len, width, y0);
             let reach = [1, 4, 20, 70][case % 4] * 256;
             for index in 0..10 {
@@ -398,6 +559,11 @@ mod tests {
                     tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
                     tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
                     tri.z[k] = next(1000) as f32 / 1000.0;
+                    if case % 2 == 1 {
+                        // On a grid of 1/8 pixel: edges through sample points, where the
+                        // top-left rule decides.
+                        (tri.x[k], tri.y[k]) = (tri.x[k] & !31, tri.y[k] & !31);
+                    }
                 }
                 let area = (i64::from(tri.x[1]) - i64::from(tri.x[0]))
                     * (i64::from(tri.y[2]) - i64::from(tri.y[0]))
@@ -407,7 +573,9 @@ mod tests {
                     tri.x.swap(1, 2);
                     tri.y.swap(1, 2);
                 }
-                lanes.draw(index, &tri, rect, None);
+                for walk in &mut walks {
+                    walk.draw(index, &tri, rect, None);
+                }
                 for_each_sampled_pixel(&tri, rect, |x, y, mask, z| {
                     for (s, &z) in z.iter().enumerate() {
                         if mask & (1 << s) != 0 {
@@ -416,18 +584,25 @@ mod tests {
                     }
                 });
             }
-            lanes.end_band();
             scalar.end_band();
-            assert_eq!(
-                (lanes.tested, lanes.passed),
-                (scalar.tested, scalar.passed),
-                "case {case}"
-            );
-            assert!(lanes.passed > 0, "case {case} drew nothing");
+            assert!(scalar.passed > 0, "case {case} drew nothing");
             let bits = |v: &[[f32; 4]]| v.iter().flatten().map(|f| f.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&lanes.depth), bits(&scalar.depth), "case {case}");
-            assert_eq!(lanes.ids, scalar.ids, "case {case}");
-            assert_eq!(lanes.spans, scalar.spans, "case {case}");
+            for (k, walk) in walks.iter_mut().enumerate() {
+                walk.end_band();
+                let counts = (walk.tested, walk.passed);
+                assert_eq!(
+                    counts,
+                    (scalar.tested, scalar.passed),
+                    "case {case} walk {k}"
+                );
+                assert_eq!(
+                    bits(&walk.depth),
+                    bits(&scalar.depth),
+                    "case {case} walk {k}"
+                );
+                assert_eq!(walk.ids, scalar.ids, "case {case} walk {k}");
+                assert_eq!(walk.spans, scalar.spans, "case {case} walk {k}");
+            }
         }
     }
 }
