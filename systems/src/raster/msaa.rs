@@ -375,7 +375,10 @@ fn resolve(
         for x in span.range() {
             let i = at + x;
             let [d0, d1, d2, d3] = band.depth[i];
-            depth[i] = d0.min(d1).min(d2).min(d3);
+            // Depths are never NaN: the plain comparison, SSE's `minss` (one instruction,
+            // where `f32::min` also orders NaNs).
+            let nearer = |a: f32, b: f32| if a < b { a } else { b };
+            depth[i] = nearer(nearer(nearer(d0, d1), d2), d3);
             let samples = band.ids[i];
             let single = samples == [samples[0]; 4];
             let id = if single { samples[0] } else { NO_TRIANGLE };
