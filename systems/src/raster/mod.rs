@@ -10,6 +10,7 @@ pub mod lines;
 
 mod lanes;
 mod msaa;
+mod quad;
 pub mod shadow_maps;
 pub mod triangle;
 
