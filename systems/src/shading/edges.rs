@@ -52,6 +52,18 @@ pub(super) fn shade_edges_in_rows(
     (shaded, reads)
 }
 
+/// Per sample, whether it is the first of the pixel's samples to show its triangle (or
+/// nothing).
+#[inline(always)]
+fn first_of_their_triangle(t: [u32; 4]) -> [bool; 4] {
+    [
+        true,
+        t[1] != t[0],
+        t[2] != t[0] && t[2] != t[1],
+        t[3] != t[0] && t[3] != t[1] && t[3] != t[2],
+    ]
+}
+
 /// Writes the resolved color of `edges` into `color` (pixel `first` of the frame on, rows
 /// of `width` pixels).
 fn shade_edges(
@@ -75,13 +87,15 @@ fn shade_edges(
         // time). Edge pixels along one triangle edge show the same triangles, mostly
         // prepared for the pixels inside them already (a triangle prepared per pixel cost
         // more than lighting it).
+        // Without branches: which sample shows which triangle differs from pixel to pixel,
+        // and branches on it were mispredicted every few pixels.
         let mut next = 0;
         for edge in chunk {
-            for (s, &id) in edge.triangles.iter().enumerate() {
-                if id != NO_TRIANGLE && !edge.triangles[..s].contains(&id) {
-                    pending[next] = (id, edge.x, edge.y);
-                    next += 1;
-                }
+            let t = edge.triangles;
+            let firsts = first_of_their_triangle(t);
+            for s in 0..4 {
+                pending[next] = (t[s], edge.x, edge.y);
+                next += usize::from(firsts[s] && t[s] != NO_TRIANGLE);
             }
         }
         let (pending, bary) = (&pending[..next], &mut bary[..next]);
@@ -100,19 +114,17 @@ fn shade_edges(
         let mut next = 0;
         for edge in chunk {
             let t = edge.triangles;
+            let firsts = first_of_their_triangle(t);
             let mut sum = Vec4::ZERO;
-            for (s, &id) in t.iter().enumerate() {
-                if t[..s].contains(&id) {
-                    continue;
+            for s in 0..4 {
+                let count = t.iter().map(|&other| u32::from(other == t[s])).sum::<u32>();
+                let covered = t[s] != NO_TRIANGLE;
+                // `next` stays below the colors lit (the last triangle's index at most).
+                let c = if covered { lit[next] } else { clear };
+                if firsts[s] {
+                    sum += c * count as f32;
                 }
-                let count = t.iter().filter(|&&other| other == id).count() as f32;
-                let c = if id == NO_TRIANGLE {
-                    clear
-                } else {
-                    next += 1;
-                    lit[next - 1]
-                };
-                sum += c * count;
+                next += usize::from(firsts[s] && covered);
             }
             let i = edge.y as usize * width + edge.x as usize - first;
             color[i] = sum * 0.25;
