@@ -188,28 +188,23 @@ impl SampleBand {
             let mut ev: [Q; 3] = std::array::from_fn(|i| Q::splat(e[i] as f64) + offsets[i]);
             let (mut lo, mut hi) = (u32::MAX, 0);
             for x in run {
+                // No branches on which samples are covered or nearer: along a triangle's
+                // edges they change from pixel to pixel, and mispredicted branches cost
+                // more than writing a pixel's samples back unchanged.
                 let covered = Q::inside(&ev, &biases);
-                if covered != 0 {
-                    self.tested += u64::from(lanes::BITS_SET[covered as usize]);
-                    let depth = (z0 + ev[1] * a1 + ev[2] * a2).to_f32();
-                    let i = at + x as usize;
-                    let old = f32x4::from(self.depth[i]);
-                    let nearer_lanes = depth.cmp_lt(old) & lanes::lane_mask(covered);
-                    let nearer = nearer_lanes.move_mask() as u32;
-                    if nearer == 0b1111 {
-                        self.depth[i] = depth.to_array();
-                        self.ids[i] = ids;
-                    } else if nearer != 0 {
-                        self.depth[i] = nearer_lanes.blend(depth, old).to_array();
-                        let old_ids: f32x4 = bytemuck::cast(self.ids[i]);
-                        self.ids[i] =
-                            bytemuck::cast(nearer_lanes.blend(bytemuck::cast(ids), old_ids));
-                    }
-                    if nearer != 0 {
-                        self.passed += u64::from(lanes::BITS_SET[nearer as usize]);
-                        (lo, hi) = (lo.min(x), x + 1);
-                    }
-                }
+                self.tested += u64::from(lanes::BITS_SET[covered as usize]);
+                let depth = (z0 + ev[1] * a1 + ev[2] * a2).to_f32();
+                let i = at + x as usize;
+                let old = f32x4::from(self.depth[i]);
+                let nearer_lanes = depth.cmp_lt(old) & lanes::lane_mask(covered);
+                let nearer = nearer_lanes.move_mask() as u32;
+                self.depth[i] = nearer_lanes.blend(depth, old).to_array();
+                let old_ids: f32x4 = bytemuck::cast(self.ids[i]);
+                self.ids[i] = bytemuck::cast(nearer_lanes.blend(bytemuck::cast(ids), old_ids));
+                self.passed += u64::from(lanes::BITS_SET[nearer as usize]);
+                let drawn = nearer != 0;
+                lo = if drawn { lo.min(x) } else { lo };
+                hi = if drawn { x + 1 } else { hi };
                 for (e, &step) in ev.iter_mut().zip(&steps) {
                     *e = *e + step;
                 }
