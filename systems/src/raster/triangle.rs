@@ -107,13 +107,46 @@ impl Coverage {
     /// bounding box within `rect`; `None` if it covers nothing there.
     #[inline(always)]
     pub fn new(tri: &ScreenTriangle, rect: PixelRect) -> Option<Self> {
+        Self::over(tri, |tri| bounding_rect(tri, rect))
+    }
+
+    /// Sets up a triangle (positive signed area) for the standard 4× samples: over the
+    /// pixels of `rect` whose samples its bounding box may contain, with every edge
+    /// function raised at each pixel center to that edge's greatest value at the pixel's
+    /// four samples. Its rows (see [`Self::rows`]) are then the pixels where some sample
+    /// may be inside (a sample inside is inside each edge); the second value gives, per
+    /// edge and sample, what to add to a raised value for the sample's exact edge value.
+    #[inline(always)]
+    pub fn of_samples(tri: &ScreenTriangle, rect: PixelRect) -> Option<(Self, [[i64; 4]; 3])> {
+        let mut cov = Self::over(tri, |tri| sample_bounding_rect(tri, rect))?;
+        // An edge function moves by `(step_x·ox + step_y·oy) / 256` from a pixel center to
+        // the sample at offset `(ox, oy)` (in 1/256 pixel): whole numbers, as the steps
+        // are multiples of 256.
+        let moves: [[i64; 4]; 3] = cov.edges.map(|e| {
+            SAMPLE_OFFSETS_4
+                .map(|(ox, oy)| (e.step_x * ox + e.step_y * oy) / i64::from(SUBPIXEL_ONE))
+        });
+        let most = moves.map(|m| m[0].max(m[1]).max(m[2]).max(m[3]));
+        for (origin, most) in cov.origin.iter_mut().zip(most) {
+            *origin += most;
+        }
+        Some((cov, std::array::from_fn(|i| moves[i].map(|m| m - most[i]))))
+    }
+
+    /// The triangle's edge functions over the rectangle `bounds` gives it (`None`: it
+    /// covers nothing there, or has no positive area).
+    #[inline(always)]
+    fn over(
+        tri: &ScreenTriangle,
+        bounds: impl FnOnce(&ScreenTriangle) -> Option<PixelRect>,
+    ) -> Option<Self> {
         let [x0, x1, x2] = tri.x.map(i64::from);
         let [y0, y1, y2] = tri.y.map(i64::from);
         let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
         if area <= 0 {
             return None;
         }
-        let r = bounding_rect(tri, rect)?;
+        let r = bounds(tri)?;
         let half = i64::from(SUBPIXEL_ONE / 2);
         let (px, py) = (
             (i64::from(r.x0) << SUBPIXEL_BITS) + half,
@@ -134,50 +167,6 @@ impl Coverage {
             rect: r,
             inv_area: 1.0 / area as f64,
         })
-    }
-
-    /// Sets up a triangle (positive signed area) for the standard 4× samples: over the
-    /// pixels of `rect` whose samples its bounding box may contain, with every edge
-    /// function raised at each pixel center to that edge's greatest value at the pixel's
-    /// four samples. Its rows (see [`Self::rows`]) are then the pixels where some sample
-    /// may be inside (a sample inside is inside each edge); the second value gives, per
-    /// edge and sample, what to add to a raised value for the sample's exact edge value.
-    #[inline(always)]
-    pub fn of_samples(tri: &ScreenTriangle, rect: PixelRect) -> Option<(Self, [[i64; 4]; 3])> {
-        let [x0, x1, x2] = tri.x.map(i64::from);
-        let [y0, y1, y2] = tri.y.map(i64::from);
-        let area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
-        if area <= 0 {
-            return None;
-        }
-        let r = sample_bounding_rect(tri, rect)?;
-        let half = i64::from(SUBPIXEL_ONE / 2);
-        let (px, py) = (
-            (i64::from(r.x0) << SUBPIXEL_BITS) + half,
-            (i64::from(r.y0) << SUBPIXEL_BITS) + half,
-        );
-        let ends = [(x1, y1, x2, y2), (x2, y2, x0, y0), (x0, y0, x1, y1)];
-        // An edge function moves by `dx·oy − dy·ox` from a pixel center to the sample at
-        // offset `(ox, oy)` (both in 1/256 pixel): whole numbers.
-        let moves: [[i64; 4]; 3] = ends.map(|(ax, ay, bx, by)| {
-            SAMPLE_OFFSETS_4.map(|(ox, oy)| (bx - ax) * oy - (by - ay) * ox)
-        });
-        let most = moves.map(|m| m[0].max(m[1]).max(m[2]).max(m[3]));
-        let mut origin = [0; 3];
-        for i in 0..3 {
-            let (ax, ay, bx, by) = ends[i];
-            origin[i] = edge_at(ax, ay, bx, by, px, py) + most[i];
-        }
-        let offsets = std::array::from_fn(|i| moves[i].map(|m| m - most[i]));
-        Some((
-            Self {
-                edges: ends.map(|(ax, ay, bx, by)| Edge::new(ax, ay, bx, by)),
-                origin,
-                rect: r,
-                inv_area: 1.0 / area as f64,
-            },
-            offsets,
-        ))
     }
 
     /// Edge values at the center of the bounding box's first pixel `(rect.x0, rect.y0)`.
