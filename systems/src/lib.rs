@@ -153,6 +153,17 @@ pub(crate) mod test_support {
         }
     }
 
+    /// Turns a screen triangle to positive signed area (clockwise on screen, as
+    /// Projection emits them) by swapping its corners 1 and 2 where it is negative.
+    pub fn orient_positive(tri: &mut limner_engine::pipeline::ScreenTriangle) {
+        let [x0, x1, x2] = tri.x.map(i64::from);
+        let [y0, y1, y2] = tri.y.map(i64::from);
+        if (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0) < 0 {
+            tri.x.swap(1, 2);
+            tri.y.swap(1, 2);
+        }
+    }
+
     /// A small deterministic generator (xorshift) for test inputs.
     pub struct Rng(pub u64);
 

@@ -373,23 +373,20 @@ impl Band<'_> {
             return;
         }
         let ids: &mut [u32; 4] = (&mut self.ids[at..at + 4]).try_into().expect("four pixels");
-        let pairs: Option<&mut [[f32; 2]; 4]> = self
-            .bary
-            .get_mut(at..at + 4)
-            .map(|p| p.try_into().expect("four pixels"));
-        let bary = pairs.is_some().then(|| {
+        let pairs: &mut [[f32; 2]; 4] = (&mut self.bary[at..at + 4])
+            .try_into()
+            .expect("four pixels");
+        let bary = {
             let [b1, b2] = perspective_lanes(l1, l2, &lanes.inv_w);
             let (b1, b2) = (b1.to_array(), b2.to_array());
             let bary = std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]]);
             bytemuck::cast::<_, [f32x4; 2]>(bary)
-        });
+        };
         if nearer == 0b1111 {
             // The usual case inside a triangle: whole vectors, no select.
             self.depth[at..at + 4].copy_from_slice(&depth.to_array());
             *ids = [index; 4];
-            if let (Some(pairs), Some(bary)) = (pairs, bary) {
-                *pairs = bytemuck::cast(bary);
-            }
+            *pairs = bytemuck::cast(bary);
             self.passed += u64::from(LANES);
             (*lo, *hi) = ((*lo).min(x), (*hi).max(x + LANES));
             return;
@@ -400,19 +397,17 @@ impl Band<'_> {
         self.depth[at..at + 4].copy_from_slice(&select(old, depth, nearer_lanes).to_array());
         let old_ids: f32x4 = bytemuck::cast(*ids);
         *ids = bytemuck::cast(select(old_ids, bytemuck::cast([index; 4]), nearer_lanes));
-        if let (Some(pairs), Some(bary)) = (pairs, bary) {
-            let old_pairs: [f32x4; 2] = bytemuck::cast(*pairs);
-            // Each pixel's mask twice, for its pair.
-            let m = nearer_lanes.to_array();
-            let pair_masks = [
-                f32x4::from([m[0], m[0], m[1], m[1]]),
-                f32x4::from([m[2], m[2], m[3], m[3]]),
-            ];
-            *pairs = bytemuck::cast([
-                select(old_pairs[0], bary[0], pair_masks[0]),
-                select(old_pairs[1], bary[1], pair_masks[1]),
-            ]);
-        }
+        let old_pairs: [f32x4; 2] = bytemuck::cast(*pairs);
+        // Each pixel's mask twice, for its pair.
+        let m = nearer_lanes.to_array();
+        let pair_masks = [
+            f32x4::from([m[0], m[0], m[1], m[1]]),
+            f32x4::from([m[2], m[2], m[3], m[3]]),
+        ];
+        *pairs = bytemuck::cast([
+            select(old_pairs[0], bary[0], pair_masks[0]),
+            select(old_pairs[1], bary[1], pair_masks[1]),
+        ]);
         self.passed += u64::from(BITS_SET[nearer as usize]);
         *lo = (*lo).min(x + nearer.trailing_zeros());
         *hi = (*hi).max(x + 32 - nearer.leading_zeros());
@@ -583,14 +578,7 @@ mod tests {
                     tri.inv_w[k] = (1 + next(1000)) as f32 / 100.0;
                 }
                 // Projection emits positive areas only.
-                let area = (i64::from(tri.x[1]) - i64::from(tri.x[0]))
-                    * (i64::from(tri.y[2]) - i64::from(tri.y[0]))
-                    - (i64::from(tri.x[2]) - i64::from(tri.x[0]))
-                        * (i64::from(tri.y[1]) - i64::from(tri.y[0]));
-                if area < 0 {
-                    tri.x.swap(1, 2);
-                    tri.y.swap(1, 2);
-                }
+                crate::test_support::orient_positive(&mut tri);
                 if let Some(coverage) = Coverage::new(&tri, rect) {
                     lanes.draw_opaque_lanes(index, &tri, &coverage, rect.x1);
                 }

@@ -440,14 +440,7 @@ mod tests {
                         (tri.x[k], tri.y[k]) = (tri.x[k] & !31, tri.y[k] & !31);
                     }
                 }
-                let area = (i64::from(tri.x[1]) - i64::from(tri.x[0]))
-                    * (i64::from(tri.y[2]) - i64::from(tri.y[0]))
-                    - (i64::from(tri.x[2]) - i64::from(tri.x[0]))
-                        * (i64::from(tri.y[1]) - i64::from(tri.y[0]));
-                if area < 0 {
-                    tri.x.swap(1, 2);
-                    tri.y.swap(1, 2);
-                }
+                crate::test_support::orient_positive(&mut tri);
                 for walk in &mut walks {
                     walk.draw(index, &tri, rect, None);
                 }
