@@ -14,7 +14,9 @@
 //!   (`{triangles}_{w}x{h}`) contains it;
 //! - `LIMNER_BENCH_FRAMES=N` times N interleaved frames instead of 30 (for a quick check:
 //!   BENCHMARK.md wants at least 30 for numbers);
-//! - `LIMNER_BENCH_DUMP=1` writes each renderer's last frame to `target/bench-frames/`.
+//! - `LIMNER_BENCH_DUMP=1` writes each renderer's last frame to `target/bench-frames/`;
+//! - `LIMNER_BENCH_ORDER=fixed` runs each interleaved frame's renderers in one fixed order
+//!   instead of the changing ones (see `frame_order`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3};
@@ -199,8 +201,40 @@ fn p95(mut v: Vec<Duration>) -> Duration {
     v[((0.95 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
 }
 
-/// Frames alternate between the renderers; 3 warm-up frames, then 30 timed
-/// (`LIMNER_BENCH_FRAMES`).
+/// The order of the six renderers in interleaved frame `f`: six orders in turn, chosen so
+/// that over any six consecutive frames every renderer follows every other exactly once
+/// (across frame boundaries too) and itself once. A fixed order made each renderer always
+/// follow the same one, and what a frame costs depends on what ran before it: the frame
+/// after the single-threaded `euc` one took up to 32 % longer than back to back (the host
+/// seems slow to run the second virtual CPU again), a penalty one renderer alone paid.
+/// `LIMNER_BENCH_ORDER=fixed` restores the fixed order (CPU, GPU, wgpu-phong, euc, then the
+/// MSAA group), for comparison with earlier tables.
+fn frame_order(f: u64) -> [usize; 6] {
+    const ORDERS: [[usize; 6]; 6] = [
+        [0, 1, 2, 3, 4, 5],
+        [5, 0, 2, 1, 4, 3],
+        [3, 0, 4, 1, 5, 2],
+        [2, 4, 0, 3, 5, 1],
+        [1, 3, 2, 0, 5, 4],
+        [4, 2, 5, 3, 1, 0],
+    ];
+    ORDERS[(f % 6) as usize]
+}
+
+/// Whether six consecutive frames of [`frame_order`] make each renderer follow every
+/// renderer (itself included) exactly once.
+fn orders_are_balanced() -> bool {
+    let sequence: Vec<usize> = (0..7).flat_map(frame_order).collect();
+    let mut follows = [[0u32; 6]; 6];
+    for pair in sequence[..37].windows(2) {
+        follows[pair[1]][pair[0]] += 1;
+    }
+    follows.iter().flatten().all(|&n| n == 1)
+}
+
+/// Frames alternate between the renderers, in an order that changes from frame to frame
+/// ([`frame_order`]);
+/// 3 warm-up frames, then 30 timed (`LIMNER_BENCH_FRAMES`).
 fn interleaved(triangles: usize, w: u32, h: u32) {
     let timed = std::env::var("LIMNER_BENCH_FRAMES")
         .ok()
@@ -217,6 +251,8 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
         .then(|| wgpu_phong::WgpuPhong::with_samples(triangles, w, h, 4))
         .flatten();
     let mut times: [Vec<Duration>; 6] = Default::default();
+    let fixed_order = std::env::var("LIMNER_BENCH_ORDER").is_ok_and(|v| v == "fixed");
+    assert!(orders_are_balanced(), "frame_order lost its balance");
     for f in 0..3 + timed {
         let mut time = |k: usize, run: &mut dyn FnMut() -> usize| {
             let t = Instant::now();
@@ -225,21 +261,40 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
                 times[k].push(t.elapsed());
             }
         };
-        if let Some((app, a)) = cpu.as_mut() {
-            time(0, &mut || limner_frame(app, a, f));
-        }
-        if let Some((app, a)) = gpu.as_mut() {
-            time(1, &mut || limner_frame(app, a, f));
-        }
-        if let Some(phong) = phong.as_mut() {
-            time(2, &mut || phong.frame(f));
-        }
-        time(3, &mut || euc.frame(f));
-        if let Some((app, a)) = cpu_msaa.as_mut() {
-            time(4, &mut || limner_frame(app, a, f));
-        }
-        if let Some(phong) = phong_msaa.as_mut() {
-            time(5, &mut || phong.frame(f));
+        let order = if fixed_order {
+            [0, 1, 2, 3, 4, 5]
+        } else {
+            frame_order(f)
+        };
+        for k in order {
+            match k {
+                0 => {
+                    if let Some((app, a)) = cpu.as_mut() {
+                        time(0, &mut || limner_frame(app, a, f));
+                    }
+                }
+                1 => {
+                    if let Some((app, a)) = gpu.as_mut() {
+                        time(1, &mut || limner_frame(app, a, f));
+                    }
+                }
+                2 => {
+                    if let Some(phong) = phong.as_mut() {
+                        time(2, &mut || phong.frame(f));
+                    }
+                }
+                3 => time(3, &mut || euc.frame(f)),
+                4 => {
+                    if let Some((app, a)) = cpu_msaa.as_mut() {
+                        time(4, &mut || limner_frame(app, a, f));
+                    }
+                }
+                _ => {
+                    if let Some(phong) = phong_msaa.as_mut() {
+                        time(5, &mut || phong.frame(f));
+                    }
+                }
+            }
         }
     }
     // LIMNER_BENCH_DUMP=1 writes the last frame of each renderer, to see they draw the same.
