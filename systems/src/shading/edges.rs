@@ -97,6 +97,15 @@ fn shade_edges(
                 pending[next] = (t[s], edge.x, edge.y);
                 next += usize::from(firsts[s] && t[s] != NO_TRIANGLE);
             }
+            // What the barycentrics and the preparation below read first (a frame of a
+            // million small triangles finds most of them in memory, not in the caches),
+            // asked for while the rest of the chunk is listed.
+            for &id in &t {
+                if let Some(triangle) = ctx.geometry.triangles.get(id as usize) {
+                    crate::streaming::prefetch(triangle);
+                }
+                ctx.prefetch_source(id);
+            }
         }
         let (pending, bary) = (&pending[..next], &mut bary[..next]);
         barycentrics_at_pixels(&ctx.geometry.triangles, pending, bary);
