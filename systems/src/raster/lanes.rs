@@ -289,10 +289,11 @@ impl Band<'_> {
             // memory (Rasterization −4 % at 10 000 triangles).
             let ahead = row + PREFETCH_ROWS * self.width as usize;
             if PREFETCH && ahead + run.end as usize <= self.bary.len() {
-                for at in
-                    (ahead + run.start as usize..ahead + run.end as usize).step_by(PAIRS_PER_LINE)
-                {
+                // A plain loop: `step_by`'s iterator cost a dozen instructions per line.
+                let mut at = ahead + run.start as usize;
+                while at < ahead + run.end as usize {
                     prefetch_for_write(&self.bary[at]);
+                    at += PAIRS_PER_LINE;
                 }
             }
             for k in 0..whole {
