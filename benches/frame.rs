@@ -233,8 +233,7 @@ fn orders_are_balanced() -> bool {
 }
 
 /// Frames alternate between the renderers, in an order that changes from frame to frame
-/// ([`frame_order`]);
-/// 3 warm-up frames, then 30 timed (`LIMNER_BENCH_FRAMES`).
+/// ([`frame_order`]); 3 warm-up frames, then 30 timed (`LIMNER_BENCH_FRAMES`).
 fn interleaved(triangles: usize, w: u32, h: u32) {
     let timed = std::env::var("LIMNER_BENCH_FRAMES")
         .ok()
@@ -261,11 +260,8 @@ fn interleaved(triangles: usize, w: u32, h: u32) {
                 times[k].push(t.elapsed());
             }
         };
-        let order = if fixed_order {
-            [0, 1, 2, 3, 4, 5]
-        } else {
-            frame_order(f)
-        };
+        // The first of the orders is the fixed one.
+        let order = frame_order(if fixed_order { 0 } else { f });
         for k in order {
             match k {
                 0 => {
