@@ -316,6 +316,90 @@ fn render_with(threads: usize, aa: Antialiasing, shadows: bool) -> (Vec<u8>, Vec
     last
 }
 
+/// Frame `k` of a moving scene: a white triangle strip that slides, grows and shrinks, so
+/// that each frame's drawn spans move past the last frame's on both sides.
+fn moving_strip(k: i32) -> Vec<[(i32, i32); 3]> {
+    let (x0, y0) = (600 + 1700 * k, 300 + 500 * k);
+    let (w, h) = (
+        5000 + 2300 * (k % 3) * (1 - 2 * (k % 2)),
+        3000 + 900 * (k % 4),
+    );
+    vec![
+        [(x0, y0), (x0 + w, y0 + 40), (x0 + 30, y0 + h)],
+        [
+            (x0 + w, y0 + 40),
+            (x0 + w - 70, y0 + h + 15),
+            (x0 + 30, y0 + h),
+        ],
+    ]
+}
+
+/// Rasterization's multisampled resolve writes only this frame's drawn spans and clears
+/// what the last frame drew outside them: every frame of a moving scene, and its
+/// visibility buffer, equal those of a fresh app that draws the scene once.
+#[test]
+fn msaa_frames_after_motion_equal_fresh_frames() {
+    use limner::engine::pipeline::{NO_TRIANGLE, VisibilityBuffer};
+    let shown = |app: &App| {
+        let vis = app.world().resource::<VisibilityBuffer>();
+        let ids: Vec<u32> = vis.triangle.clone();
+        let spans = vis.spans.clone();
+        (ids, spans)
+    };
+    let mut moving = msaa_app();
+    camera(&mut moving);
+    let mut last: Option<Entity> = None;
+    for k in 0..6 {
+        if let Some(e) = last.take() {
+            moving.world_mut().despawn(e);
+        }
+        let before: Vec<Entity> = moving
+            .world_mut()
+            .query::<Entity>()
+            .iter(moving.world())
+            .collect();
+        spawn_triangles(
+            &mut moving,
+            &moving_strip(k),
+            Vec4::ONE,
+            -1.0 - k as f32 * 0.1,
+        );
+        last = moving
+            .world_mut()
+            .query::<Entity>()
+            .iter(moving.world())
+            .find(|e| !before.contains(e));
+        let frame = moving.render().unwrap();
+        let mut fresh = msaa_app();
+        camera(&mut fresh);
+        spawn_triangles(
+            &mut fresh,
+            &moving_strip(k),
+            Vec4::ONE,
+            -1.0 - k as f32 * 0.1,
+        );
+        let expected = fresh.render().unwrap();
+        assert_eq!(frame.color(), expected.color(), "frame {k}: color");
+        let bits = |d: &[f32]| d.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(frame.depth()),
+            bits(expected.depth()),
+            "frame {k}: depth"
+        );
+        let (ids, spans) = shown(&moving);
+        assert_eq!(
+            (&ids, &spans),
+            (&shown(&fresh).0, &shown(&fresh).1),
+            "frame {k}: ids"
+        );
+        // Outside the spans nothing is drawn, and the strip did draw.
+        assert!(
+            ids.iter().any(|&i| i != NO_TRIANGLE),
+            "frame {k} drew nothing"
+        );
+    }
+}
+
 #[test]
 fn msaa_frames_are_identical_for_one_and_two_threads() {
     let aa = Antialiasing::msaa(4).unwrap();

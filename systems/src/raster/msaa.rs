@@ -37,7 +37,10 @@ pub(super) const BAND_ROWS: u32 = super::BAND_ROWS;
 struct SampleBand {
     /// Per pixel of the band (row-major), its four samples' depths.
     depth: Vec<[f32; 4]>,
-    /// Per pixel, its four samples' triangles.
+    /// Per pixel, its four samples' triangles: meaningful only where the sample's depth is
+    /// below 1.0 (a sample is written only when its depth passes "less" against the
+    /// cleared 1.0), so they are never cleared; the resolve reads uncovered samples as
+    /// [`NO_TRIANGLE`] ([`SampleBand::triangles_at`]).
     ids: Vec<[u32; 4]>,
     /// Per row, the columns where a sample was drawn (the last band's on entry).
     spans: Vec<RowSpan>,
@@ -61,13 +64,13 @@ impl SampleBand {
         }
     }
 
-    /// Samples for the band of `band_len` pixels in rows of `width` from row `y0`, cleared
-    /// where the last band drew.
+    /// Samples for the band of `band_len` pixels in rows of `width` from row `y0`, their
+    /// depths cleared where the last band drew (the triangles need no clearing, see
+    /// [`Self::ids`]).
     fn begin_band(&mut self, band_len: usize, width: u32, y0: u32) {
         self.size(band_len);
         for (row, span) in self.spans.iter().enumerate() {
             let at = row * width as usize;
-            self.ids[at..][span.range()].fill([NO_TRIANGLE; 4]);
             self.depth[at..][span.range()].fill([1.0; 4]);
         }
         // Widened by min/max from "nothing yet", made canonical after drawing.
@@ -91,6 +94,14 @@ impl SampleBand {
             self.ids[i][s] = index;
             self.widen_span(row, x, x + 1);
         }
+    }
+
+    /// The triangle each sample of pixel `i` shows ([`NO_TRIANGLE`] where none is drawn).
+    #[inline(always)]
+    fn triangles_at(&self, i: usize) -> [u32; 4] {
+        let drawn = f32x4::from(self.depth[i]).cmp_lt(f32x4::ONE);
+        let none: f32x4 = bytemuck::cast([NO_TRIANGLE; 4]);
+        bytemuck::cast(drawn.blend(bytemuck::cast(self.ids[i]), none))
     }
 
     /// Widens row `row`'s drawn columns to `lo..hi` (nothing when that is empty).
@@ -297,11 +308,11 @@ pub(super) fn rasterize(
         .enumerate()
         .map(|(band, ((mut rows_of_band, kept), edges))| {
             let _timing = profiler.task(Stage::Rasterization);
-            rows_of_band.clear_drawn(w);
             edges.clear();
             kept.clear();
             let (y0, rect) = rows_of_band.rect(band, width, viewport);
             if rect.y0 >= rect.y1 {
+                rows_of_band.clear_drawn(w);
                 rows_of_band.mark_undrawn();
                 if keep_depth {
                     kept.resize(4 * band_len, 1.0);
@@ -326,8 +337,14 @@ pub(super) fn rasterize(
                 sample.draw(index, &triangles[index as usize], rect, alpha);
             }
             sample.end_band();
-            resolve(sample, triangles, rows, ids, bary, depth, spans, edges);
-            depth_spans[..rows].copy_from_slice(&spans[..rows]);
+            let out = ResolvedRows {
+                ids,
+                bary,
+                depth,
+                spans,
+                depth_spans,
+            };
+            resolve(sample, triangles, rows, out, edges);
             if keep_depth {
                 kept.extend(sample.depth.iter().flatten());
             }
@@ -336,23 +353,45 @@ pub(super) fn rasterize(
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
-/// Resolves the band's samples into its per-pixel fields and edge list.
-#[allow(clippy::too_many_arguments)]
+/// A band's rows of the visibility buffer, as the resolve writes them.
+struct ResolvedRows<'a> {
+    ids: &'a mut [u32],
+    bary: &'a mut [[f32; 2]],
+    depth: &'a mut [f32],
+    /// Per row, the columns drawn (an earlier frame's on entry).
+    spans: &'a mut [RowSpan],
+    /// Per row, where the depth may be below 1.0 (an earlier frame's on entry).
+    depth_spans: &'a mut [RowSpan],
+}
+
+/// Resolves the band's samples into its per-pixel fields and edge list. Every pixel of a
+/// row's drawn span is written; what an earlier frame drew outside it is cleared here, so
+/// that no pixel is written twice.
 fn resolve(
     band: &SampleBand,
     triangles: &[ScreenTriangle],
     rows: usize,
-    ids: &mut [u32],
-    bary: &mut [[f32; 2]],
-    depth: &mut [f32],
-    spans: &mut [RowSpan],
+    out: ResolvedRows<'_>,
     edges: &mut Vec<EdgePixel>,
 ) {
     let w = band.width as usize;
-    for (row, out_span) in spans.iter_mut().enumerate().take(rows) {
+    let ResolvedRows {
+        ids,
+        bary,
+        depth,
+        spans,
+        depth_spans,
+    } = out;
+    for (row, (out_span, depth_span)) in spans.iter_mut().zip(depth_spans).enumerate().take(rows) {
         let span = band.spans[row];
-        *out_span = span;
         let at = row * w;
+        for stale in out_span.outside(span) {
+            ids[at..][stale].fill(NO_TRIANGLE);
+        }
+        for stale in depth_span.outside(span) {
+            depth[at..][stale].fill(1.0);
+        }
+        (*out_span, *depth_span) = (span, span);
         let y = band.y0 + row as u32;
         // The pixels whose samples all show triangle `run.0`, from column `run.1` on: their
         // centers' barycentrics are found together, the triangle set up once.
@@ -370,7 +409,7 @@ fn resolve(
             // where `f32::min` also orders NaNs).
             let nearer = |a: f32, b: f32| if a < b { a } else { b };
             depth[i] = nearer(nearer(nearer(d0, d1), d2), d3);
-            let samples = band.ids[i];
+            let samples = band.triangles_at(i);
             let single = samples == [samples[0]; 4];
             let id = if single { samples[0] } else { NO_TRIANGLE };
             if id != run.0 {
@@ -468,7 +507,9 @@ mod tests {
                     bits(&scalar.depth),
                     "case {case} walk {k}"
                 );
-                assert_eq!(walk.ids, scalar.ids, "case {case} walk {k}");
+                let shown =
+                    |band: &SampleBand| (0..len).map(|i| band.triangles_at(i)).collect::<Vec<_>>();
+                assert_eq!(shown(walk), shown(&scalar), "case {case} walk {k}");
                 assert_eq!(walk.spans, scalar.spans, "case {case} walk {k}");
             }
         }
