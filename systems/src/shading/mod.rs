@@ -351,7 +351,7 @@ mod tests {
     fn prepared_triangles_are_reused_within_a_frame_only() {
         let mut worker = WorkerSlots::default();
         let mut prepared = Vec::new();
-        let mut get = |slots: &mut FrameSlots<'_>, id: u32, prepared: &mut Vec<u32>| {
+        let get = |slots: &mut FrameSlots<'_>, id: u32, prepared: &mut Vec<u32>| {
             let t = slots.get(id, |slot| {
                 prepared.push(id);
                 slot.id = id;
