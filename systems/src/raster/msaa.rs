@@ -283,12 +283,7 @@ pub(super) fn rasterize(
     let (bands, samples) = PixelRows::of(vis, width, BAND_ROWS);
     samples.prepare(4, width, height, BAND_ROWS);
     let band_len = (BAND_ROWS * width) as usize;
-    bins.sort::<true>(
-        triangles,
-        viewport,
-        BAND_ROWS,
-        height.div_ceil(BAND_ROWS) as usize,
-    );
+    bins.sort::<true>(triangles, viewport, height.div_ceil(BAND_ROWS) as usize);
     let bins = &*bins;
     let w = width as usize;
     if scratch.workers.len() < rayon::current_num_threads() {

@@ -61,12 +61,7 @@ pub fn rasterize_shadow_maps(
         let band_len = (BAND_ROWS * size) as usize;
         map.triangles = triangles.len() as u64;
         (map.fragments, map.fragments_passed) = pool.install(|| {
-            bins.sort::<false>(
-                triangles,
-                whole,
-                BAND_ROWS,
-                size.div_ceil(BAND_ROWS) as usize,
-            );
+            bins.sort::<false>(triangles, whole, size.div_ceil(BAND_ROWS) as usize);
             let bins = &*bins;
             map.depth
                 .par_chunks_mut(band_len)
