@@ -338,7 +338,7 @@ impl ChunkBins {
             };
             match rect {
                 // A constant power of two: shifts, not the divisions a run-time band
-                // height cost (two per triangle, 1–4 % of the frame).
+                // height cost (two per triangle: Rasterization 2–4 % with one thread).
                 Some(r) => (r.y0 / BAND_ROWS, (r.y1 - 1) / BAND_ROWS),
                 None => (u32::MAX, 0),
             }
