@@ -37,7 +37,7 @@ fn world(p: (i32, i32), z: f32) -> Vec3 {
 }
 
 /// A white unlit double-sided mesh of screen-space triangles (1/256 pixel) at depth `z`.
-fn spawn_triangles(app: &mut App, triangles: &[[(i32, i32); 3]], color: Vec4, z: f32) {
+fn spawn_triangles(app: &mut App, triangles: &[[(i32, i32); 3]], color: Vec4, z: f32) -> Entity {
     let positions: Vec<Vec3> = triangles.iter().flatten().map(|&p| world(p, z)).collect();
     let indices = (0..positions.len() as u32).collect();
     let mesh = app.add_mesh(Mesh::new(positions, indices).unwrap());
@@ -45,7 +45,7 @@ fn spawn_triangles(app: &mut App, triangles: &[[(i32, i32); 3]], color: Vec4, z:
         double_sided: true,
         ..Material::unlit(color)
     });
-    app.spawn((Mesh3d(mesh), MeshMaterial(material), Transform::IDENTITY));
+    app.spawn((Mesh3d(mesh), MeshMaterial(material), Transform::IDENTITY))
 }
 
 /// Whether screen point `p` (1/256 pixel) is inside the triangle by the top-left rule.
@@ -342,45 +342,24 @@ fn msaa_frames_after_motion_equal_fresh_frames() {
     use limner::engine::pipeline::{NO_TRIANGLE, VisibilityBuffer};
     let shown = |app: &App| {
         let vis = app.world().resource::<VisibilityBuffer>();
-        let ids: Vec<u32> = vis.triangle.clone();
-        let spans = vis.spans.clone();
-        (ids, spans)
+        (vis.triangle.clone(), vis.spans.clone())
     };
+    let bits = |d: &[f32]| d.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
     let mut moving = msaa_app();
     camera(&mut moving);
     let mut last: Option<Entity> = None;
     for k in 0..6 {
-        if let Some(e) = last.take() {
+        if let Some(e) = last {
             moving.world_mut().despawn(e);
         }
-        let before: Vec<Entity> = moving
-            .world_mut()
-            .query::<Entity>()
-            .iter(moving.world())
-            .collect();
-        spawn_triangles(
-            &mut moving,
-            &moving_strip(k),
-            Vec4::ONE,
-            -1.0 - k as f32 * 0.1,
-        );
-        last = moving
-            .world_mut()
-            .query::<Entity>()
-            .iter(moving.world())
-            .find(|e| !before.contains(e));
+        let z = -1.0 - k as f32 * 0.1;
+        last = Some(spawn_triangles(&mut moving, &moving_strip(k), Vec4::ONE, z));
         let frame = moving.render().unwrap();
         let mut fresh = msaa_app();
         camera(&mut fresh);
-        spawn_triangles(
-            &mut fresh,
-            &moving_strip(k),
-            Vec4::ONE,
-            -1.0 - k as f32 * 0.1,
-        );
+        spawn_triangles(&mut fresh, &moving_strip(k), Vec4::ONE, z);
         let expected = fresh.render().unwrap();
         assert_eq!(frame.color(), expected.color(), "frame {k}: color");
-        let bits = |d: &[f32]| d.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
         assert_eq!(
             bits(frame.depth()),
             bits(expected.depth()),
@@ -392,7 +371,7 @@ fn msaa_frames_after_motion_equal_fresh_frames() {
             (&shown(&fresh).0, &shown(&fresh).1),
             "frame {k}: ids"
         );
-        // Outside the spans nothing is drawn, and the strip did draw.
+        // The strip did draw.
         assert!(
             ids.iter().any(|&i| i != NO_TRIANGLE),
             "frame {k} drew nothing"
