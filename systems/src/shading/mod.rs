@@ -27,21 +27,21 @@ use rayon::prelude::*;
 use wide::{CmpEq, i32x4};
 
 /// Prepared triangles each worker keeps, direct-mapped by id: enough that a triangle met
-/// again one row later is still there when a 1080p row shows about a thousand of them.
-/// 512 slots cost 6 % of the 102 400-triangle frame in re-preparation; 2048 still
-/// prepared 46 % more triangles than the frame shows (each sphere's front faces take about
-/// 512 consecutive ids, so spheres four apart in submission order met in the same slots),
-/// 8192 only those it shows (Shading −4.5 % of its instructions). Only the slots in use
-/// are touched; a two-way set of 2048 avoided the repeats too, but its lookups cost more
-/// than they saved.
-const PREPARED_SLOTS: usize = 8192;
+/// again one row later is still there when a 1080p row shows about a thousand of them
+/// (512 slots cost 6 % of the 102 400-triangle frame in re-preparation). At 2048 that
+/// frame still prepares 46 % more triangles than it shows (each sphere's front faces take
+/// about 512 consecutive ids, so spheres four apart in submission order meet in the same
+/// slots), but 8192 slots, which prepare only those, were no faster there and 5 % slower
+/// at a million triangles (whose slots then no longer stay in the cache), and a two-way
+/// set of 2048 cost more in lookups than it saved.
+const PREPARED_SLOTS: usize = 2048;
 
 /// How many pixels past a run's end Shading prefetches the source record of the triangle
 /// there (1M triangles: −6 to −10 % CPU time per frame).
 const SOURCE_AHEAD: usize = 8;
 
 /// Prepared-triangle slots of every worker thread, kept between frames: a new set per rayon
-/// job cost about 27 allocations and fills of the slots (then 2048, ≈ 430 KB) per 1080p frame.
+/// job cost about 27 allocations and fills of ≈ 430 KB per 1080p frame.
 #[derive(Default)]
 pub struct PreparedCache {
     /// By rayon thread index; each locked only by its own thread (never contended).
@@ -68,7 +68,7 @@ impl PreparedCache {
 pub struct WorkerSlots {
     slots: Vec<TriangleShader>,
     /// The frame each slot was filled in: one from another frame is stale (emptying all the
-    /// slots every frame instead wrote all of them, ≈ 1.7 MB per worker).
+    /// slots every frame instead wrote ≈ 400 KB per worker).
     filled_in: Vec<u64>,
 }
 
