@@ -314,14 +314,7 @@ pub(super) fn rasterize(
                 }
                 return (0, 0);
             }
-            let PixelRows {
-                depth,
-                ids,
-                bary,
-                spans,
-                depth_spans,
-            } = rows_of_band;
-            let rows = depth.len() / w;
+            let rows = rows_of_band.depth.len() / w;
             let mut held = rayon::current_thread_index()
                 .and_then(|i| scratch.workers.get(i))
                 .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
@@ -332,31 +325,13 @@ pub(super) fn rasterize(
                 sample.draw(index, &triangles[index as usize], rect, alpha);
             }
             sample.end_band();
-            let out = ResolvedRows {
-                ids,
-                bary,
-                depth,
-                spans,
-                depth_spans,
-            };
-            resolve(sample, triangles, rows, out, edges);
+            resolve(sample, triangles, rows, rows_of_band, edges);
             if keep_depth {
                 kept.extend(sample.depth.iter().flatten());
             }
             (sample.tested, sample.passed)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
-}
-
-/// A band's rows of the visibility buffer, as the resolve writes them.
-struct ResolvedRows<'a> {
-    ids: &'a mut [u32],
-    bary: &'a mut [[f32; 2]],
-    depth: &'a mut [f32],
-    /// Per row, the columns drawn (an earlier frame's on entry).
-    spans: &'a mut [RowSpan],
-    /// Per row, where the depth may be below 1.0 (an earlier frame's on entry).
-    depth_spans: &'a mut [RowSpan],
 }
 
 /// Resolves the band's samples into its per-pixel fields and edge list. Every pixel of a
@@ -366,11 +341,11 @@ fn resolve(
     band: &SampleBand,
     triangles: &[ScreenTriangle],
     rows: usize,
-    out: ResolvedRows<'_>,
+    out: PixelRows<'_>,
     edges: &mut Vec<EdgePixel>,
 ) {
     let w = band.width as usize;
-    let ResolvedRows {
+    let PixelRows {
         ids,
         bary,
         depth,
