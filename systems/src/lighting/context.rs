@@ -92,6 +92,24 @@ impl BaseColor {
 }
 
 impl TriangleShader {
+    /// The triangle as Shading's row blocks light it ([`lanes::shade_row`]): a Phong
+    /// triangle without a texture and with one base color; `None` for any other.
+    #[inline(always)]
+    pub fn phong_view(&self) -> Option<lanes::PhongView<'_>> {
+        match (&self.kind, &self.base, self.textured) {
+            (ShaderKind::Phong { p, n, params }, BaseColor::Uniform(base), false) => {
+                Some(lanes::PhongView {
+                    p,
+                    n,
+                    base,
+                    draw: self.draw,
+                    params,
+                })
+            }
+            _ => None,
+        }
+    }
+
     /// A slot no triangle is prepared in.
     pub const EMPTY: TriangleShader = TriangleShader {
         id: NO_TRIANGLE,

@@ -24,7 +24,6 @@ use limner_engine::pipeline::{
 };
 use limner_engine::{Profiler, Stage, WorkerPool};
 use rayon::prelude::*;
-use wide::{CmpEq, i32x4};
 
 /// Prepared triangles each worker keeps, direct-mapped by id: enough that a triangle met
 /// again one row later is still there when a 1080p row shows about a thousand of them
@@ -150,6 +149,12 @@ pub fn shade_pixels(
         .filter(|env| env.background)
         .map(|env| Background::new(env, &view));
     let shadows = shadow_maps.lookup(&view);
+    // Row blocks need plain Phong draws, and the clear color behind the surfaces.
+    let row_blocks = background.is_none()
+        && draws.iter().any(|d| {
+            d.material.shading == limner_engine::ShadingModel::Phong
+                && d.applied_texture().is_none()
+        });
 
     let ctx = ShadeContext {
         view: &view,
@@ -209,11 +214,33 @@ pub fn shade_pixels(
                         let (start, end) = (row * width + range.start, row * width + range.end);
                         let mut k = start;
                         while k < end {
+                            if row_blocks && end - k >= lanes::ROW_BLOCK {
+                                // Eight pixels at a time while the row shows plain Phong
+                                // triangles; what stops the blocks is lit below, a run.
+                                let mut triangles = PreparedRow {
+                                    ctx: &ctx,
+                                    prepared: &mut *prepared,
+                                };
+                                let (stop, lit) = lanes::shade_row(
+                                    &scene,
+                                    ids,
+                                    barys,
+                                    (k, end),
+                                    clear,
+                                    &mut triangles,
+                                    &mut out,
+                                );
+                                count += lit;
+                                k = stop;
+                                if k == end {
+                                    break;
+                                }
+                            }
                             let id = ids[k];
                             if id == NO_TRIANGLE {
                                 // A gap between surfaces: the clear color (or the background),
                                 // run by run.
-                                let run = k + run_length(&ids[k..end], id);
+                                let run = k + lanes::run_length(&ids[k..end], id);
                                 match &background {
                                     Some(bg) => {
                                         for (i, c) in out.color[k..run].iter_mut().enumerate() {
@@ -228,7 +255,7 @@ pub fn shade_pixels(
                             }
                             // Neighbouring pixels mostly show the same triangle: prepare it
                             // once and shade the whole run together.
-                            let run = k + run_length(&ids[k..end], id);
+                            let run = k + lanes::run_length(&ids[k..end], id);
                             // Preparing a triangle starts by reading its source record, which a
                             // frame of a million small triangles finds in memory, not in the
                             // caches, for nearly every triangle: asked for a few pixels ahead.
@@ -271,6 +298,27 @@ pub fn shade_pixels(
     stats.texture_samples += samples;
 }
 
+/// A worker's prepared triangles as the row blocks ask for them.
+struct PreparedRow<'c, 'a, 's, 'f> {
+    ctx: &'c ShadeContext<'a>,
+    prepared: &'s mut FrameSlots<'f>,
+}
+
+impl lanes::RowTriangles for PreparedRow<'_, '_, '_, '_> {
+    #[inline(always)]
+    fn phong(&mut self, id: u32) -> Option<lanes::PhongView<'_>> {
+        let ctx = self.ctx;
+        self.prepared
+            .get(id, |slot| ctx.prepare(id, slot))
+            .phong_view()
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, id: u32) {
+        self.ctx.prefetch_source(id);
+    }
+}
+
 /// The environment drawn behind the surfaces: each viewport pixel's view ray, unprojected
 /// from its center (`shader.wgsl`'s `fs_background` does the same).
 struct Background<'a> {
@@ -310,39 +358,6 @@ impl<'a> Background<'a> {
     }
 }
 
-/// How many ids from the first on equal `id`: compared sixteen at a time, four per
-/// compare and mask (instead of a branch per pixel, mispredicted at every run's end; most
-/// runs end within the first sixteen, found with one branch).
-#[inline(always)]
-fn run_length(ids: &[u32], id: u32) -> usize {
-    let wanted = i32x4::splat(id as i32);
-    let equal = |quad: &[u32]| {
-        let quad: [u32; 4] = quad[..4].try_into().expect("four ids");
-        i32x4::from(quad.map(|i| i as i32))
-            .cmp_eq(wanted)
-            .move_mask() as u32
-    };
-    let mut n = 0;
-    while ids.len() - n >= 16 {
-        let at = &ids[n..n + 16];
-        let mask = equal(at) | equal(&at[4..]) << 4 | equal(&at[8..]) << 8 | equal(&at[12..]) << 12;
-        if mask != 0xffff {
-            return n + (!mask).trailing_zeros() as usize;
-        }
-        n += 16;
-    }
-    let mut quads = ids[n..].chunks_exact(4);
-    for quad in &mut quads {
-        let mask = equal(quad);
-        if mask != 0b1111 {
-            return n + (!mask).trailing_zeros() as usize;
-        }
-        n += 4;
-    }
-    let rest = quads.remainder();
-    n + rest.iter().position(|&i| i != id).unwrap_or(rest.len())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -375,25 +390,5 @@ mod tests {
         let mut slots = worker.for_frame(2);
         get(&mut slots, b, &mut prepared);
         assert_eq!(prepared, [a, b, a + PREPARED_SLOTS as u32, a, b]);
-    }
-
-    #[test]
-    fn run_length_counts_the_leading_equal_ids() {
-        let mut rng = crate::test_support::Rng(0x2545_f491_4f6c_dd1d);
-        for case in 0..2000 {
-            // Runs of every length, ids that differ in one bit or all, NO_TRIANGLE among them.
-            // Up to two whole probes of sixteen, then quads, then single ids.
-            let len = rng.below(40) as usize;
-            let id = [7, NO_TRIANGLE, 0x8000_0007][case % 3];
-            let other = [id ^ 1, id ^ 0x8000_0000, 0][rng.below(3) as usize];
-            let ids: Vec<u32> = (0..len)
-                .map(|_| if rng.below(9) == 0 { other } else { id })
-                .collect();
-            let expected = ids.iter().position(|&i| i != id).unwrap_or(len);
-            assert_eq!(run_length(&ids, id), expected, "{ids:?}");
-        }
-        assert_eq!(run_length(&[], 3), 0);
-        assert_eq!(run_length(&[3; 9], 3), 9);
-        assert_eq!(run_length(&[3; 35], 3), 35);
     }
 }

@@ -1,0 +1,454 @@
+//! Shading's rows eight pixels at a time, whichever Phong triangles they show: each lane
+//! takes its own triangle's constants (chosen by masks from those of the block's few
+//! triangles), so a block needs no run of one triangle. Runs of small triangles are a few
+//! pixels long; lighting them run by run cost a call, a broadcast of the triangle's
+//! constants and a partly used block per run, and their last pixels went through the
+//! [`super::PhongBatch`]'s gather. Each lane still performs [`super::light_point`]'s
+//! operations in its order, so the colors are bit-identical to the run-by-run ones.
+
+use super::{Octet, PhongParams, PhongScene, V3, interpolate, light_lanes};
+use crate::lighting::{Interpolant, ShadedPixels};
+use glam::Vec4;
+use limner_engine::pipeline::NO_TRIANGLE;
+use wide::{CmpEq, f32x4, f32x8, i32x4};
+
+/// Pixels lit together in a row block.
+pub const ROW_BLOCK: usize = 8;
+
+/// A plain Phong triangle's constants, where they are kept (its prepared slot).
+#[derive(Debug, Clone, Copy)]
+pub struct PhongView<'a> {
+    /// World position over the triangle.
+    pub p: &'a Interpolant,
+    /// World normal (facing the viewer, not yet normalized) over the triangle.
+    pub n: &'a Interpolant,
+    /// The triangle's one base color (triangles with vertex colors are lit run by run).
+    pub base: &'a Vec4,
+    /// The draw it belongs to: triangles of one draw share their material constants.
+    pub draw: u32,
+    /// The material constants.
+    pub params: &'a PhongParams,
+}
+
+/// Where a row's triangles come from (Shading's prepared slots).
+pub trait RowTriangles {
+    /// Triangle `id` as a plain Phong triangle (untextured, one base color), if it is one.
+    fn phong(&mut self, id: u32) -> Option<PhongView<'_>>;
+    /// Asks for what preparing triangle `id` reads first.
+    fn prefetch(&self, id: u32);
+}
+
+/// Lights pixels `from..` of a row (indices into `ids`, `bary` and `out`, up to `end`),
+/// eight at a time, while every triangle of the next eight is a plain Phong triangle with
+/// the first one's material constants; pixels showing no triangle get `clear` (gaps run
+/// by run). Returns where it stopped (the caller lights the run there its own way: another
+/// kind of triangle, fewer than eight pixels left) and how many pixels it lit.
+pub fn shade_row(
+    scene: &PhongScene,
+    ids: &[u32],
+    bary: &[[f32; 2]],
+    (from, end): (usize, usize),
+    clear: Vec4,
+    triangles: &mut impl RowTriangles,
+    out: &mut ShadedPixels,
+) -> (usize, u64) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(token) = scene.avx {
+        // SAFETY: the token exists only where the processor has AVX.
+        return unsafe {
+            shade_row_avx(token, scene, ids, bary, (from, end), clear, triangles, out)
+        };
+    }
+    row::<f32x8>(scene, ids, bary, (from, end), clear, triangles, out)
+}
+
+/// [`shade_row`] on AVX registers; `_avx` proves the processor has them.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+fn shade_row_avx(
+    _avx: super::avx::AvxToken,
+    scene: &PhongScene,
+    ids: &[u32],
+    bary: &[[f32; 2]],
+    range: (usize, usize),
+    clear: Vec4,
+    triangles: &mut impl RowTriangles,
+    out: &mut ShadedPixels,
+) -> (usize, u64) {
+    row::<super::avx::Avx8>(scene, ids, bary, range, clear, triangles, out)
+}
+
+/// How many ids from the first on equal `id`: compared sixteen at a time, four per
+/// compare and mask (instead of a branch per pixel, mispredicted at every run's end; most
+/// runs end within the first sixteen, found with one branch).
+#[inline(always)]
+pub fn run_length(ids: &[u32], id: u32) -> usize {
+    let wanted = i32x4::splat(id as i32);
+    let equal = |quad: &[u32]| {
+        let quad: [u32; 4] = quad[..4].try_into().expect("four ids");
+        i32x4::from(quad.map(|i| i as i32))
+            .cmp_eq(wanted)
+            .move_mask() as u32
+    };
+    let mut n = 0;
+    while ids.len() - n >= 16 {
+        let at = &ids[n..n + 16];
+        let mask = equal(at) | equal(&at[4..]) << 4 | equal(&at[8..]) << 8 | equal(&at[12..]) << 12;
+        if mask != 0xffff {
+            return n + (!mask).trailing_zeros() as usize;
+        }
+        n += 16;
+    }
+    let mut quads = ids[n..].chunks_exact(4);
+    for quad in &mut quads {
+        let mask = equal(quad);
+        if mask != 0b1111 {
+            return n + (!mask).trailing_zeros() as usize;
+        }
+        n += 4;
+    }
+    let rest = quads.remainder();
+    n + rest.iter().position(|&i| i != id).unwrap_or(rest.len())
+}
+
+/// Bit `k` set where lane `k` of `block` holds `id`.
+#[inline(always)]
+fn lanes_holding(block: &[u32; ROW_BLOCK], id: u32) -> u32 {
+    let wanted = i32x4::splat(id as i32);
+    let half = |h: &[u32]| {
+        let h: [u32; 4] = h.try_into().expect("four ids");
+        i32x4::from(h.map(|i| i as i32)).cmp_eq(wanted).move_mask() as u32
+    };
+    half(&block[..4]) | half(&block[4..]) << 4
+}
+
+/// Bits set in each 4-bit mask (the baseline x86-64 target has no `popcnt`).
+const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
+
+/// All-ones lanes where bit `k` of the 8-bit `bits` is set.
+#[inline(always)]
+fn lane_mask<O: Octet>(bits: u32) -> O {
+    const MASKS: [[u32; 4]; 16] = {
+        let mut masks = [[0; 4]; 16];
+        let mut bits = 0;
+        while bits < 16 {
+            let mut k = 0;
+            while k < 4 {
+                if bits & (1 << k) != 0 {
+                    masks[bits][k] = u32::MAX;
+                }
+                k += 1;
+            }
+            bits += 1;
+        }
+        masks
+    };
+    let half = |b: u32| -> f32x4 { bytemuck::cast(MASKS[(b & 15) as usize]) };
+    O::join(half(bits), half(bits >> 4))
+}
+
+/// The triangle in the first of the block's lanes `left` (the block at pixel `k` of `ids`)
+/// and its lanes, taken out of `left`.
+#[inline(always)]
+fn next_triangle(
+    left: &mut u32,
+    block: &[u32; ROW_BLOCK],
+    ids: &[u32],
+    k: usize,
+    triangles: &impl RowTriangles,
+) -> (u32, u32) {
+    let lane = left.trailing_zeros() as usize;
+    let id = block[lane];
+    let holding = lanes_holding(block, id);
+    *left &= !holding;
+    // Preparing a triangle starts with its source record, which a frame of a million
+    // small triangles finds in memory: asked for a block ahead.
+    if let Some(&ahead) = ids.get(k + lane + ROW_BLOCK) {
+        triangles.prefetch(ahead);
+    }
+    (id, holding)
+}
+
+/// The row walk of [`shade_row`] in lanes `O`.
+#[inline(always)]
+fn row<O: Octet>(
+    scene: &PhongScene,
+    ids: &[u32],
+    bary: &[[f32; 2]],
+    (from, end): (usize, usize),
+    clear: Vec4,
+    triangles: &mut impl RowTriangles,
+    out: &mut ShadedPixels,
+) -> (usize, u64) {
+    let mut lit_pixels = 0u64;
+    let mut k = from;
+    while end - k >= ROW_BLOCK {
+        let block: &[u32; ROW_BLOCK] = ids[k..k + ROW_BLOCK].try_into().expect("a block");
+        let gaps = lanes_holding(block, NO_TRIANGLE);
+        let mut left = !gaps & 0xff;
+        if left == 0 {
+            // A gap between surfaces: the clear color up to the next surface.
+            let run = run_length(&ids[k..end], NO_TRIANGLE);
+            out.color[k..k + run].fill(clear);
+            k += run;
+            continue;
+        }
+        let (b1, b2) = O::from_pairs(&bary[k..k + ROW_BLOCK]);
+        // The block's triangles in the order of their first lane, each interpolated on
+        // all lanes and kept in its own (fewer values live at once than choosing their
+        // constants per lane first).
+        let (id, _) = next_triangle(&mut left, block, ids, k, triangles);
+        let Some(t) = triangles.phong(id) else {
+            return (k, lit_pixels);
+        };
+        let (params, draw) = (*t.params, t.draw);
+        let (mut p, mut n) = (interpolate(t.p, b1, b2), interpolate(t.n, b1, b2));
+        let mut base = V3::<O>::splat(t.base.truncate());
+        while left != 0 {
+            let (id, holding) = next_triangle(&mut left, block, ids, k, triangles);
+            let Some(t) = triangles.phong(id) else {
+                return (k, lit_pixels);
+            };
+            // Not short-circuited: neighbours of other draws are common, and a branch on
+            // the draw alone was mispredicted.
+            if (t.draw != draw) & (*t.params != params) {
+                return (k, lit_pixels);
+            }
+            let mask = lane_mask::<O>(holding);
+            p = V3::select(mask, interpolate(t.p, b1, b2), p);
+            n = V3::select(mask, interpolate(t.n, b1, b2), n);
+            base = V3::select(mask, V3::splat(t.base.truncate()), base);
+        }
+        let (diffuse, specular) = light_lanes(scene, &params, p, n);
+        // `base · diffuse + specular`, what the blocks of one triangle write.
+        let lit = V3 {
+            x: base.x * diffuse.x + specular.x,
+            y: base.y * diffuse.y + specular.y,
+            z: base.z * diffuse.z + specular.z,
+        };
+        O::to_rows(lit, 1.0, &mut out.color[k..k + ROW_BLOCK]);
+        let mut g = gaps;
+        while g != 0 {
+            out.color[k + g.trailing_zeros() as usize] = clear;
+            g &= g - 1;
+        }
+        let shown = !gaps & 0xff;
+        lit_pixels += u64::from(BITS_SET[(shown & 15) as usize] + BITS_SET[(shown >> 4) as usize]);
+        k += ROW_BLOCK;
+    }
+    (k, lit_pixels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lighting::lanes::{PhongBatch, PhongCorners, shade_blocks};
+    use crate::lighting::{BaseColor, LightSample, PreparedKind};
+    use crate::test_support::Rng;
+    use glam::Vec3;
+    use limner_engine::{Material, SpecularModel};
+
+    /// Triangles by id, with a kind per id: plain Phong, or not (`None`).
+    struct Table {
+        tris: Vec<Option<PhongTriangle>>,
+    }
+
+    /// A plain Phong triangle's constants.
+    #[derive(Clone, Copy)]
+    struct PhongTriangle {
+        p: Interpolant,
+        n: Interpolant,
+        base: Vec4,
+        draw: u32,
+        params: PhongParams,
+    }
+
+    impl RowTriangles for Table {
+        fn phong(&mut self, id: u32) -> Option<PhongView<'_>> {
+            self.tris[id as usize].as_ref().map(|t| PhongView {
+                p: &t.p,
+                n: &t.n,
+                base: &t.base,
+                draw: t.draw,
+                params: &t.params,
+            })
+        }
+        fn prefetch(&self, _id: u32) {}
+    }
+
+    /// What the run-by-run path writes for the pixels of one triangle.
+    fn run_colors(scene: &PhongScene, t: &PhongTriangle, bary: &[[f32; 2]]) -> Vec<Vec4> {
+        let mut color = vec![Vec4::NAN; bary.len()];
+        let mut out = ShadedPixels { color: &mut color };
+        let base = BaseColor::Uniform(t.base);
+        let corners = PhongCorners {
+            p: &t.p,
+            n: &t.n,
+            base: &base,
+        };
+        let done = shade_blocks(scene, &t.params, &corners, bary, 0, &mut out);
+        let mut batch = PhongBatch::default();
+        batch.use_params(scene, t.params, &mut out);
+        for (k, &b) in bary.iter().enumerate().skip(done) {
+            batch.push(scene, (t.p.at(b), t.n.at(b), t.base), k, &mut out);
+        }
+        batch.flush(scene, &mut out);
+        color
+    }
+
+    #[test]
+    fn run_length_counts_the_leading_equal_ids() {
+        let mut rng = crate::test_support::Rng(0x2545_f491_4f6c_dd1d);
+        for case in 0..2000 {
+            // Runs of every length, ids that differ in one bit or all, NO_TRIANGLE among them.
+            // Up to two whole probes of sixteen, then quads, then single ids.
+            let len = rng.below(40) as usize;
+            let id = [7, NO_TRIANGLE, 0x8000_0007][case % 3];
+            let other = [id ^ 1, id ^ 0x8000_0000, 0][rng.below(3) as usize];
+            let ids: Vec<u32> = (0..len)
+                .map(|_| if rng.below(9) == 0 { other } else { id })
+                .collect();
+            let expected = ids.iter().position(|&i| i != id).unwrap_or(len);
+            assert_eq!(run_length(&ids, id), expected, "{ids:?}");
+        }
+        assert_eq!(run_length(&[], 3), 0);
+        assert_eq!(run_length(&[3; 9], 3), 9);
+        assert_eq!(run_length(&[3; 35], 3), 35);
+    }
+
+    #[test]
+    fn row_blocks_are_bit_identical_to_runs_and_stop_where_they_must() {
+        let mut rng = Rng(0x5851_f42d_4c95_7f2d);
+        let eye = Vec3::new(0.5, 3.0, 4.0);
+        let view = crate::test_support::view(eye, (-eye).normalize(), false);
+        let lights = vec![LightSample {
+            kind: PreparedKind::Directional {
+                to_light: Vec3::new(0.4, 1.0, 0.3).normalize(),
+            },
+            radiance: Vec3::new(1.0, 0.9, 0.8),
+            shadow: None,
+        }];
+        let material = Material {
+            specular_model: SpecularModel::BlinnPhong,
+            shininess: 32.0,
+            ..Material::default()
+        };
+        let other = Material {
+            shininess: 5.0,
+            ..material.clone()
+        };
+        let clear = Vec4::new(0.05, 0.05, 0.08, 1.0);
+        for case in 0..300 {
+            let scene = PhongScene::new(&view, Vec3::splat(0.08), &lights).with_avx(case % 2 == 0);
+            // Ten triangles: most plain Phong of draw 0 or 1 (same constants), one of a
+            // draw with other constants, one not plain Phong.
+            let tris: Vec<Option<PhongTriangle>> = (0..10)
+                .map(|i| {
+                    let interpolant = |rng: &mut Rng, r| {
+                        Interpolant::of([0, 1, 2].map(|_| rng.vec3(r).extend(0.0)))
+                    };
+                    let (p, n) = (interpolant(&mut rng, 2.0), interpolant(&mut rng, 1.0));
+                    let base = Vec4::new(rng.unit(), rng.unit(), rng.unit(), 1.0);
+                    let (draw, params) = match i {
+                        8 => (2, PhongParams::of(&other)),
+                        _ => (i % 2, PhongParams::of(&material)),
+                    };
+                    (i != 9).then_some(PhongTriangle {
+                        p,
+                        n,
+                        base,
+                        draw,
+                        params,
+                    })
+                })
+                .collect();
+            // A row of runs of 1 to 12 pixels, gaps among them; triangles 8 and 9 rarely.
+            let mut ids = Vec::new();
+            while ids.len() < 40 {
+                let id = match rng.below(40) {
+                    0 => 8,
+                    1 => 9,
+                    2..=6 => NO_TRIANGLE,
+                    r => (r % 8) as u32,
+                };
+                let len = 1 + rng.below(12) as usize;
+                ids.extend(std::iter::repeat_n(id, len));
+            }
+            let bary: Vec<[f32; 2]> = ids
+                .iter()
+                .map(|_| {
+                    let b1 = rng.unit();
+                    [b1, (1.0 - b1) * rng.unit()]
+                })
+                .collect();
+            let from = rng.below(4) as usize;
+            let end = ids.len() - rng.below(4) as usize;
+            let mut color = vec![Vec4::NAN; ids.len()];
+            let mut out = ShadedPixels { color: &mut color };
+            let mut table = Table { tris: tris.clone() };
+            let (stop, lit) = shade_row(
+                &scene,
+                &ids,
+                &bary,
+                (from, end),
+                clear,
+                &mut table,
+                &mut out,
+            );
+            // It stops at the first block it cannot light.
+            let mut expected_stop = from;
+            while end - expected_stop >= ROW_BLOCK {
+                let block = &ids[expected_stop..expected_stop + ROW_BLOCK];
+                let shown: Vec<u32> = block
+                    .iter()
+                    .copied()
+                    .filter(|&i| i != NO_TRIANGLE)
+                    .collect();
+                if shown.is_empty() {
+                    // A gap is filled to its end.
+                    let gap = ids[expected_stop..end]
+                        .iter()
+                        .take_while(|&&i| i == NO_TRIANGLE);
+                    expected_stop += gap.count();
+                    continue;
+                }
+                let first = shown.first().map(|&i| tris[i as usize]);
+                let ok = match first {
+                    Some(Some(f)) => shown.iter().all(|&i| {
+                        tris[i as usize].is_some_and(|t| t.draw == f.draw || t.params == f.params)
+                    }),
+                    _ => false,
+                };
+                if !ok {
+                    break;
+                }
+                expected_stop += ROW_BLOCK;
+            }
+            assert_eq!(
+                stop, expected_stop,
+                "case {case}: {ids:?} from {from} to {end}"
+            );
+            let shown = ids[from..stop]
+                .iter()
+                .filter(|&&i| i != NO_TRIANGLE)
+                .count();
+            assert_eq!(lit, shown as u64, "case {case}");
+            let bits = |v: Vec4| v.to_array().map(f32::to_bits);
+            for k in 0..ids.len() {
+                if !(from..stop).contains(&k) {
+                    assert!(
+                        color[k].is_nan(),
+                        "case {case}: pixel {k} outside the blocks written"
+                    );
+                    continue;
+                }
+                let want = match ids[k] {
+                    NO_TRIANGLE => clear,
+                    id => run_colors(&scene, &tris[id as usize].unwrap(), &bary[k..k + 1])[0],
+                };
+                assert_eq!(bits(color[k]), bits(want), "case {case} pixel {k}");
+            }
+        }
+    }
+}
