@@ -4,8 +4,9 @@
 //! face, per vertex or per pixel; glTF's metallic-roughness BRDF with image-based light) is
 //! [`crate::lighting`], shared with the blend pass. This stage's systems:
 //! [`crate::lighting::prepare_lighting`] (the frame's lights), [`shade_pixels`] (every pixel
-//! of the visibility buffer into the [`ColorBuffer`], runs of one triangle together;
-//! multisampled edge pixels in [`edges`]) and [`fog::fog_surfaces`]. Metallic-roughness
+//! of the visibility buffer into the [`ColorBuffer`]: plain Phong pixels in blocks of a
+//! row whichever triangles they show ([`lanes::shade_row`]), the others in runs of one
+//! triangle; multisampled edge pixels in [`edges`]) and [`fog::fog_surfaces`]. Metallic-roughness
 //! textures are inputs to the lighting and are therefore sampled here, not in Texturing.
 
 pub mod edges;

@@ -112,19 +112,31 @@ pub fn run_length(ids: &[u32], id: u32) -> usize {
     n + rest.iter().position(|&i| i != id).unwrap_or(rest.len())
 }
 
-/// Bit `k` set where lane `k` of `block` holds `id`.
+/// Bit `k` set where lane `k` of `block` (4, 8 or 16 ids) holds `id`.
 #[inline(always)]
-fn lanes_holding(block: &[u32; ROW_BLOCK], id: u32) -> u32 {
+fn lanes_holding(block: &[u32], id: u32) -> u32 {
     let wanted = i32x4::splat(id as i32);
-    let half = |h: &[u32]| {
-        let h: [u32; 4] = h.try_into().expect("four ids");
-        i32x4::from(h.map(|i| i as i32)).cmp_eq(wanted).move_mask() as u32
+    let quad = |q: &[u32]| {
+        let q: [u32; 4] = q[..4].try_into().expect("four ids");
+        i32x4::from(q.map(|i| i as i32)).cmp_eq(wanted).move_mask() as u32
     };
-    half(&block[..4]) | half(&block[4..]) << 4
+    let mut bits = 0;
+    for q in 0..block.len() / 4 {
+        bits |= quad(&block[4 * q..]) << (4 * q);
+    }
+    bits
 }
 
 /// Bits set in each 4-bit mask (the baseline x86-64 target has no `popcnt`).
 const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
+
+/// Bits set in `bits` (below bit 16).
+#[inline(always)]
+fn bits_set(bits: u32) -> u32 {
+    (0..4)
+        .map(|q| u32::from(BITS_SET[((bits >> (4 * q)) & 15) as usize]))
+        .sum()
+}
 
 /// All-ones lanes where bit `k` of the 8-bit `bits` is set.
 #[inline(always)]
@@ -148,29 +160,43 @@ fn lane_mask<O: Octet>(bits: u32) -> O {
     O::join(half(bits), half(bits >> 4))
 }
 
-/// The triangle in the first of the block's lanes `left` (the block at pixel `k` of `ids`)
-/// and its lanes, taken out of `left`.
-#[inline(always)]
-fn next_triangle(
-    left: &mut u32,
-    block: &[u32; ROW_BLOCK],
-    ids: &[u32],
-    k: usize,
-    triangles: &impl RowTriangles,
-) -> (u32, u32) {
-    let lane = left.trailing_zeros() as usize;
-    let id = block[lane];
-    let holding = lanes_holding(block, id);
-    *left &= !holding;
-    // Preparing a triangle starts with its source record, which a frame of a million
-    // small triangles finds in memory: asked for a block ahead.
-    if let Some(&ahead) = ids.get(k + lane + ROW_BLOCK) {
-        triangles.prefetch(ahead);
-    }
-    (id, holding)
+/// Lanes that bit masks choose: a row block's.
+trait BlockLanes: super::Lane {
+    /// All-ones lanes where bit `k` of `bits` is set.
+    fn lanes_where(bits: u32) -> Self;
 }
 
-/// The row walk of [`shade_row`] in lanes `O`.
+impl<O: Octet> BlockLanes for O {
+    #[inline(always)]
+    fn lanes_where(bits: u32) -> Self {
+        lane_mask::<O>(bits)
+    }
+}
+
+impl<O: Octet> BlockLanes for super::Pair<O> {
+    #[inline(always)]
+    fn lanes_where(bits: u32) -> Self {
+        super::Pair(lane_mask::<O>(bits), lane_mask::<O>(bits >> 8))
+    }
+}
+
+/// A block of sixteen lanes (two independent halves: more work in flight, each triangle
+/// found once) follows a block that showed at most this many triangles per eight pixels;
+/// otherwise blocks of eight (fewer lanes for each triangle to fill). The last block
+/// predicts the next one well: triangles of one size lie side by side.
+const WIDE_AFTER_TRIANGLES: u32 = 2;
+
+/// What a block of the row came to.
+enum Block {
+    /// Its pixels were lit: so many showed a triangle, and it showed so many triangles.
+    Lit(u64, u32),
+    /// It shows nothing: a gap of so many pixels, filled with the clear color.
+    Gap(usize),
+    /// Some triangle of it is not for the blocks.
+    Stop,
+}
+
+/// The row walk of [`shade_row`] with lanes `O` (and pairs of them).
 #[inline(always)]
 fn row<O: Octet>(
     scene: &PhongScene,
@@ -183,61 +209,119 @@ fn row<O: Octet>(
 ) -> (usize, u64) {
     let mut lit_pixels = 0u64;
     let mut k = from;
+    let mut wide = true;
     while end - k >= ROW_BLOCK {
-        let block: &[u32; ROW_BLOCK] = ids[k..k + ROW_BLOCK].try_into().expect("a block");
-        let gaps = lanes_holding(block, NO_TRIANGLE);
-        let mut left = !gaps & 0xff;
-        if left == 0 {
-            // A gap between surfaces: the clear color up to the next surface.
-            let run = run_length(&ids[k..end], NO_TRIANGLE);
-            out.color[k..k + run].fill(clear);
-            k += run;
-            continue;
-        }
-        let (b1, b2) = O::from_pairs(&bary[k..k + ROW_BLOCK]);
-        // The block's triangles in the order of their first lane, each interpolated on
-        // all lanes and kept in its own (fewer values live at once than choosing their
-        // constants per lane first).
-        let (id, _) = next_triangle(&mut left, block, ids, k, triangles);
-        let Some(t) = triangles.phong(id) else {
-            return (k, lit_pixels);
+        let (width, step) = match wide && end - k >= 2 * ROW_BLOCK {
+            true => (
+                2 * ROW_BLOCK,
+                block::<super::Pair<O>>(scene, ids, bary, (k, end), clear, triangles, out),
+            ),
+            false => (
+                ROW_BLOCK,
+                block::<O>(scene, ids, bary, (k, end), clear, triangles, out),
+            ),
         };
-        let (params, draw) = (*t.params, t.draw);
-        let (mut p, mut n) = (interpolate(t.p, b1, b2), interpolate(t.n, b1, b2));
-        let mut base = V3::<O>::splat(t.base.truncate());
-        while left != 0 {
-            let (id, holding) = next_triangle(&mut left, block, ids, k, triangles);
-            let Some(t) = triangles.phong(id) else {
-                return (k, lit_pixels);
-            };
-            // Not short-circuited: neighbours of other draws are common, and a branch on
-            // the draw alone was mispredicted.
-            if (t.draw != draw) & (*t.params != params) {
-                return (k, lit_pixels);
+        match step {
+            Block::Lit(lit, shown) => {
+                lit_pixels += lit;
+                wide = shown * ROW_BLOCK as u32 <= WIDE_AFTER_TRIANGLES * width as u32;
+                k += width;
             }
-            let mask = lane_mask::<O>(holding);
-            p = V3::select(mask, interpolate(t.p, b1, b2), p);
-            n = V3::select(mask, interpolate(t.n, b1, b2), n);
-            base = V3::select(mask, V3::splat(t.base.truncate()), base);
+            Block::Gap(run) => k += run,
+            // Sixteen lanes may hold what eight need not: those first.
+            Block::Stop if width > ROW_BLOCK => wide = false,
+            Block::Stop => break,
         }
-        let (diffuse, specular) = light_lanes(scene, &params, p, n);
-        // `base · diffuse + specular`, what the blocks of one triangle write.
-        let lit = V3 {
-            x: base.x * diffuse.x + specular.x,
-            y: base.y * diffuse.y + specular.y,
-            z: base.z * diffuse.z + specular.z,
-        };
-        O::to_rows(lit, 1.0, &mut out.color[k..k + ROW_BLOCK]);
-        let mut g = gaps;
-        while g != 0 {
-            out.color[k + g.trailing_zeros() as usize] = clear;
-            g &= g - 1;
-        }
-        let shown = !gaps & 0xff;
-        lit_pixels += u64::from(BITS_SET[(shown & 15) as usize] + BITS_SET[(shown >> 4) as usize]);
-        k += ROW_BLOCK;
     }
     (k, lit_pixels)
+}
+
+/// The triangle in the first of the lanes `left` of `block` (pixels `k..` of `ids`) and
+/// its lanes, taken out of `left`.
+#[inline(always)]
+fn next_triangle(
+    left: &mut u32,
+    block: &[u32],
+    ids: &[u32],
+    k: usize,
+    triangles: &impl RowTriangles,
+) -> (u32, u32) {
+    let lane = left.trailing_zeros() as usize;
+    let id = block[lane];
+    let holding = lanes_holding(block, id);
+    *left &= !holding;
+    // Preparing a triangle starts with its source record, which a frame of a million
+    // small triangles finds in memory: asked for a block ahead.
+    if let Some(&ahead) = ids.get(k + lane + block.len()) {
+        triangles.prefetch(ahead);
+    }
+    (id, holding)
+}
+
+/// Lights the `B::WIDTH` pixels from pixel `k` of the row (see [`shade_row`]).
+#[inline(always)]
+fn block<B: BlockLanes>(
+    scene: &PhongScene,
+    ids: &[u32],
+    bary: &[[f32; 2]],
+    (k, end): (usize, usize),
+    clear: Vec4,
+    triangles: &mut impl RowTriangles,
+    out: &mut ShadedPixels,
+) -> Block {
+    let width = B::WIDTH;
+    let block = &ids[k..k + width];
+    let gaps = lanes_holding(block, NO_TRIANGLE);
+    let all = (1u32 << width) - 1;
+    let mut left = !gaps & all;
+    if left == 0 {
+        // A gap between surfaces: the clear color up to the next surface.
+        let run = run_length(&ids[k..end], NO_TRIANGLE);
+        out.color[k..k + run].fill(clear);
+        return Block::Gap(run);
+    }
+    let (b1, b2) = B::from_pairs(&bary[k..k + width]);
+    // The block's triangles in the order of their first lane, each interpolated on all
+    // lanes and kept in its own (fewer values live at once than choosing their constants
+    // per lane first).
+    let (id, _) = next_triangle(&mut left, block, ids, k, triangles);
+    let Some(t) = triangles.phong(id) else {
+        return Block::Stop;
+    };
+    let (params, draw) = (*t.params, t.draw);
+    let (mut p, mut n) = (interpolate(t.p, b1, b2), interpolate(t.n, b1, b2));
+    let mut base = V3::<B>::splat(t.base.truncate());
+    let mut shown = 1;
+    while left != 0 {
+        shown += 1;
+        let (id, holding) = next_triangle(&mut left, block, ids, k, triangles);
+        let Some(t) = triangles.phong(id) else {
+            return Block::Stop;
+        };
+        // Not short-circuited: neighbours of other draws are common, and a branch on the
+        // draw alone was mispredicted.
+        if (t.draw != draw) & (*t.params != params) {
+            return Block::Stop;
+        }
+        let mask = B::lanes_where(holding);
+        p = V3::select(mask, interpolate(t.p, b1, b2), p);
+        n = V3::select(mask, interpolate(t.n, b1, b2), n);
+        base = V3::select(mask, V3::splat(t.base.truncate()), base);
+    }
+    let (diffuse, specular) = light_lanes(scene, &params, p, n);
+    // `base · diffuse + specular`, what the blocks of one triangle write.
+    let lit = V3 {
+        x: base.x * diffuse.x + specular.x,
+        y: base.y * diffuse.y + specular.y,
+        z: base.z * diffuse.z + specular.z,
+    };
+    B::to_rows(lit, 1.0, &mut out.color[k..k + width]);
+    let mut g = gaps;
+    while g != 0 {
+        out.color[k + g.trailing_zeros() as usize] = clear;
+        g &= g - 1;
+    }
+    Block::Lit(u64::from(bits_set(!gaps & all)), shown)
 }
 
 #[cfg(test)]
@@ -396,38 +480,26 @@ mod tests {
                 &mut table,
                 &mut out,
             );
-            // It stops at the first block it cannot light.
-            let mut expected_stop = from;
-            while end - expected_stop >= ROW_BLOCK {
-                let block = &ids[expected_stop..expected_stop + ROW_BLOCK];
-                let shown: Vec<u32> = block
+            // Whether a block of eight from `at` can be lit: a gap, or plain Phong triangles
+            // with the first one's constants.
+            let litable = |at: usize| {
+                let shown: Vec<u32> = ids[at..at + ROW_BLOCK]
                     .iter()
                     .copied()
                     .filter(|&i| i != NO_TRIANGLE)
                     .collect();
-                if shown.is_empty() {
-                    // A gap is filled to its end.
-                    let gap = ids[expected_stop..end]
-                        .iter()
-                        .take_while(|&&i| i == NO_TRIANGLE);
-                    expected_stop += gap.count();
-                    continue;
-                }
-                let first = shown.first().map(|&i| tris[i as usize]);
-                let ok = match first {
+                match shown.first().map(|&i| tris[i as usize]) {
+                    None => true,
                     Some(Some(f)) => shown.iter().all(|&i| {
                         tris[i as usize].is_some_and(|t| t.draw == f.draw || t.params == f.params)
                     }),
-                    _ => false,
-                };
-                if !ok {
-                    break;
+                    Some(None) => false,
                 }
-                expected_stop += ROW_BLOCK;
-            }
-            assert_eq!(
-                stop, expected_stop,
-                "case {case}: {ids:?} from {from} to {end}"
+            };
+            // It stops only where no block can go on.
+            assert!(
+                end - stop < ROW_BLOCK || !litable(stop),
+                "case {case}: {ids:?} from {from} to {end}, stop {stop}"
             );
             let shown = ids[from..stop]
                 .iter()
