@@ -22,7 +22,7 @@ use std::ops::{Add, BitAnd, Div, Mul, MulAssign, Neg, Sub};
 use wide::{CmpGt, CmpLt, f32x4, f32x8};
 
 mod rows;
-pub use rows::{PhongView, ROW_BLOCK, RowTriangles, run_length, shade_row};
+pub use rows::{PhongView, ROW_BLOCK, RowPixels, RowTriangles, run_length, shade_row};
 
 /// Pixels of one run lit together while as many are left.
 pub const DOUBLE_BLOCK_LANES: usize = 16;

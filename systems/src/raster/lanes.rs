@@ -14,7 +14,7 @@ const LANES: u32 = 4;
 
 /// Bits set in each 4-bit lane mask (the baseline x86-64 target has no `popcnt`, and
 /// `count_ones` is a dozen instructions without it).
-pub(super) const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
+pub(crate) const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
 
 /// How many rows ahead of the row being drawn its triangle's barycentrics are prefetched.
 const PREFETCH_ROWS: usize = 2;
@@ -43,7 +43,7 @@ fn prefetch_for_write<T>(p: &T) {
 
 /// All-ones lanes where bit `k` of `bits` is set.
 #[inline(always)]
-pub(super) fn lane_mask(bits: u32) -> f32x4 {
+pub(crate) fn lane_mask(bits: u32) -> f32x4 {
     const MASKS: [[u32; 4]; 16] = {
         let mut masks = [[0; 4]; 16];
         let mut bits = 0;

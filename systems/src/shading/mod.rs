@@ -194,6 +194,12 @@ pub fn shade_pixels(
                     let ids = &vis.triangle[first..first + color.len()];
                     let barys = &vis.barycentrics[first..first + color.len()];
                     let scene = ctx.phong_scene();
+                    let row_pixels = lanes::RowPixels {
+                        scene: &scene,
+                        ids,
+                        bary: barys,
+                        clear,
+                    };
                     let mut batch = lanes::PhongBatch::default();
                     let mut out = ShadedPixels { color };
                     // Only the columns of each row that Rasterization drew.
@@ -223,11 +229,8 @@ pub fn shade_pixels(
                                     prepared: &mut *prepared,
                                 };
                                 let (stop, lit) = lanes::shade_row(
-                                    &scene,
-                                    ids,
-                                    barys,
+                                    &row_pixels,
                                     (k, end),
-                                    clear,
                                     &mut triangles,
                                     &mut out,
                                 );

@@ -8,9 +8,10 @@
 
 use super::{Octet, PhongParams, PhongScene, V3, interpolate, light_lanes};
 use crate::lighting::{Interpolant, ShadedPixels};
+use crate::raster::{BITS_SET, lane_mask as quad_mask};
 use glam::Vec4;
 use limner_engine::pipeline::NO_TRIANGLE;
-use wide::{CmpEq, f32x4, f32x8, i32x4};
+use wide::{CmpEq, f32x8, i32x4};
 
 /// Pixels lit together in a row block.
 pub const ROW_BLOCK: usize = 8;
@@ -38,45 +39,51 @@ pub trait RowTriangles {
     fn prefetch(&self, id: u32);
 }
 
-/// Lights pixels `from..` of a row (indices into `ids`, `bary` and `out`, up to `end`),
-/// eight at a time, while every triangle of the next eight is a plain Phong triangle with
-/// the first one's material constants; pixels showing no triangle get `clear` (gaps run
-/// by run). Returns where it stopped (the caller lights the run there its own way: another
-/// kind of triangle, fewer than eight pixels left) and how many pixels it lit.
+/// What a row walk reads: the frame's lights and camera, the pixels' triangles and
+/// barycentrics (indexed like the colors they are lit into), and the clear color for the
+/// pixels that show nothing.
+#[derive(Clone, Copy)]
+pub struct RowPixels<'a> {
+    /// The frame's lights and camera.
+    pub scene: &'a PhongScene<'a>,
+    /// Each pixel's triangle ([`NO_TRIANGLE`] where none).
+    pub ids: &'a [u32],
+    /// Each pixel's perspective-correct barycentrics.
+    pub bary: &'a [[f32; 2]],
+    /// The color of pixels that show nothing.
+    pub clear: Vec4,
+}
+
+/// Lights pixels `from..` of a row (up to `end`), eight or sixteen at a time, while every
+/// triangle of the next eight is a plain Phong triangle with the first one's material
+/// constants; pixels showing no triangle get the clear color (gaps run by run). Returns
+/// where it stopped (the caller lights the run there its own way: another kind of
+/// triangle, fewer than eight pixels left) and how many pixels it lit.
 pub fn shade_row(
-    scene: &PhongScene,
-    ids: &[u32],
-    bary: &[[f32; 2]],
+    row: &RowPixels,
     (from, end): (usize, usize),
-    clear: Vec4,
     triangles: &mut impl RowTriangles,
     out: &mut ShadedPixels,
 ) -> (usize, u64) {
     #[cfg(target_arch = "x86_64")]
-    if let Some(token) = scene.avx {
+    if let Some(token) = row.scene.avx {
         // SAFETY: the token exists only where the processor has AVX.
-        return unsafe {
-            shade_row_avx(token, scene, ids, bary, (from, end), clear, triangles, out)
-        };
+        return unsafe { shade_row_avx(token, row, (from, end), triangles, out) };
     }
-    row::<f32x8>(scene, ids, bary, (from, end), clear, triangles, out)
+    walk::<f32x8>(row, (from, end), triangles, out)
 }
 
 /// [`shade_row`] on AVX registers; `_avx` proves the processor has them.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-#[allow(clippy::too_many_arguments)]
 fn shade_row_avx(
     _avx: super::avx::AvxToken,
-    scene: &PhongScene,
-    ids: &[u32],
-    bary: &[[f32; 2]],
+    row: &RowPixels,
     range: (usize, usize),
-    clear: Vec4,
     triangles: &mut impl RowTriangles,
     out: &mut ShadedPixels,
 ) -> (usize, u64) {
-    row::<super::avx::Avx8>(scene, ids, bary, range, clear, triangles, out)
+    walk::<super::avx::Avx8>(row, range, triangles, out)
 }
 
 /// How many ids from the first on equal `id`: compared sixteen at a time, four per
@@ -127,10 +134,7 @@ fn lanes_holding(block: &[u32], id: u32) -> u32 {
     bits
 }
 
-/// Bits set in each 4-bit mask (the baseline x86-64 target has no `popcnt`).
-const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
-
-/// Bits set in `bits` (below bit 16).
+/// Bits set in `bits` (below bit 16; the baseline x86-64 target has no `popcnt`).
 #[inline(always)]
 fn bits_set(bits: u32) -> u32 {
     (0..4)
@@ -141,23 +145,7 @@ fn bits_set(bits: u32) -> u32 {
 /// All-ones lanes where bit `k` of the 8-bit `bits` is set.
 #[inline(always)]
 fn lane_mask<O: Octet>(bits: u32) -> O {
-    const MASKS: [[u32; 4]; 16] = {
-        let mut masks = [[0; 4]; 16];
-        let mut bits = 0;
-        while bits < 16 {
-            let mut k = 0;
-            while k < 4 {
-                if bits & (1 << k) != 0 {
-                    masks[bits][k] = u32::MAX;
-                }
-                k += 1;
-            }
-            bits += 1;
-        }
-        masks
-    };
-    let half = |b: u32| -> f32x4 { bytemuck::cast(MASKS[(b & 15) as usize]) };
-    O::join(half(bits), half(bits >> 4))
+    O::join(quad_mask(bits & 15), quad_mask((bits >> 4) & 15))
 }
 
 /// Lanes that bit masks choose: a row block's.
@@ -198,12 +186,9 @@ enum Block {
 
 /// The row walk of [`shade_row`] with lanes `O` (and pairs of them).
 #[inline(always)]
-fn row<O: Octet>(
-    scene: &PhongScene,
-    ids: &[u32],
-    bary: &[[f32; 2]],
+fn walk<O: Octet>(
+    row: &RowPixels,
     (from, end): (usize, usize),
-    clear: Vec4,
     triangles: &mut impl RowTriangles,
     out: &mut ShadedPixels,
 ) -> (usize, u64) {
@@ -214,12 +199,9 @@ fn row<O: Octet>(
         let (width, step) = match wide && end - k >= 2 * ROW_BLOCK {
             true => (
                 2 * ROW_BLOCK,
-                block::<super::Pair<O>>(scene, ids, bary, (k, end), clear, triangles, out),
+                block::<super::Pair<O>>(row, (k, end), triangles, out),
             ),
-            false => (
-                ROW_BLOCK,
-                block::<O>(scene, ids, bary, (k, end), clear, triangles, out),
-            ),
+            false => (ROW_BLOCK, block::<O>(row, (k, end), triangles, out)),
         };
         match step {
             Block::Lit(lit, shown) => {
@@ -261,14 +243,17 @@ fn next_triangle(
 /// Lights the `B::WIDTH` pixels from pixel `k` of the row (see [`shade_row`]).
 #[inline(always)]
 fn block<B: BlockLanes>(
-    scene: &PhongScene,
-    ids: &[u32],
-    bary: &[[f32; 2]],
+    row: &RowPixels,
     (k, end): (usize, usize),
-    clear: Vec4,
     triangles: &mut impl RowTriangles,
     out: &mut ShadedPixels,
 ) -> Block {
+    let RowPixels {
+        scene,
+        ids,
+        bary,
+        clear,
+    } = *row;
     let width = B::WIDTH;
     let block = &ids[k..k + width];
     let gaps = lanes_holding(block, NO_TRIANGLE);
@@ -471,15 +456,13 @@ mod tests {
             let mut color = vec![Vec4::NAN; ids.len()];
             let mut out = ShadedPixels { color: &mut color };
             let mut table = Table { tris: tris.clone() };
-            let (stop, lit) = shade_row(
-                &scene,
-                &ids,
-                &bary,
-                (from, end),
+            let row = RowPixels {
+                scene: &scene,
+                ids: &ids,
+                bary: &bary,
                 clear,
-                &mut table,
-                &mut out,
-            );
+            };
+            let (stop, lit) = shade_row(&row, (from, end), &mut table, &mut out);
             // Whether a block of eight from `at` can be lit: a gap, or plain Phong triangles
             // with the first one's constants.
             let litable = |at: usize| {
