@@ -222,8 +222,9 @@ pub fn shade_pixels(
                         let mut k = start;
                         while k < end {
                             if row_blocks && end - k >= lanes::ROW_BLOCK {
-                                // Eight pixels at a time while the row shows plain Phong
-                                // triangles; what stops the blocks is lit below, a run.
+                                // Eight or sixteen pixels at a time while the row shows
+                                // plain Phong triangles; what stops the blocks is lit below,
+                                // one run.
                                 let mut triangles = PreparedRow {
                                     ctx: &ctx,
                                     prepared: &mut *prepared,
