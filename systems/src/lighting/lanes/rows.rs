@@ -1,6 +1,6 @@
-//! Shading's rows eight pixels at a time, whichever Phong triangles they show: each lane
-//! takes its own triangle's constants (chosen by masks from those of the block's few
-//! triangles), so a block needs no run of one triangle. Runs of small triangles are a few
+//! Shading's rows eight or sixteen pixels at a time, whichever Phong triangles they show:
+//! each of the block's few triangles is interpolated on all lanes and masks keep each
+//! lane's own, so a block needs no run of one triangle. Runs of small triangles are a few
 //! pixels long; lighting them run by run cost a call, a broadcast of the triangle's
 //! constants and a partly used block per run, and their last pixels went through the
 //! [`super::PhongBatch`]'s gather. Each lane still performs [`super::light_point`]'s
