@@ -91,31 +91,22 @@ fn shade_row_avx(
 /// runs end within the first sixteen, found with one branch).
 #[inline(always)]
 pub fn run_length(ids: &[u32], id: u32) -> usize {
-    let wanted = i32x4::splat(id as i32);
-    let equal = |quad: &[u32]| {
-        let quad: [u32; 4] = quad[..4].try_into().expect("four ids");
-        i32x4::from(quad.map(|i| i as i32))
-            .cmp_eq(wanted)
-            .move_mask() as u32
-    };
     let mut n = 0;
     while ids.len() - n >= 16 {
-        let at = &ids[n..n + 16];
-        let mask = equal(at) | equal(&at[4..]) << 4 | equal(&at[8..]) << 8 | equal(&at[12..]) << 12;
+        let mask = lanes_holding(&ids[n..n + 16], id);
         if mask != 0xffff {
             return n + (!mask).trailing_zeros() as usize;
         }
         n += 16;
     }
-    let mut quads = ids[n..].chunks_exact(4);
-    for quad in &mut quads {
-        let mask = equal(quad);
+    while ids.len() - n >= 4 {
+        let mask = lanes_holding(&ids[n..n + 4], id);
         if mask != 0b1111 {
             return n + (!mask).trailing_zeros() as usize;
         }
         n += 4;
     }
-    let rest = quads.remainder();
+    let rest = &ids[n..];
     n + rest.iter().position(|&i| i != id).unwrap_or(rest.len())
 }
 
