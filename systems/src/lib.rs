@@ -26,6 +26,7 @@ pub mod scan_conversion;
 // The stages and what they share: crate-private (docs/API.md).
 pub(crate) mod blend_order;
 pub(crate) mod blending;
+pub(crate) mod lane_masks;
 pub(crate) mod lighting;
 pub(crate) mod morph;
 pub(crate) mod output;

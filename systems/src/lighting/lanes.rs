@@ -963,11 +963,7 @@ fn shade_block<L: Lane>(
     if let BaseColor::Uniform(c) = corners.base {
         // Only the lit color is written: combined in lanes, one transpose.
         let (diffuse, specular) = light;
-        let lit = V3 {
-            x: L::splat(c.x) * diffuse.x + specular.x,
-            y: L::splat(c.y) * diffuse.y + specular.y,
-            z: L::splat(c.z) * diffuse.z + specular.z,
-        };
+        let lit = lit_lanes(V3::splat(c.truncate()), diffuse, specular);
         L::to_rows(lit, 1.0, &mut out.color[at..at + width]);
         return;
     }
@@ -978,6 +974,17 @@ fn shade_block<L: Lane>(
     put_results(&base[..width], light, |k, d, s| {
         out.put(at + k, d, s);
     });
+}
+
+/// The lit color `base · diffuse + specular` per lane and channel (what
+/// [`super::lit_color`] computes for one pixel).
+#[inline(always)]
+fn lit_lanes<L: Lane>(base: V3<L>, diffuse: V3<L>, specular: V3<L>) -> V3<L> {
+    V3 {
+        x: base.x * diffuse.x + specular.x,
+        y: base.y * diffuse.y + specular.y,
+        z: base.z * diffuse.z + specular.z,
+    }
 }
 
 /// [`Interpolant::at`] per lane, in its order (no closure: a closure's body is compiled

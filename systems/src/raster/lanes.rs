@@ -6,15 +6,12 @@
 
 use super::Band;
 use super::triangle::{Coverage, edge_at};
+use crate::lane_masks::{BITS_SET, lane_mask};
 use limner_engine::pipeline::{SUBPIXEL_BITS, SUBPIXEL_ONE, ScreenTriangle};
 use wide::{CmpGe, CmpGt, CmpLt, f32x4, f64x4};
 
 /// Pixels tested together.
 const LANES: u32 = 4;
-
-/// Bits set in each 4-bit lane mask (the baseline x86-64 target has no `popcnt`, and
-/// `count_ones` is a dozen instructions without it).
-pub(crate) const BITS_SET: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
 
 /// How many rows ahead of the row being drawn its triangle's barycentrics are prefetched.
 const PREFETCH_ROWS: usize = 2;
@@ -39,27 +36,6 @@ fn prefetch_for_write<T>(p: &T) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;
-}
-
-/// All-ones lanes where bit `k` of `bits` is set.
-#[inline(always)]
-pub(crate) fn lane_mask(bits: u32) -> f32x4 {
-    const MASKS: [[u32; 4]; 16] = {
-        let mut masks = [[0; 4]; 16];
-        let mut bits = 0;
-        while bits < 16 {
-            let mut k = 0;
-            while k < 4 {
-                if bits & (1 << k) != 0 {
-                    masks[bits][k] = u32::MAX;
-                }
-                k += 1;
-            }
-            bits += 1;
-        }
-        masks
-    };
-    bytemuck::cast(MASKS[bits as usize & 15])
 }
 
 /// Fixed-point coordinates below this keep every edge value under 2⁵³ (exact in `f64`).

@@ -16,7 +16,7 @@ pub mod triangle;
 
 use crate::surface::{DrawAssets, DrawInputs, surface_of};
 use bevy_ecs::prelude::*;
-pub(crate) use lanes::{BITS_SET, barycentrics_at_pixels, lane_mask};
+pub(crate) use lanes::barycentrics_at_pixels;
 use limner_engine::pipeline::{
     ActiveView, NO_TRIANGLE, ProjectedGeometry, RenderStats, RowSpan, ScreenTriangle,
     VisibilityBuffer, VisibilityBufferMut,

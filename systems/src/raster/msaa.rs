@@ -18,6 +18,7 @@ use super::quad::{self, Quad};
 use super::triangle::DepthPlane;
 use super::{AlphaContext, Bins, PixelRect, PixelRows, lanes};
 use super::{Coverage, barycentrics_at_pixel, for_each_sampled_pixel};
+use crate::lane_masks::{BITS_SET, lane_mask};
 use crate::surface::surface_of;
 use limner_engine::pipeline::{
     EdgePixel, NO_TRIANGLE, RowSpan, ScreenTriangle, VisibilityBufferMut,
@@ -203,16 +204,16 @@ impl SampleBand {
                 // edges they change from pixel to pixel, and mispredicted branches cost
                 // more than writing a pixel's samples back unchanged.
                 let covered = Q::inside(&ev, &biases);
-                self.tested += u64::from(lanes::BITS_SET[covered as usize]);
+                self.tested += u64::from(BITS_SET[covered as usize]);
                 let depth = (z0 + ev[1] * a1 + ev[2] * a2).to_f32();
                 let i = at + x as usize;
                 let old = f32x4::from(self.depth[i]);
-                let nearer_lanes = depth.cmp_lt(old) & lanes::lane_mask(covered);
+                let nearer_lanes = depth.cmp_lt(old) & lane_mask(covered);
                 let nearer = nearer_lanes.move_mask() as u32;
                 self.depth[i] = nearer_lanes.blend(depth, old).to_array();
                 let old_ids: f32x4 = bytemuck::cast(self.ids[i]);
                 self.ids[i] = bytemuck::cast(nearer_lanes.blend(bytemuck::cast(ids), old_ids));
-                self.passed += u64::from(lanes::BITS_SET[nearer as usize]);
+                self.passed += u64::from(BITS_SET[nearer as usize]);
                 let drawn = nearer != 0;
                 lo = if drawn { lo.min(x) } else { lo };
                 hi = if drawn { x + 1 } else { hi };
@@ -238,7 +239,7 @@ impl SampleBand {
             let b = barycentrics_at_pixel(tri, x, y);
             let surface = surface_of(ctx.geometry, ctx.draws, index, b);
             if surface.is_some_and(|s| !draw.passes_alpha_test(&s)) {
-                self.tested += u64::from(lanes::BITS_SET[mask as usize & 15]);
+                self.tested += u64::from(BITS_SET[mask as usize & 15]);
                 return;
             }
             for (s, &z) in z.iter().enumerate() {

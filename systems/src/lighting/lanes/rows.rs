@@ -6,9 +6,9 @@
 //! [`super::PhongBatch`]'s gather. Each lane still performs [`super::light_point`]'s
 //! operations in its order, so the colors are bit-identical to the run-by-run ones.
 
-use super::{Octet, PhongParams, PhongScene, V3, interpolate, light_lanes};
+use super::{Octet, PhongParams, PhongScene, V3, interpolate, light_lanes, lit_lanes};
+use crate::lane_masks::{BITS_SET, lane_mask as quad_mask};
 use crate::lighting::{Interpolant, ShadedPixels};
-use crate::raster::{BITS_SET, lane_mask as quad_mask};
 use glam::Vec4;
 use limner_engine::pipeline::NO_TRIANGLE;
 use wide::{CmpEq, f32x8, i32x4};
@@ -285,13 +285,11 @@ fn block<B: BlockLanes>(
         base = V3::select(mask, V3::splat(t.base.truncate()), base);
     }
     let (diffuse, specular) = light_lanes(scene, &params, p, n);
-    // `base · diffuse + specular`, what the blocks of one triangle write.
-    let lit = V3 {
-        x: base.x * diffuse.x + specular.x,
-        y: base.y * diffuse.y + specular.y,
-        z: base.z * diffuse.z + specular.z,
-    };
-    B::to_rows(lit, 1.0, &mut out.color[k..k + width]);
+    B::to_rows(
+        lit_lanes(base, diffuse, specular),
+        1.0,
+        &mut out.color[k..k + width],
+    );
     let mut g = gaps;
     while g != 0 {
         out.color[k + g.trailing_zeros() as usize] = clear;
