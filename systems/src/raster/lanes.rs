@@ -113,6 +113,8 @@ fn perspective_lanes(l1: f32x4, l2: f32x4, inv_w: &[f32x4; 3]) -> [f32x4; 2] {
 /// column `x0` on in row `y`, one per element of `out`, bit for bit: the triangle set up
 /// once for the run and its pixels done four at a time (multisampling's resolve, which
 /// gives each pixel whose samples all show one triangle the barycentrics of its center).
+/// Not inlined: the resolve's per-pixel loop stays small around its calls.
+#[inline(never)]
 pub(super) fn center_barycentrics(tri: &ScreenTriangle, x0: u32, y: u32, out: &mut [[f32; 2]]) {
     if !fits_lanes(tri) {
         for (k, slot) in out.iter_mut().enumerate() {
@@ -147,25 +149,26 @@ pub(super) fn center_barycentrics(tri: &ScreenTriangle, x0: u32, y: u32, out: &m
     );
     let inv = f64x4::splat(inv_area);
     let inv_w = tri.inv_w.map(f32x4::splat);
-    let mut blocks = out.chunks_exact_mut(LANES as usize);
-    for block in &mut blocks {
+    let block = |e1: i64, e2: i64| {
         // Whole numbers below 2⁵³ (`fits_lanes`): exact in `f64`, as the scalar `i64`s.
         let l1 = to_f32((f64x4::splat(e1 as f64) + o1) * inv);
         let l2 = to_f32((f64x4::splat(e2 as f64) + o2) * inv);
         let [b1, b2] = perspective_lanes(l1, l2, &inv_w);
         let (b1, b2) = (b1.to_array(), b2.to_array());
-        for (k, slot) in block.iter_mut().enumerate() {
-            *slot = [b1[k], b2[k]];
-        }
+        std::array::from_fn::<_, 4, _>(|k| [b1[k], b2[k]])
+    };
+    let mut blocks = out.chunks_exact_mut(LANES as usize);
+    for slots in &mut blocks {
+        slots.copy_from_slice(&block(e1, e2));
         e1 += s1 * i64::from(LANES);
         e2 += s2 * i64::from(LANES);
     }
-    for slot in blocks.into_remainder() {
-        let l1 = (e1 as f64 * inv_area) as f32;
-        let l2 = (e2 as f64 * inv_area) as f32;
-        *slot = super::perspective_correct([1.0 - l1 - l2, l1, l2], tri.inv_w);
-        e1 += s1;
-        e2 += s2;
+    // The last one to three pixels from a whole block too: each lane is the scalar path's
+    // operations, so its first lanes are those pixels' values.
+    let rest = blocks.into_remainder();
+    if !rest.is_empty() {
+        let n = rest.len();
+        rest.copy_from_slice(&block(e1, e2)[..n]);
     }
 }
 

@@ -134,6 +134,7 @@ pub fn rasterize(
         PixelRows::of(vis, width, BAND_ROWS)
             .0
             .enumerate()
+            .with_max_len(1)
             .map(|(band, mut rows_of_band)| {
                 let _timing = profiler.task(Stage::Rasterization);
                 rows_of_band.clear_drawn(width as usize);

@@ -25,7 +25,7 @@ use limner_engine::pipeline::{
 };
 use limner_engine::{AlphaMode, Profiler, Stage};
 use rayon::prelude::*;
-use wide::{CmpLt, f32x4, f64x4};
+use wide::{CmpEq, CmpLt, f32x4, f64x4, i32x4};
 
 /// Rows per parallel band: a band's samples (`BAND_ROWS · width · 32` bytes) stay in a
 /// core's caches while its triangles are drawn.
@@ -302,6 +302,7 @@ pub(super) fn rasterize(
         .zip(samples.depth.par_iter_mut())
         .zip(samples.edges.par_iter_mut())
         .enumerate()
+        .with_max_len(1)
         .map(|(band, ((mut rows_of_band, kept), edges))| {
             let _timing = profiler.task(Stage::Rasterization);
             edges.clear();
@@ -373,7 +374,34 @@ fn resolve(
                 lanes::center_barycentrics(tri, run.1 as u32, y, &mut bary[at + run.1..at + x]);
             }
         };
-        for x in span.range() {
+        let range = span.range();
+        let mut x = range.start;
+        // Four pixels at a time: their samples transposed into lanes, the nearest depth and
+        // whether all four samples show one triangle found for all four at once; the run
+        // and edge bookkeeping only where a pixel leaves the current run.
+        while x + 4 <= range.end {
+            let i = at + x;
+            let group = resolve_four(band, i);
+            depth[i..i + 4].copy_from_slice(&group.depth);
+            ids[i..i + 4].copy_from_slice(&group.ids);
+            if group.ids != [run.0; 4] || group.edges != 0 {
+                for (k, &id) in group.ids.iter().enumerate() {
+                    if id != run.0 {
+                        end_run(run, x + k, bary);
+                        run = (id, x + k);
+                    }
+                    if group.edges & (1 << k) != 0 {
+                        edges.push(EdgePixel {
+                            x: (x + k) as u32,
+                            y,
+                            triangles: band.triangles_at(i + k),
+                        });
+                    }
+                }
+            }
+            x += 4;
+        }
+        for x in x..range.end {
             let i = at + x;
             let [d0, d1, d2, d3] = band.depth[i];
             // Depths are never NaN: the plain comparison, SSE's `minss` (one instruction,
@@ -397,6 +425,37 @@ fn resolve(
             }
         }
         end_run(run, span.range().end, bary);
+    }
+}
+
+/// Four neighbouring pixels resolved together (see [`resolve_four`]).
+struct FourPixels {
+    /// Each pixel's nearest sample depth.
+    depth: [f32; 4],
+    /// The triangle all four samples of a pixel show, else [`NO_TRIANGLE`].
+    ids: [u32; 4],
+    /// Bit per pixel whose samples show more than one triangle (or some nothing).
+    edges: u32,
+}
+
+/// Pixels `i..i + 4` of the band: the scalar resolve's results (the same `minss` order
+/// for the depth), their samples transposed so that each lane is one pixel.
+#[inline(always)]
+fn resolve_four(band: &SampleBand, i: usize) -> FourPixels {
+    let d: [f32x4; 4] = std::array::from_fn(|k| f32x4::from(band.depth[i + k]));
+    let t: [i32x4; 4] = std::array::from_fn(|k| bytemuck::cast(band.ids[i + k]));
+    let [d0, d1, d2, d3] = f32x4::transpose(d);
+    let none = i32x4::splat(NO_TRIANGLE as i32);
+    // A sample's triangle counts only where its depth is below the cleared 1.0.
+    let shown =
+        |d: f32x4, t: i32x4| bytemuck::cast::<f32x4, i32x4>(d.cmp_lt(f32x4::ONE)).blend(t, none);
+    let [t0, t1, t2, t3] = i32x4::transpose(t);
+    let (s0, s1, s2, s3) = (shown(d0, t0), shown(d1, t1), shown(d2, t2), shown(d3, t3));
+    let single = s0.cmp_eq(s1) & s0.cmp_eq(s2) & s0.cmp_eq(s3);
+    FourPixels {
+        depth: d0.fast_min(d1).fast_min(d2).fast_min(d3).to_array(),
+        ids: bytemuck::cast(single.blend(s0, none)),
+        edges: !(single.move_mask() as u32) & 0b1111,
     }
 }
 
@@ -484,5 +543,110 @@ mod tests {
                 assert_eq!(walk.spans, scalar.spans, "case {case} walk {k}");
             }
         }
+    }
+    /// The resolve (four pixels at a time, runs' barycentrics together) against its
+    /// definition pixel by pixel: nearest sample depth, the triangle of pixels whose four
+    /// samples show one, that triangle's center barycentrics ([`barycentrics_at_pixel`]),
+    /// and every other drawn pixel listed as an edge pixel in row order. Random overlapping
+    /// triangles in a band whose width is no multiple of four.
+    #[test]
+    fn resolve_is_the_pixel_by_pixel_definition() {
+        let (width, rows, y0) = (53u32, BAND_ROWS, 12u32);
+        let rect = PixelRect {
+            x0: 0,
+            y0,
+            x1: width,
+            y1: y0 + rows,
+        };
+        let len = (width * rows) as usize;
+        let w = width as usize;
+        let mut rng = crate::test_support::Rng(0x5eed_0f_4e50_1e);
+        let mut next = |m: u64| rng.below(m);
+        let mut band = SampleBand::default();
+        let (mut edge_pixels, mut single_pixels) = (0, 0);
+        for case in 0..60 {
+            band.begin_band(len, width, y0);
+            let reach = [2, 6, 30][case % 3] * 256;
+            let mut triangles = Vec::new();
+            for index in 0..12 {
+                let (cx, cy) = (
+                    next(u64::from(width) * 256) as i32,
+                    (y0 * 256) as i32 + next(u64::from(rows) * 256) as i32,
+                );
+                let mut tri = ScreenTriangle {
+                    x: [0; 3],
+                    y: [0; 3],
+                    z: [0.0; 3],
+                    inv_w: [1.0; 3],
+                };
+                for k in 0..3 {
+                    tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
+                    tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
+                    tri.z[k] = next(1000) as f32 / 1000.0;
+                    tri.inv_w[k] = 0.25 + next(1000) as f32 / 500.0;
+                }
+                crate::test_support::orient_positive(&mut tri);
+                band.draw(index, &tri, rect, None);
+                triangles.push(tri);
+            }
+            band.end_band();
+            let (mut depth, mut ids) = (vec![1.0f32; len], vec![NO_TRIANGLE; len]);
+            let mut bary = vec![[f32::NAN; 2]; len];
+            let (mut spans, mut depth_spans) = (
+                vec![RowSpan::EMPTY; BAND_ROWS as usize],
+                vec![RowSpan::EMPTY; BAND_ROWS as usize],
+            );
+            let mut edges = Vec::new();
+            let out = PixelRows {
+                depth: &mut depth,
+                ids: &mut ids,
+                bary: &mut bary,
+                spans: &mut spans,
+                depth_spans: &mut depth_spans,
+            };
+            resolve(&band, &triangles, rows as usize, out, &mut edges);
+            let mut expected_edges = Vec::new();
+            for row in 0..rows as usize {
+                assert_eq!(spans[row], band.spans[row], "case {case} row {row}");
+                let y = y0 + row as u32;
+                for x in band.spans[row].range() {
+                    let i = row * w + x;
+                    let d = band.depth[i];
+                    let nearest = d.into_iter().reduce(|a, b| if a < b { a } else { b });
+                    assert_eq!(
+                        depth[i].to_bits(),
+                        nearest.unwrap().to_bits(),
+                        "case {case} ({x}, {y})"
+                    );
+                    let samples = band.triangles_at(i);
+                    if samples == [samples[0]; 4] {
+                        assert_eq!(ids[i], samples[0], "case {case} ({x}, {y})");
+                        if samples[0] != NO_TRIANGLE {
+                            single_pixels += 1;
+                            let b =
+                                barycentrics_at_pixel(&triangles[samples[0] as usize], x as u32, y);
+                            assert_eq!(
+                                bary[i].map(f32::to_bits),
+                                b.map(f32::to_bits),
+                                "case {case} ({x}, {y})"
+                            );
+                        }
+                    } else {
+                        assert_eq!(ids[i], NO_TRIANGLE, "case {case} ({x}, {y})");
+                        expected_edges.push(EdgePixel {
+                            x: x as u32,
+                            y,
+                            triangles: samples,
+                        });
+                    }
+                }
+            }
+            edge_pixels += expected_edges.len();
+            assert_eq!(edges, expected_edges, "case {case}");
+        }
+        assert!(
+            edge_pixels > 1000 && single_pixels > 1000,
+            "{edge_pixels} {single_pixels}"
+        );
     }
 }

@@ -184,6 +184,7 @@ pub fn shade_pixels(
             .par_chunks_mut(chunk)
             .zip(out.spans.par_chunks_mut(ROWS_PER_TASK))
             .enumerate()
+            .with_max_len(1)
             .map(|(task, (color, spans))| {
                 let _timing = profiler.task(Stage::Shading);
                 // Prepared triangles are kept per worker thread: a triangle spans
