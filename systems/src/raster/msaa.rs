@@ -560,7 +560,7 @@ mod tests {
         };
         let len = (width * rows) as usize;
         let w = width as usize;
-        let mut rng = crate::test_support::Rng(0x5eed_0f_4e50_1e);
+        let mut rng = crate::test_support::Rng(0x5eed_0f4e_501e);
         let mut next = |m: u64| rng.below(m);
         let mut band = SampleBand::default();
         let (mut edge_pixels, mut single_pixels) = (0, 0);
@@ -606,10 +606,10 @@ mod tests {
             };
             resolve(&band, &triangles, rows as usize, out, &mut edges);
             let mut expected_edges = Vec::new();
-            for row in 0..rows as usize {
-                assert_eq!(spans[row], band.spans[row], "case {case} row {row}");
+            assert_eq!(spans, band.spans, "case {case}");
+            for (row, span) in band.spans.iter().enumerate() {
                 let y = y0 + row as u32;
-                for x in band.spans[row].range() {
+                for x in span.range() {
                     let i = row * w + x;
                     let d = band.depth[i];
                     let nearest = d.into_iter().reduce(|a, b| if a < b { a } else { b });
