@@ -219,6 +219,93 @@ fn msaa_shared_edges_have_no_seams() {
     }
 }
 
+/// The box resolve of edge pixels that show several triangles: every pixel's linear color
+/// is the mean of its four samples' colors, each sample showing the color of the triangle
+/// its point is inside (by the test's own top-left rule) or the clear color. Fans of thin
+/// triangles in distinct colors on a colored background give pixels with two, three and
+/// four different colors among their samples, in every order.
+#[test]
+fn msaa_edge_pixels_average_their_samples_colors() {
+    let clear = Vec4::new(0.05, 0.3, 0.15, 1.0);
+    let palette = |k: usize| {
+        let k = k as f32;
+        Vec4::new(
+            (0.9 - 0.11 * k).abs(),
+            (0.2 + 0.37 * k) % 1.0,
+            (0.6 + 0.23 * k) % 1.0,
+            1.0,
+        )
+    };
+    let mut rng = limner::testing::Rng::seeded(0xD1B5_4A32_D192_ED03);
+    let mut mixed = [0usize; 5];
+    for fan in 0..8 {
+        let mut app = msaa_app();
+        app.spawn((
+            Camera::orthographic(H as f32, 0.5, 1000.0)
+                .unwrap()
+                .with_clear_color(clear),
+            Transform::IDENTITY,
+        ));
+        // Rim points at sorted random angles around the center: a convex fan whose
+        // triangles share edges and do not overlap, thin where the angles are close.
+        let center = (rng.subpixel(28, 36), rng.subpixel(14, 18));
+        let mut angles: Vec<f32> = (0..9)
+            .map(|_| rng.range(0.0, std::f32::consts::TAU))
+            .collect();
+        angles.sort_by(f32::total_cmp);
+        let rim: Vec<(i32, i32)> = angles
+            .iter()
+            .map(|a| {
+                let r = 256.0 * 13.0;
+                (
+                    center.0 + (r * a.cos()) as i32,
+                    center.1 + (r * a.sin()) as i32,
+                )
+            })
+            .collect();
+        let triangles: Vec<[(i32, i32); 3]> = (0..rim.len())
+            .map(|i| [center, rim[i], rim[(i + 1) % rim.len()]])
+            .collect();
+        for (k, &t) in triangles.iter().enumerate() {
+            spawn_triangles(&mut app, &[t], palette(k + fan), -1.0);
+        }
+        app.render().unwrap();
+        let color = app.world().resource::<ColorBuffer>();
+        for y in 0..H {
+            let span = color.spans[y as usize];
+            for x in 0..W {
+                let shown = SAMPLES.map(|(sx, sy)| {
+                    let p = (i128::from(x) * 256 + sx, i128::from(y) * 256 + sy);
+                    triangles.iter().position(|&t| inside(t, p))
+                });
+                let mut distinct = shown.to_vec();
+                distinct.sort();
+                distinct.dedup();
+                mixed[distinct.len()] += 1;
+                let expected = shown
+                    .iter()
+                    .map(|s| s.map_or(clear, |k| palette(k + fan)))
+                    .sum::<Vec4>()
+                    / 4.0;
+                let got = if (span.start..span.end).contains(&x) {
+                    color.color[(y * W + x) as usize]
+                } else {
+                    color.clear
+                };
+                assert!(
+                    (got - expected).abs().max_element() < 1e-6,
+                    "fan {fan}: pixel ({x}, {y}) shows {shown:?}: {got} instead of {expected}"
+                );
+            }
+        }
+    }
+    // The fans did make pixels of two, three and four colors.
+    assert!(
+        mixed[2] > 400 && mixed[3] > 20 && mixed[4] > 0,
+        "pixels by colors shown: {mixed:?}"
+    );
+}
+
 /// A lit scene with everything that touches multisampling: Phong spheres (edges against the
 /// background and each other), a lit floor, an alpha-masked quad and a blended one.
 fn shaded_scene(app: &mut App) {

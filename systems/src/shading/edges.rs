@@ -10,6 +10,7 @@ use crate::lighting::{ShadeContext, ShadedPixels, lanes};
 use crate::raster::barycentrics_at_pixels;
 use glam::Vec4;
 use limner_engine::pipeline::{EdgePixel, NO_TRIANGLE, SampleBuffer};
+use wide::{CmpEq, i32x4};
 
 /// Edge pixels lit together: their triangles' colors are gathered in a buffer of
 /// `4 · EDGE_CHUNK` on the stack (the Phong lanes light them in batches), then resolved.
@@ -52,17 +53,67 @@ pub(super) fn shade_edges_in_rows(
     (shaded, reads)
 }
 
-/// Per sample, whether it is the first of the pixel's samples to show its triangle (or
-/// nothing).
-#[inline(always)]
-fn first_of_their_triangle(t: [u32; 4]) -> [bool; 4] {
-    [
-        true,
-        t[1] != t[0],
-        t[2] != t[0] && t[2] != t[1],
-        t[3] != t[0] && t[3] != t[1] && t[3] != t[2],
-    ]
+/// An edge pixel's samples, sorted out once for the listing and the resolve: bit `s` of
+/// `listed` (and lane `s` of `listed_lanes`) where sample `s` is the first to show its
+/// triangle (not nothing), lane `s` of `first` where it is the first to show what it shows
+/// (a triangle or nothing), and per sample the weight its color gets in the box resolve
+/// (the count of samples showing what it shows, at the first of them; 0 at the others).
+#[derive(Clone, Copy)]
+struct SampleTerms {
+    listed: u32,
+    first: i32x4,
+    listed_lanes: i32x4,
+    weights: [f32; 4],
 }
+
+/// Sorts out the samples `t` of an edge pixel four lanes at a time: each lane compared
+/// with the three others (the lanes rotated by one, two and three), those comparisons
+/// counted for the weights and, for lanes after the one compared with, ruling out a first.
+#[inline(always)]
+fn sample_terms(t: [u32; 4]) -> SampleTerms {
+    let v: i32x4 = bytemuck::cast(t);
+    let a: [i32; 4] = bytemuck::cast(t);
+    // Lane `s` of `back[r - 1]` holds sample `s − r` (mod 4).
+    let back = [
+        i32x4::from([a[3], a[0], a[1], a[2]]),
+        i32x4::from([a[2], a[3], a[0], a[1]]),
+        i32x4::from([a[1], a[2], a[3], a[0]]),
+    ];
+    // Only `s − r ≥ 0` is an earlier sample.
+    const EARLIER: [[i32; 4]; 3] = [[0, -1, -1, -1], [0, 0, -1, -1], [0, 0, 0, -1]];
+    let same = back.map(|b| v.cmp_eq(b));
+    let repeated = (same[0] & i32x4::from(EARLIER[0]))
+        | (same[1] & i32x4::from(EARLIER[1]))
+        | (same[2] & i32x4::from(EARLIER[2]));
+    let first = !repeated;
+    // All-ones lanes are −1: one minus their sum is the count of equal samples.
+    let count = i32x4::ONE - same[0] - same[1] - same[2];
+    let covered = !v.cmp_eq(i32x4::splat(NO_TRIANGLE as i32));
+    let listed = first & covered;
+    SampleTerms {
+        listed: listed.move_mask() as u32,
+        first,
+        listed_lanes: listed,
+        weights: (first & count).round_float().to_array(),
+    }
+}
+
+/// For each 4-bit mask, the position of each lane's entry among the set lanes before it
+/// (the exclusive prefix count).
+const BEFORE: [[i32; 4]; 16] = {
+    let mut before = [[0; 4]; 16];
+    let mut bits = 0;
+    while bits < 16 {
+        let (mut k, mut n) = (0, 0);
+        while k < 4 {
+            before[bits][k] = n;
+            n += ((bits >> k) & 1) as i32;
+            k += 1;
+        }
+        bits += 1;
+    }
+    before
+};
 
 /// Writes the resolved color of `edges` into `color` (pixel `first` of the frame on, rows
 /// of `width` pixels).
@@ -77,9 +128,17 @@ fn shade_edges(
 ) -> (u64, u64) {
     let (mut shaded, mut reads) = (0u64, 0u64);
     let mut batch = lanes::PhongBatch::default();
-    let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK];
+    // The lit colors, then the clear color and zero (what uncovered samples and the
+    // samples after a triangle's first add in the resolve).
+    let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK + 2];
+    let (clear_at, zero_at) = (4 * EDGE_CHUNK, 4 * EDGE_CHUNK + 1);
+    lit[clear_at] = clear;
     let mut pending = [(0u32, 0u32, 0u32); 4 * EDGE_CHUNK];
     let mut bary = [[0.0f32; 2]; 4 * EDGE_CHUNK];
+    // Per edge pixel of the chunk: per sample, the color it adds (an index into `lit`) and
+    // its weight.
+    let mut terms = [([0u32; 4], [0.0f32; 4]); EDGE_CHUNK];
+    let last = ctx.geometry.triangles.len().min(ctx.geometry.sources.len());
     for chunk in edges.chunks(EDGE_CHUNK) {
         // Each distinct triangle of each pixel once, at the pixel center, in the order of
         // its first sample: listed, their barycentrics found four at a time, then lit into
@@ -90,22 +149,34 @@ fn shade_edges(
         // Without branches: which sample shows which triangle differs from pixel to pixel,
         // and branches on it were mispredicted every few pixels.
         let mut next = 0;
-        for edge in chunk {
+        for (edge, (which, weights)) in chunk.iter().zip(&mut terms) {
             let t = edge.triangles;
-            let firsts = first_of_their_triangle(t);
+            let sorted = sample_terms(t);
+            let before = BEFORE[sorted.listed as usize];
             for s in 0..4 {
-                pending[next] = (t[s], edge.x, edge.y);
-                next += usize::from(firsts[s] && t[s] != NO_TRIANGLE);
+                pending[next + before[s] as usize] = (t[s], edge.x, edge.y);
             }
+            // Lanes listed take their entry's color, other first lanes the clear color, the
+            // rest zero.
+            let entry = i32x4::splat(next as i32) + i32x4::from(before);
+            let unlisted = sorted
+                .first
+                .blend(i32x4::splat(clear_at as i32), i32x4::splat(zero_at as i32));
+            *which = bytemuck::cast(sorted.listed_lanes.blend(entry, unlisted));
+            *weights = sorted.weights;
             // What the barycentrics and the preparation below read first (a frame of a
             // million small triangles finds most of them in memory, not in the caches),
-            // asked for while the rest of the chunk is listed.
-            for &id in &t {
-                if let Some(triangle) = ctx.geometry.triangles.get(id as usize) {
-                    crate::streaming::prefetch(triangle);
+            // asked for while the rest of the chunk is listed: the pixel's first two
+            // triangles (most edge pixels show two; a stale or absent entry asks for one
+            // that is there).
+            if last > 0 {
+                for k in next..next + 2 {
+                    let id = (pending[k].0 as usize).min(last - 1);
+                    crate::streaming::prefetch(&ctx.geometry.triangles[id]);
+                    crate::streaming::prefetch(&ctx.geometry.sources[id]);
                 }
-                ctx.prefetch_source(id);
             }
+            next += usize::from(crate::lane_masks::BITS_SET[sorted.listed as usize]);
         }
         let (pending, bary) = (&pending[..next], &mut bary[..next]);
         barycentrics_at_pixels(&ctx.geometry.triangles, pending, bary);
@@ -119,21 +190,13 @@ fn shade_edges(
         batch.flush(scene, &mut gathered);
         shaded += next as u64;
         // The box resolve: each distinct triangle's color (the clear color for uncovered
-        // samples) weighted by its samples.
-        let mut next = 0;
-        for edge in chunk {
-            let t = edge.triangles;
-            let firsts = first_of_their_triangle(t);
+        // samples) weighted by its samples, added in the order of their first samples;
+        // the other samples add `0 · 0`, which leaves the sum's bits as they are (it
+        // starts at +0 and so is never −0).
+        for (edge, (which, weights)) in chunk.iter().zip(&terms) {
             let mut sum = Vec4::ZERO;
             for s in 0..4 {
-                let count = t.iter().map(|&other| u32::from(other == t[s])).sum::<u32>();
-                let covered = t[s] != NO_TRIANGLE;
-                // `next` stays below the colors lit (the last triangle's index at most).
-                let c = if covered { lit[next] } else { clear };
-                if firsts[s] {
-                    sum += c * count as f32;
-                }
-                next += usize::from(firsts[s] && covered);
+                sum += lit[which[s] as usize] * weights[s];
             }
             let i = edge.y as usize * width + edge.x as usize - first;
             color[i] = sum * 0.25;
