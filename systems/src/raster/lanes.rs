@@ -172,24 +172,26 @@ pub(super) fn center_barycentrics(tri: &ScreenTriangle, x0: u32, y: u32, out: &m
     }
 }
 
-/// The barycentrics [`super::barycentrics_at_pixel`] gives each `(triangle, x, y)` of
-/// `pixels` (a triangle of `triangles` and a pixel center), bit for bit, into `out`: four
-/// pixels of any triangles at a time, so that their divisions share vectors
+/// The barycentrics [`super::barycentrics_at_pixel`] gives each triangle `ids[k]` of
+/// `triangles` at the center of pixel `centers[k]` (`[x, y]`), bit for bit, into `out[k]`:
+/// four pixels of any triangles at a time, so that their divisions share vectors
 /// (multisampling's edge pixels, each with its own few triangles).
 pub(crate) fn barycentrics_at_pixels(
     triangles: &[ScreenTriangle],
-    pixels: &[(u32, u32, u32)],
+    ids: &[u32],
+    centers: &[[u32; 2]],
     out: &mut [[f32; 2]],
 ) {
-    let mut groups = pixels.chunks_exact(LANES as usize);
+    let mut groups = ids.chunks_exact(LANES as usize);
+    let mut at = centers.chunks_exact(LANES as usize);
     let mut slots = out.chunks_exact_mut(LANES as usize);
-    for (group, slots) in (&mut groups).zip(&mut slots) {
+    for ((group, at), slots) in (&mut groups).zip(&mut at).zip(&mut slots) {
         // Per lane: the exact area and edge values (`i64`), then the scalar path's
         // floating-point operations on all four at once.
         let (mut area, mut e1, mut e2) = ([1.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
         let mut inv_w = [[0.0f32; 4]; 3];
         let mut flat = [false; 4];
-        for (k, &(id, x, y)) in group.iter().enumerate() {
+        for (k, (&id, &[x, y])) in group.iter().zip(at).enumerate() {
             let tri = &triangles[id as usize];
             let [ax, bx, cx] = tri.x.map(i64::from);
             let [ay, by, cy] = tri.y.map(i64::from);
@@ -216,7 +218,8 @@ pub(crate) fn barycentrics_at_pixels(
             *slot = if flat[k] { [0.0; 2] } else { [b1[k], b2[k]] };
         }
     }
-    for (&(id, x, y), slot) in groups.remainder().iter().zip(slots.into_remainder()) {
+    let rest = groups.remainder().iter().zip(at.remainder());
+    for ((&id, &[x, y]), slot) in rest.zip(slots.into_remainder()) {
         *slot = super::barycentrics_at_pixel(&triangles[id as usize], x, y);
     }
 }
@@ -510,8 +513,10 @@ mod tests {
             let pixels: Vec<(u32, u32, u32)> = (0..len)
                 .map(|_| (next(40) as u32, next(60) as u32, next(60) as u32))
                 .collect();
+            let ids: Vec<u32> = pixels.iter().map(|p| p.0).collect();
+            let centers: Vec<[u32; 2]> = pixels.iter().map(|p| [p.1, p.2]).collect();
             let mut got = vec![[f32::NAN; 2]; len];
-            barycentrics_at_pixels(&triangles, &pixels, &mut got);
+            barycentrics_at_pixels(&triangles, &ids, &centers, &mut got);
             for (b, &(id, x, y)) in got.iter().zip(&pixels) {
                 let expected = super::super::barycentrics_at_pixel(&triangles[id as usize], x, y);
                 assert_eq!(

@@ -115,6 +115,29 @@ const BEFORE: [[i32; 4]; 16] = {
     before
 };
 
+/// For each 4-bit mask, its set lanes in order, then its first set lane again (lane 0 for
+/// no lane): the lanes to gather so that the set ones come first (a compress).
+const SET_LANES: [[u8; 4]; 16] = {
+    let mut set = [[0; 4]; 16];
+    let mut bits = 0;
+    while bits < 16 {
+        let (mut k, mut n) = (0, 0);
+        while k < 4 {
+            if (bits >> k) & 1 != 0 {
+                set[bits][n] = k as u8;
+                n += 1;
+            }
+            k += 1;
+        }
+        while n < 4 {
+            set[bits][n] = set[bits][0];
+            n += 1;
+        }
+        bits += 1;
+    }
+    set
+};
+
 /// Writes the resolved color of `edges` into `color` (pixel `first` of the frame on, rows
 /// of `width` pixels).
 fn shade_edges(
@@ -133,7 +156,10 @@ fn shade_edges(
     let mut lit = [Vec4::ZERO; 4 * EDGE_CHUNK + 2];
     let (clear_at, zero_at) = (4 * EDGE_CHUNK, 4 * EDGE_CHUNK + 1);
     lit[clear_at] = clear;
-    let mut pending = [(0u32, 0u32, 0u32); 4 * EDGE_CHUNK];
+    // The triangles to shade and their pixels (each pixel writes four entries, of which
+    // the next pixel's overwrite those past its listed triangles).
+    let mut ids = [0u32; 4 * EDGE_CHUNK];
+    let mut centers = [[0u32; 2]; 4 * EDGE_CHUNK];
     let mut bary = [[0.0f32; 2]; 4 * EDGE_CHUNK];
     // Per edge pixel of the chunk: per sample, the color it adds (an index into `lit`) and
     // its weight.
@@ -153,9 +179,9 @@ fn shade_edges(
             let t = edge.triangles;
             let sorted = sample_terms(t);
             let before = BEFORE[sorted.listed as usize];
-            for s in 0..4 {
-                pending[next + before[s] as usize] = (t[s], edge.x, edge.y);
-            }
+            let set = SET_LANES[sorted.listed as usize];
+            ids[next..next + 4].copy_from_slice(&set.map(|s| t[usize::from(s)]));
+            centers[next..next + 4].fill([edge.x, edge.y]);
             // Lanes listed take their entry's color, other first lanes the clear color, the
             // rest zero.
             let entry = i32x4::splat(next as i32) + i32x4::from(before);
@@ -170,18 +196,18 @@ fn shade_edges(
             // triangles (most edge pixels show two; a stale or absent entry asks for one
             // that is there).
             if last > 0 {
-                for k in next..next + 2 {
-                    let id = (pending[k].0 as usize).min(last - 1);
+                for &id in &ids[next..next + 2] {
+                    let id = (id as usize).min(last - 1);
                     crate::streaming::prefetch(&ctx.geometry.triangles[id]);
                     crate::streaming::prefetch(&ctx.geometry.sources[id]);
                 }
             }
             next += usize::from(crate::lane_masks::BITS_SET[sorted.listed as usize]);
         }
-        let (pending, bary) = (&pending[..next], &mut bary[..next]);
-        barycentrics_at_pixels(&ctx.geometry.triangles, pending, bary);
+        let (ids, bary) = (&ids[..next], &mut bary[..next]);
+        barycentrics_at_pixels(&ctx.geometry.triangles, ids, &centers[..next], bary);
         let mut gathered = ShadedPixels { color: &mut lit };
-        for (k, (&(id, _, _), b)) in pending.iter().zip(&*bary).enumerate() {
+        for (k, (&id, b)) in ids.iter().zip(&*bary).enumerate() {
             let slot = prepared.get(id, |slot| ctx.prepare(id, slot));
             // What a surface that cannot be shaded (no mesh) shows.
             gathered.color[k] = Vec4::W;
