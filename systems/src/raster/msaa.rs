@@ -463,6 +463,37 @@ fn resolve_four(band: &SampleBand, i: usize) -> FourPixels {
 mod tests {
     use super::*;
 
+    /// A random triangle with positive area around a random point of a band (`width`
+    /// columns, `rows` rows from row `y0`): vertices within `reach` (1/256 pixel) of it,
+    /// on the grid of 1/8 pixel where `on_grid`, depths in `[0, 1)`, `1/w` of 1.
+    fn band_triangle(
+        next: &mut impl FnMut(u64) -> u64,
+        (width, rows, y0): (u32, u32, u32),
+        reach: u64,
+        on_grid: bool,
+    ) -> ScreenTriangle {
+        let (cx, cy) = (
+            next(u64::from(width) * 256) as i32,
+            (y0 * 256) as i32 + next(u64::from(rows) * 256) as i32,
+        );
+        let mut tri = ScreenTriangle {
+            x: [0; 3],
+            y: [0; 3],
+            z: [0.0; 3],
+            inv_w: [1.0; 3],
+        };
+        for k in 0..3 {
+            tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
+            tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
+            tri.z[k] = next(1000) as f32 / 1000.0;
+            if on_grid {
+                (tri.x[k], tri.y[k]) = (tri.x[k] & !31, tri.y[k] & !31);
+            }
+        }
+        crate::test_support::orient_positive(&mut tri);
+        tri
+    }
+
     /// Random triangles of every size (from under a pixel to past the band) drawn by the
     /// four-sample walk (in AVX lanes where the processor has them, and in `wide`'s) and,
     /// sample by sample, through [`for_each_sampled_pixel`]: the same depth bits,
@@ -489,27 +520,9 @@ mod tests {
             scalar.begin_band(len, width, y0);
             let reach = [1, 4, 20, 70][case % 4] * 256;
             for index in 0..10 {
-                let (cx, cy) = (
-                    next(u64::from(width) * 256) as i32,
-                    (y0 * 256) as i32 + next(u64::from(rows) * 256) as i32,
-                );
-                let mut tri = ScreenTriangle {
-                    x: [0; 3],
-                    y: [0; 3],
-                    z: [0.0; 3],
-                    inv_w: [1.0; 3],
-                };
-                for k in 0..3 {
-                    tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
-                    tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
-                    tri.z[k] = next(1000) as f32 / 1000.0;
-                    if case % 2 == 1 {
-                        // On a grid of 1/8 pixel: edges through sample points, where the
-                        // top-left rule decides.
-                        (tri.x[k], tri.y[k]) = (tri.x[k] & !31, tri.y[k] & !31);
-                    }
-                }
-                crate::test_support::orient_positive(&mut tri);
+                // Odd cases on a grid of 1/8 pixel: edges through sample points, where the
+                // top-left rule decides.
+                let tri = band_triangle(&mut next, (width, rows, y0), reach, case % 2 == 1);
                 for walk in &mut walks {
                     walk.draw(index, &tri, rect, None);
                 }
@@ -569,23 +582,8 @@ mod tests {
             let reach = [2, 6, 30][case % 3] * 256;
             let mut triangles = Vec::new();
             for index in 0..12 {
-                let (cx, cy) = (
-                    next(u64::from(width) * 256) as i32,
-                    (y0 * 256) as i32 + next(u64::from(rows) * 256) as i32,
-                );
-                let mut tri = ScreenTriangle {
-                    x: [0; 3],
-                    y: [0; 3],
-                    z: [0.0; 3],
-                    inv_w: [1.0; 3],
-                };
-                for k in 0..3 {
-                    tri.x[k] = cx + next(2 * reach) as i32 - reach as i32;
-                    tri.y[k] = cy + next(2 * reach) as i32 - reach as i32;
-                    tri.z[k] = next(1000) as f32 / 1000.0;
-                    tri.inv_w[k] = 0.25 + next(1000) as f32 / 500.0;
-                }
-                crate::test_support::orient_positive(&mut tri);
+                let mut tri = band_triangle(&mut next, (width, rows, y0), reach, false);
+                tri.inv_w = [(); 3].map(|_| 0.25 + next(1000) as f32 / 500.0);
                 band.draw(index, &tri, rect, None);
                 triangles.push(tri);
             }

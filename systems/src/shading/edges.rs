@@ -100,29 +100,20 @@ fn sample_terms(t: [u32; 4]) -> SampleTerms {
 
 /// For each 4-bit mask, the position of each lane's entry among the set lanes before it
 /// (the exclusive prefix count).
-const BEFORE: [[i32; 4]; 16] = {
-    let mut before = [[0; 4]; 16];
-    let mut bits = 0;
-    while bits < 16 {
-        let (mut k, mut n) = (0, 0);
-        while k < 4 {
-            before[bits][k] = n;
-            n += ((bits >> k) & 1) as i32;
-            k += 1;
-        }
-        bits += 1;
-    }
-    before
-};
+const BEFORE: [[i32; 4]; 16] = LANE_TABLES.0;
 
 /// For each 4-bit mask, its set lanes in order, then its first set lane again (lane 0 for
 /// no lane): the lanes to gather so that the set ones come first (a compress).
-const SET_LANES: [[u8; 4]; 16] = {
-    let mut set = [[0; 4]; 16];
+const SET_LANES: [[u8; 4]; 16] = LANE_TABLES.1;
+
+/// [`BEFORE`] and [`SET_LANES`], built in one pass over the masks.
+const LANE_TABLES: ([[i32; 4]; 16], [[u8; 4]; 16]) = {
+    let (mut before, mut set) = ([[0; 4]; 16], [[0; 4]; 16]);
     let mut bits = 0;
     while bits < 16 {
         let (mut k, mut n) = (0, 0);
         while k < 4 {
+            before[bits][k] = n as i32;
             if (bits >> k) & 1 != 0 {
                 set[bits][n] = k as u8;
                 n += 1;
@@ -135,7 +126,7 @@ const SET_LANES: [[u8; 4]; 16] = {
         }
         bits += 1;
     }
-    set
+    (before, set)
 };
 
 /// Writes the resolved color of `edges` into `color` (pixel `first` of the frame on, rows
