@@ -463,6 +463,21 @@ fn resolve_four(band: &SampleBand, i: usize) -> FourPixels {
 mod tests {
     use super::*;
 
+    /// The band the tests draw into: `(width, rows, y0)`, a width that is no multiple of
+    /// four.
+    const TEST_BAND: (u32, u32, u32) = (53, BAND_ROWS, 12);
+
+    /// [`TEST_BAND`]'s pixels.
+    fn test_band_rect() -> PixelRect {
+        let (width, rows, y0) = TEST_BAND;
+        PixelRect {
+            x0: 0,
+            y0,
+            x1: width,
+            y1: y0 + rows,
+        }
+    }
+
     /// A random triangle with positive area around a random point of a band (`width`
     /// columns, `rows` rows from row `y0`): vertices within `reach` (1/256 pixel) of it,
     /// on the grid of 1/8 pixel where `on_grid`, depths in `[0, 1)`, `1/w` of 1.
@@ -500,13 +515,8 @@ mod tests {
     /// triangles, drawn spans and counts.
     #[test]
     fn four_samples_in_lanes_are_the_scalar_samples() {
-        let (width, rows, y0) = (53u32, BAND_ROWS, 12u32);
-        let rect = PixelRect {
-            x0: 0,
-            y0,
-            x1: width,
-            y1: y0 + rows,
-        };
+        let (width, rows, y0) = TEST_BAND;
+        let rect = test_band_rect();
         let len = (width * rows) as usize;
         let mut rng = crate::test_support::Rng(0x0bad_5eed_1234_5678);
         let mut next = |m: u64| rng.below(m);
@@ -564,13 +574,8 @@ mod tests {
     /// triangles in a band whose width is no multiple of four.
     #[test]
     fn resolve_is_the_pixel_by_pixel_definition() {
-        let (width, rows, y0) = (53u32, BAND_ROWS, 12u32);
-        let rect = PixelRect {
-            x0: 0,
-            y0,
-            x1: width,
-            y1: y0 + rows,
-        };
+        let (width, rows, y0) = TEST_BAND;
+        let rect = test_band_rect();
         let len = (width * rows) as usize;
         let w = width as usize;
         let mut rng = crate::test_support::Rng(0x5eed_0f4e_501e);
