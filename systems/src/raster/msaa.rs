@@ -567,6 +567,7 @@ mod tests {
             }
         }
     }
+
     /// The resolve (four pixels at a time, runs' barycentrics together) against its
     /// definition pixel by pixel: nearest sample depth, the triangle of pixels whose four
     /// samples show one, that triangle's center barycentrics ([`barycentrics_at_pixel`]),
