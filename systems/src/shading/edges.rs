@@ -6,6 +6,7 @@
 //! samples' linear colors is the pixel's (the box resolve).
 
 use super::FrameSlots;
+use crate::lane_masks;
 use crate::lighting::{ShadeContext, ShadedPixels, lanes};
 use crate::raster::barycentrics_at_pixels;
 use glam::Vec4;
@@ -98,37 +99,6 @@ fn sample_terms(t: [u32; 4]) -> SampleTerms {
     }
 }
 
-/// For each 4-bit mask, the position of each lane's entry among the set lanes before it
-/// (the exclusive prefix count).
-const BEFORE: [[i32; 4]; 16] = LANE_TABLES.0;
-
-/// For each 4-bit mask, its set lanes in order, then its first set lane again (lane 0 for
-/// no lane): the lanes to gather so that the set ones come first (a compress).
-const SET_LANES: [[u8; 4]; 16] = LANE_TABLES.1;
-
-/// [`BEFORE`] and [`SET_LANES`], built in one pass over the masks.
-const LANE_TABLES: ([[i32; 4]; 16], [[u8; 4]; 16]) = {
-    let (mut before, mut set) = ([[0; 4]; 16], [[0; 4]; 16]);
-    let mut bits = 0;
-    while bits < 16 {
-        let (mut k, mut n) = (0, 0);
-        while k < 4 {
-            before[bits][k] = n as i32;
-            if (bits >> k) & 1 != 0 {
-                set[bits][n] = k as u8;
-                n += 1;
-            }
-            k += 1;
-        }
-        while n < 4 {
-            set[bits][n] = set[bits][0];
-            n += 1;
-        }
-        bits += 1;
-    }
-    (before, set)
-};
-
 /// Writes the resolved color of `edges` into `color` (pixel `first` of the frame on, rows
 /// of `width` pixels).
 fn shade_edges(
@@ -169,8 +139,8 @@ fn shade_edges(
         for (edge, (which, weights)) in chunk.iter().zip(&mut terms) {
             let t = edge.triangles;
             let sorted = sample_terms(t);
-            let before = BEFORE[sorted.listed as usize];
-            let set = SET_LANES[sorted.listed as usize];
+            let before = lane_masks::BEFORE[sorted.listed as usize];
+            let set = lane_masks::SET_LANES[sorted.listed as usize];
             ids[next..next + 4].copy_from_slice(&set.map(|s| t[usize::from(s)]));
             centers[next..next + 4].fill([edge.x, edge.y]);
             // Lanes listed take their entry's color, other first lanes the clear color, the
@@ -193,7 +163,7 @@ fn shade_edges(
                     crate::streaming::prefetch(&ctx.geometry.sources[id]);
                 }
             }
-            next += usize::from(crate::lane_masks::BITS_SET[sorted.listed as usize]);
+            next += usize::from(lane_masks::BITS_SET[sorted.listed as usize]);
         }
         let (ids, bary) = (&ids[..next], &mut bary[..next]);
         barycentrics_at_pixels(&ctx.geometry.triangles, ids, &centers[..next], bary);
