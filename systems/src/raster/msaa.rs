@@ -18,7 +18,7 @@ use super::quad::{self, Quad};
 use super::triangle::DepthPlane;
 use super::{AlphaContext, Bins, PixelRect, PixelRows, lanes};
 use super::{Coverage, barycentrics_at_pixel, for_each_sampled_pixel};
-use crate::lane_masks::{BITS_SET, lane_mask};
+use crate::lane_masks::BITS_SET;
 use crate::surface::surface_of;
 use limner_engine::pipeline::{
     EdgePixel, NO_TRIANGLE, RowSpan, ScreenTriangle, VisibilityBufferMut,
@@ -43,7 +43,8 @@ struct SampleBand {
     /// cleared 1.0), so they are never cleared; the resolve reads uncovered samples as
     /// [`NO_TRIANGLE`] ([`SampleBand::triangles_at`]).
     ids: Vec<[u32; 4]>,
-    /// Per row, the columns where a sample was drawn (the last band's on entry).
+    /// Per row, columns that hold every sample drawn (the last band's on entry): from pixel
+    /// to pixel where drawn one at a time, whole rows of a triangle's walk in lanes.
     spans: Vec<RowSpan>,
     width: u32,
     /// The band's first row.
@@ -198,30 +199,36 @@ impl SampleBand {
             let row = (y - self.y0) as usize;
             let at = row * width;
             let mut ev: [Q; 3] = std::array::from_fn(|i| Q::splat(e[i] as f64) + offsets[i]);
-            let (mut lo, mut hi) = (u32::MAX, 0);
-            for x in run {
+            // Per lane, minus the samples tested and passed (all-ones lanes are −1).
+            let (mut tested, mut passed) = (i32x4::ZERO, i32x4::ZERO);
+            let pixels = at + run.start as usize..at + run.end as usize;
+            let samples = self.depth[pixels.clone()]
+                .iter_mut()
+                .zip(&mut self.ids[pixels]);
+            for (depths, triangles) in samples {
                 // No branches on which samples are covered or nearer: along a triangle's
                 // edges they change from pixel to pixel, and mispredicted branches cost
                 // more than writing a pixel's samples back unchanged.
                 let covered = Q::inside(&ev, &biases);
-                self.tested += u64::from(BITS_SET[covered as usize]);
                 let depth = (z0 + ev[1] * a1 + ev[2] * a2).to_f32();
-                let i = at + x as usize;
-                let old = f32x4::from(self.depth[i]);
-                let nearer_lanes = depth.cmp_lt(old) & lane_mask(covered);
-                let nearer = nearer_lanes.move_mask() as u32;
-                self.depth[i] = nearer_lanes.blend(depth, old).to_array();
-                let old_ids: f32x4 = bytemuck::cast(self.ids[i]);
-                self.ids[i] = bytemuck::cast(nearer_lanes.blend(bytemuck::cast(ids), old_ids));
-                self.passed += u64::from(BITS_SET[nearer as usize]);
-                let drawn = nearer != 0;
-                lo = if drawn { lo.min(x) } else { lo };
-                hi = if drawn { x + 1 } else { hi };
-                for (e, &step) in ev.iter_mut().zip(&steps) {
-                    *e = *e + step;
-                }
+                let old = f32x4::from(*depths);
+                let nearer = depth.cmp_lt(old) & covered;
+                *depths = nearer.blend(depth, old).to_array();
+                let old_ids: f32x4 = bytemuck::cast(*triangles);
+                *triangles = bytemuck::cast(nearer.blend(bytemuck::cast(ids), old_ids));
+                tested -= bytemuck::cast::<f32x4, i32x4>(covered);
+                passed -= bytemuck::cast::<f32x4, i32x4>(nearer);
+                ev = [ev[0] + steps[0], ev[1] + steps[1], ev[2] + steps[2]];
             }
-            self.widen_span(row, lo, hi);
+            let passed = passed.reduce_add() as u64;
+            self.tested += tested.reduce_add() as u64;
+            self.passed += passed;
+            // The whole run counts as drawn where any sample of it passed: a drawn span
+            // may hold pixels left as they were (their samples read as before), and
+            // finding the first and last drawn pixel cost more per pixel than it saved.
+            if passed > 0 {
+                self.widen_span(row, run.start, run.end);
+            }
         });
     }
 
@@ -512,7 +519,7 @@ mod tests {
     /// Random triangles of every size (from under a pixel to past the band) drawn by the
     /// four-sample walk (in AVX lanes where the processor has them, and in `wide`'s) and,
     /// sample by sample, through [`for_each_sampled_pixel`]: the same depth bits,
-    /// triangles, drawn spans and counts.
+    /// triangles and counts, and drawn spans that hold the scalar path's.
     #[test]
     fn four_samples_in_lanes_are_the_scalar_samples() {
         let (width, rows, y0) = TEST_BAND;
@@ -563,7 +570,14 @@ mod tests {
                 let shown =
                     |band: &SampleBand| (0..len).map(|i| band.triangles_at(i)).collect::<Vec<_>>();
                 assert_eq!(shown(walk), shown(&scalar), "case {case} walk {k}");
-                assert_eq!(walk.spans, scalar.spans, "case {case} walk {k}");
+                // The walk's spans hold the scalar ones (its rows' whole runs).
+                for (row, (w, s)) in walk.spans.iter().zip(&scalar.spans).enumerate() {
+                    let (w, s) = (w.range(), s.range());
+                    assert!(
+                        s.is_empty() || (w.start <= s.start && s.end <= w.end),
+                        "case {case} walk {k} row {row}: {w:?} {s:?}"
+                    );
+                }
             }
         }
     }

@@ -10,8 +10,9 @@ use wide::{CmpGe, f32x4, f64x4};
 pub(super) trait Quad: Copy + Add<Output = Self> + Mul<Output = Self> {
     fn splat(v: f64) -> Self;
     fn from_array(v: [f64; 4]) -> Self;
-    /// Bit `k` set where lane `k` of each `ev[i]` is at least `bias[i]`.
-    fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> u32;
+    /// All-ones `f32` lanes where lane `k` of each `ev[i]` is at least `bias[i]` (zero
+    /// elsewhere): a mask for the `f32` depths and `u32` triangles of the same samples.
+    fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> f32x4;
     /// Each lane rounded to `f32` as `as f32` rounds it.
     fn to_f32(self) -> f32x4;
 }
@@ -26,8 +27,9 @@ impl Quad for f64x4 {
         f64x4::from(v)
     }
     #[inline(always)]
-    fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> u32 {
-        (ev[0].cmp_ge(bias[0]) & ev[1].cmp_ge(bias[1]) & ev[2].cmp_ge(bias[2])).move_mask() as u32
+    fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> f32x4 {
+        let inside = ev[0].cmp_ge(bias[0]) & ev[1].cmp_ge(bias[1]) & ev[2].cmp_ge(bias[2]);
+        crate::lane_masks::lane_mask(inside.move_mask() as u32)
     }
     #[inline(always)]
     fn to_f32(self) -> f32x4 {
@@ -112,14 +114,22 @@ mod avx {
             Avx4(unsafe { _mm256_loadu_pd(v.as_ptr()) })
         }
         #[inline(always)]
-        fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> u32 {
+        fn inside(ev: &[Self; 3], bias: &[Self; 3]) -> f32x4 {
             // SAFETY: AVX is present (see `Avx4`). The lanes are whole numbers, never
-            // NaN: the ordered comparison is `>=` as SSE's.
+            // NaN: the ordered comparison is `>=` as SSE's. Each 64-bit mask lane is all
+            // ones or zero, so its low half is the `f32` lane's mask: the even halves of
+            // both 128-bit parts, gathered by one shuffle. `f32x4` is four `f32` like
+            // `__m128`.
             unsafe {
                 let a = _mm256_cmp_pd::<_CMP_GE_OQ>(ev[0].0, bias[0].0);
                 let b = _mm256_cmp_pd::<_CMP_GE_OQ>(ev[1].0, bias[1].0);
                 let c = _mm256_cmp_pd::<_CMP_GE_OQ>(ev[2].0, bias[2].0);
-                _mm256_movemask_pd(_mm256_and_pd(_mm256_and_pd(a, b), c)) as u32
+                let mask = _mm256_castpd_ps(_mm256_and_pd(_mm256_and_pd(a, b), c));
+                let (low, high) = (
+                    _mm256_castps256_ps128(mask),
+                    _mm256_extractf128_ps::<1>(mask),
+                );
+                std::mem::transmute::<__m128, f32x4>(_mm_shuffle_ps::<0b10_00_10_00>(low, high))
             }
         }
         #[inline(always)]
