@@ -498,20 +498,29 @@ mod tests {
     fn barycentrics_of_mixed_pixels_are_the_ones_of_each_pixel() {
         let mut rng = crate::test_support::Rng(0x7f4a_7c15_9e37_79b9);
         let mut next = |m: u64| rng.below(m);
-        // Large, small and flat triangles, some far outside the lanes' exact range.
+        // Large, small and flat triangles, some far outside the lanes' exact range (up to
+        // 2³⁰ in fixed point, where products of `f64`s would round).
         let triangles: Vec<ScreenTriangle> = (0..40)
             .map(|case| {
-                let reach = [2, 9, 60, 400, 30_000][case % 5] * 256;
+                let reach = [2, 9, 60, 400, 30_000, 2_000_000][case % 6] * 256;
                 let mut tri = random_triangle(&mut next, reach, case);
                 if case % 11 == 0 {
                     tri.x = [tri.x[0]; 3]; // no area
                 }
                 tri
             })
+            .chain([ScreenTriangle {
+                // Area 1 in whole numbers, as the difference of two products of about 2⁶⁰,
+                // which in `f64` round to one another.
+                x: [0, 1 << 30, (1 << 30) + 1],
+                y: [0, (1 << 30) - 1, 1 << 30],
+                z: [0.5; 3],
+                inv_w: [1.0; 3],
+            }])
             .collect();
         for len in 0..30 {
             let pixels: Vec<(u32, u32, u32)> = (0..len)
-                .map(|_| (next(40) as u32, next(60) as u32, next(60) as u32))
+                .map(|_| (next(41) as u32, next(60) as u32, next(60) as u32))
                 .collect();
             let ids: Vec<u32> = pixels.iter().map(|p| p.0).collect();
             let centers: Vec<[u32; 2]> = pixels.iter().map(|p| [p.1, p.2]).collect();
