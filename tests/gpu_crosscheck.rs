@@ -828,3 +828,50 @@ fn gpu_points_and_lines_are_one_pixel_wide() {
     assert!((19..=21).contains(&green.len()), "{green:?}");
     assert_eq!(lit.len(), red.len() + green.len());
 }
+
+/// Where a device cannot copy depth textures into buffers (OpenGL), the backend reads each
+/// frame's depth back through a color target holding its bits. That path, forced on this
+/// device, gives the same depth bits and colors as the direct copy, at 1×, 4× (where the
+/// backend has it) and 2×2 supersampling, and after a resize.
+#[test]
+fn depth_read_through_color_is_the_copied_depth() {
+    use limner::engine::Antialiasing;
+    use limner::systems::gpu::{GpuPipeline, context::GpuContext};
+    let Some(mut direct) = gpu_app(96, 64) else {
+        return;
+    };
+    let context = GpuContext::new().unwrap().reading_depth_through_color();
+    // wgpu's OpenGL backend has no 4× multisampling here (a typed error, gfx-rs/wgpu#6084).
+    let multisamples = !context.adapter_name().ends_with("(Gl)");
+    let mut through_color = limner::engine::App::new(96, 64).unwrap();
+    through_color.add_plugin(GpuPipeline::with_context(context));
+    for (k, aa) in [
+        Antialiasing::default(),
+        Antialiasing::msaa(4).unwrap(),
+        Antialiasing::ssaa(2).unwrap(),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if aa.samples() > 1 && !multisamples {
+            continue;
+        }
+        for app in [&mut direct, &mut through_color] {
+            if k == 0 {
+                limner::scenes::spinning_cube(app).unwrap();
+            }
+            app.set_antialiasing(aa);
+            if k == 2 {
+                app.resize(80, 50).unwrap();
+            }
+            app.update(0.4).unwrap();
+        }
+        let a = direct.render().unwrap().clone();
+        let b = through_color.render().unwrap().clone();
+        let bits = |f: &Frame| f.depth().iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{aa:?}");
+        assert_eq!(a.color(), b.color(), "{aa:?}");
+        let drawn = a.depth().iter().filter(|&&d| d < 1.0).count();
+        assert!(drawn > a.depth().len() / 10, "{aa:?}: {drawn}");
+    }
+}

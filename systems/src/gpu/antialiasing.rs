@@ -109,27 +109,29 @@ impl Resolve {
         samples: u32,
         n: u32,
     ) -> AaTargets {
-        let texture = |format, samples, label| {
+        let texture = |format, samples, label, usage| {
             let size = (width * n, height * n);
-            ctx.render_target(
-                label,
-                format,
-                size,
-                samples,
-                wgpu::TextureUsages::TEXTURE_BINDING,
-            )
-            .create_view(&Default::default())
+            ctx.render_target(label, format, size, samples, usage)
+                .create_view(&Default::default())
         };
+        let read = wgpu::TextureUsages::TEXTURE_BINDING;
         let ms = (samples > 1).then(|| {
             (
-                texture(color_format, samples, "limner color (multisampled)"),
-                texture(DEPTH_FORMAT, samples, "limner depth (multisampled)"),
+                // Resolved by the pass, never bound: a multisampled target that may also be
+                // bound is not rendered to by wgpu's OpenGL backend (gfx-rs/wgpu#6084).
+                texture(
+                    color_format,
+                    samples,
+                    "limner color (multisampled)",
+                    wgpu::TextureUsages::empty(),
+                ),
+                texture(DEPTH_FORMAT, samples, "limner depth (multisampled)", read),
             )
         });
         let big = (n > 1).then(|| {
             (
-                texture(color_format, 1, "limner color (supersampled)"),
-                texture(DEPTH_FORMAT, 1, "limner depth (supersampled)"),
+                texture(color_format, 1, "limner color (supersampled)", read),
+                texture(DEPTH_FORMAT, 1, "limner depth (supersampled)", read),
             )
         });
         let depth_group = ms.as_ref().map(|(_, depth)| {

@@ -17,6 +17,12 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// What the adapter says about itself.
     pub info: wgpu::AdapterInfo,
+    /// Whether the device copies depth textures into buffers (not on OpenGL: WebGPU's
+    /// downlevel `DEPTH_TEXTURE_AND_BUFFER_COPIES`).
+    pub(crate) copies_depth: bool,
+    /// Whether the backend renders into multisampled targets that may also be bound, as
+    /// the multisampled depth resolve needs (not wgpu's OpenGL backend, gfx-rs/wgpu#6084).
+    pub(crate) renders_bindable_multisampled: bool,
     /// Errors wgpu reported asynchronously (validation, out of memory, device lost).
     reported: Arc<Mutex<Vec<LimnerError>>>,
 }
@@ -69,6 +75,14 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl GpuContext {
+    /// This device, reading each frame's depth back through a color target, as it is read
+    /// on a device that cannot copy depth into buffers (OpenGL): that path, tested on any
+    /// device.
+    pub fn reading_depth_through_color(mut self) -> Self {
+        self.copies_depth = false;
+        self
+    }
+
     /// A 2D render target of `width × height` pixels, `samples` per pixel, one mip level,
     /// usable as `usage` too (every frame-sized target of the backend is made here).
     pub(crate) fn render_target(
@@ -143,6 +157,10 @@ impl GpuContext {
             },
         })?;
         let info = adapter.get_info();
+        let copies_depth = adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::DEPTH_TEXTURE_AND_BUFFER_COPIES);
         let name = format!("{} ({:?})", info.name, info.backend);
         // Timestamp queries time the shadow passes where the adapter has them (optional:
         // without them the CPU time recording a pass is reported instead);
@@ -191,10 +209,13 @@ impl GpuContext {
                 });
             });
         }
+        let renders_bindable_multisampled = info.backend != wgpu::Backend::Gl;
         Ok(Self {
             device,
             queue,
             info,
+            copies_depth,
+            renders_bindable_multisampled,
             reported,
         })
     }

@@ -13,6 +13,7 @@
 
 mod antialiasing;
 pub mod context;
+mod depth_bits;
 mod environment;
 mod materials;
 mod meshes;
@@ -136,6 +137,8 @@ struct Targets {
     scale: u32,
     /// The multisampled and supersampled attachments (none without anti-aliasing).
     aa: Option<antialiasing::AaTargets>,
+    /// The depth's bits, copied instead of the depth where the device cannot copy depth.
+    depth_bits: Option<depth_bits::DepthBitsTarget>,
 }
 
 /// A batch of instances of one mesh with one material and pipeline.
@@ -283,6 +286,9 @@ pub struct GpuState {
     supersampling: u32,
     /// The anti-aliasing resolve passes (made on first use).
     resolve: Option<antialiasing::Resolve>,
+    /// The depth-bits pass, on a device that cannot copy depth into buffers (made on first
+    /// use).
+    depth_bits: Option<depth_bits::DepthBits>,
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -408,6 +414,7 @@ impl GpuState {
             samples: 1,
             supersampling: 1,
             resolve: None,
+            depth_bits: None,
         }
     }
 
@@ -454,7 +461,20 @@ impl GpuState {
             )
         };
         let color = texture(self.color_format, "limner color");
-        let depth = texture(DEPTH_FORMAT, "limner depth");
+        // Bound too by the depth-bits pass where the device cannot copy depth.
+        let depth = ctx.render_target(
+            "limner depth",
+            DEPTH_FORMAT,
+            (width, height),
+            1,
+            wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let depth_view = depth.create_view(&Default::default());
+        let depth_bits = (!ctx.copies_depth).then(|| {
+            self.depth_bits
+                .get_or_insert_with(|| depth_bits::DepthBits::new(ctx))
+                .target(ctx, (width, height), &depth_view)
+        });
         // Rows of a texture-to-buffer copy are padded to 256 bytes.
         let padded_row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback = |label| {
@@ -469,7 +489,8 @@ impl GpuState {
             width,
             height,
             color_view: color.create_view(&Default::default()),
-            depth_view: depth.create_view(&Default::default()),
+            depth_view,
+            depth_bits,
             color,
             depth,
             color_readback: readback("limner color readback"),
@@ -579,6 +600,15 @@ pub(crate) fn extract(
     mut environment: crate::lighting::ibl::EnvironmentInputs,
 ) {
     let state = &mut *state;
+    if aa.samples() > 1 && !ctx.renders_bindable_multisampled {
+        errors.push(LimnerError::Gpu {
+            adapter: ctx.adapter_name(),
+            message: "4x multisampling resolves a multisampled depth that is also bound, which \
+                      wgpu's OpenGL backend does not render to (gfx-rs/wgpu#6084): use Vulkan, \
+                      or supersampling"
+                .into(),
+        });
+    }
     if (aa.samples(), aa.supersampling()) != (state.samples, state.supersampling) {
         (state.samples, state.supersampling) = (aa.samples(), aa.supersampling());
         state.pipelines.clear();
@@ -1113,17 +1143,21 @@ pub(crate) fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
         height: targets.height,
         depth_or_array_layers: 1,
     };
+    // The depth itself, or where the device cannot copy depth, its bits in a color target.
+    let depth_source = match (&targets.depth_bits, &state.depth_bits) {
+        (Some(target), Some(pass)) => {
+            pass.record(&mut encoder, target);
+            (&target.texture, wgpu::TextureAspect::All)
+        }
+        _ => (&targets.depth, wgpu::TextureAspect::DepthOnly),
+    };
     for (texture, buffer, aspect) in [
         (
             &targets.color,
             &targets.color_readback,
             wgpu::TextureAspect::All,
         ),
-        (
-            &targets.depth,
-            &targets.depth_readback,
-            wgpu::TextureAspect::DepthOnly,
-        ),
+        (depth_source.0, &targets.depth_readback, depth_source.1),
     ] {
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {

@@ -1,15 +1,17 @@
 // Anti-aliasing resolves of the GPU backend, drawn as one full-screen triangle each:
 // the nearest of a multisampled depth buffer's four samples (copies out of multisampled
 // textures are not allowed), and supersampling's box filter (the mean of N×N texels in
-// linear color, the nearest of their depths).
+// linear color, the nearest of their depths). The depth textures are bound as unfilterable
+// float ones (WebGPU allows it; the depth in `.x`): naga's GLSL output has no `textureLoad`
+// from depth textures, so the GL backend could not build these passes.
 
 struct Params {
     n: u32,
 }
 
-@group(0) @binding(0) var ms_depth: texture_depth_multisampled_2d;
+@group(0) @binding(0) var ms_depth: texture_multisampled_2d<f32>;
 @group(0) @binding(1) var big_color: texture_2d<f32>;
-@group(0) @binding(2) var big_depth: texture_depth_2d;
+@group(0) @binding(2) var big_depth: texture_2d<f32>;
 @group(0) @binding(3) var<uniform> params: Params;
 
 @vertex
@@ -21,9 +23,9 @@ fn vs_full(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
 @fragment
 fn fs_depth_resolve(@builtin(position) p: vec4<f32>) -> @builtin(frag_depth) f32 {
     let c = vec2<i32>(p.xy);
-    var d = textureLoad(ms_depth, c, 0);
+    var d = textureLoad(ms_depth, c, 0).x;
     for (var s = 1; s < 4; s++) {
-        d = min(d, textureLoad(ms_depth, c, s));
+        d = min(d, textureLoad(ms_depth, c, s).x);
     }
     return d;
 }
@@ -42,7 +44,7 @@ fn fs_downsample(@builtin(position) p: vec4<f32>) -> Downsampled {
     for (var y = 0; y < n; y++) {
         for (var x = 0; x < n; x++) {
             sum += textureLoad(big_color, base + vec2<i32>(x, y), 0);
-            d = min(d, textureLoad(big_depth, base + vec2<i32>(x, y), 0));
+            d = min(d, textureLoad(big_depth, base + vec2<i32>(x, y), 0).x);
         }
     }
     return Downsampled(sum / f32(n * n), d);

@@ -1,0 +1,110 @@
+//! The frame's depth read back where the device cannot copy a depth texture into a buffer
+//! (WebGPU's downlevel `DEPTH_TEXTURE_AND_BUFFER_COPIES`, which OpenGL lacks): a full-screen
+//! pass writes each depth's bits into an `R32Uint` target of the frame's size
+//! (`depth_bits.wgsl`), and that target is copied instead, byte for byte the same.
+
+use super::context::GpuContext;
+
+/// The pass's pipeline (made once, where the device needs it).
+pub(super) struct DepthBits {
+    pipeline: wgpu::RenderPipeline,
+}
+
+/// The bits target of one frame size, and the group that reads the frame's depth.
+pub(super) struct DepthBitsTarget {
+    pub(super) texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    group: wgpu::BindGroup,
+}
+
+impl DepthBits {
+    pub(super) fn new(ctx: &GpuContext) -> Self {
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("limner depth bits"),
+                source: wgpu::ShaderSource::Wgsl(include_str!("depth_bits.wgsl").into()),
+            });
+        let targets = [Some(wgpu::ColorTargetState {
+            format: wgpu::TextureFormat::R32Uint,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let pipeline = ctx
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("limner depth bits"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_full"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_depth_bits"),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+        Self { pipeline }
+    }
+
+    /// The bits target for `depth`, a frame-sized depth texture's view.
+    pub(super) fn target(
+        &self,
+        ctx: &GpuContext,
+        (width, height): (u32, u32),
+        depth: &wgpu::TextureView,
+    ) -> DepthBitsTarget {
+        let texture = ctx.render_target(
+            "limner depth bits",
+            wgpu::TextureFormat::R32Uint,
+            (width, height),
+            1,
+            wgpu::TextureUsages::COPY_SRC,
+        );
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("limner depth bits"),
+            layout: &self.pipeline.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(depth),
+            }],
+        });
+        DepthBitsTarget {
+            view: texture.create_view(&Default::default()),
+            texture,
+            group,
+        }
+    }
+
+    /// Records the pass that writes the frame's depth bits into `target`.
+    pub(super) fn record(&self, encoder: &mut wgpu::CommandEncoder, target: &DepthBitsTarget) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("limner depth bits"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &target.group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
