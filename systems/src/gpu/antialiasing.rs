@@ -42,33 +42,15 @@ fn pipeline(
     entry: &str,
     color: Option<wgpu::TextureFormat>,
 ) -> wgpu::RenderPipeline {
-    let targets = [color.map(|format| wgpu::ColorTargetState {
-        format,
-        blend: None,
-        write_mask: wgpu::ColorWrites::ALL,
-    })];
-    ctx.device
-        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("limner resolve"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_full"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: Some(depth_state()),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                targets: if color.is_some() { &targets } else { &[] },
-            }),
-            multiview_mask: None,
-            cache: None,
-        })
+    let entries = (module, "vs_full", entry);
+    super::full_screen::pipeline(
+        ctx,
+        "limner resolve",
+        entries,
+        None,
+        color,
+        Some(depth_state()),
+    )
 }
 
 impl Resolve {
@@ -192,53 +174,20 @@ impl Resolve {
         color_format: wgpu::TextureFormat,
         (color, depth): (&wgpu::TextureView, &wgpu::TextureView),
     ) {
-        fn depth_attachment(
-            view: &wgpu::TextureView,
-        ) -> wgpu::RenderPassDepthStencilAttachment<'_> {
-            wgpu::RenderPassDepthStencilAttachment {
-                view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }
-        }
         if let Some(group) = &aa.depth_group {
             let out = aa.big.as_ref().map_or(depth, |(_, d)| d);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("limner depth resolve"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(depth_attachment(out)),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.depth_pipeline);
-            pass.set_bind_group(0, group, &[]);
-            pass.draw(0..3, 0..1);
+            let pass = (&self.depth_pipeline, group);
+            super::full_screen::record(encoder, "limner depth resolve", pass, None, Some(out));
         }
         if let Some(group) = &aa.downsample_group {
-            let pipeline = self.downsample(ctx, color_format);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("limner downsample"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: color,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(depth_attachment(depth)),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, group, &[]);
-            pass.draw(0..3, 0..1);
+            let pass = (self.downsample(ctx, color_format), group);
+            super::full_screen::record(
+                encoder,
+                "limner downsample",
+                pass,
+                Some(color),
+                Some(depth),
+            );
         }
     }
 }

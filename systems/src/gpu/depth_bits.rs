@@ -25,34 +25,10 @@ impl DepthBits {
                 label: Some("limner depth bits"),
                 source: wgpu::ShaderSource::Wgsl(include_str!("depth_bits.wgsl").into()),
             });
-        let targets = [Some(wgpu::ColorTargetState {
-            format: wgpu::TextureFormat::R32Uint,
-            blend: None,
-            write_mask: wgpu::ColorWrites::ALL,
-        })];
-        let pipeline = ctx
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("limner depth bits"),
-                layout: None,
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_full"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_depth_bits"),
-                    compilation_options: Default::default(),
-                    targets: &targets,
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
+        let entries = (&module, "vs_full", "fs_depth_bits");
+        let format = Some(wgpu::TextureFormat::R32Uint);
+        let pipeline =
+            super::full_screen::pipeline(ctx, "limner depth bits", entries, None, format, None);
         Self { pipeline }
     }
 
@@ -87,24 +63,8 @@ impl DepthBits {
 
     /// Records the pass that writes the frame's depth bits into `target`.
     pub(super) fn record(&self, encoder: &mut wgpu::CommandEncoder, target: &DepthBitsTarget) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("limner depth bits"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &target.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &target.group, &[]);
-        pass.draw(0..3, 0..1);
+        let pass = (&self.pipeline, &target.group);
+        let bits = Some(&target.view);
+        super::full_screen::record(encoder, "limner depth bits", pass, bits, None);
     }
 }

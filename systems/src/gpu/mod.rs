@@ -15,6 +15,7 @@ mod antialiasing;
 pub mod context;
 mod depth_bits;
 mod environment;
+mod full_screen;
 mod materials;
 mod meshes;
 mod pipelines;
@@ -289,6 +290,18 @@ pub struct GpuState {
     /// The depth-bits pass, on a device that cannot copy depth into buffers (made on first
     /// use).
     depth_bits: Option<depth_bits::DepthBits>,
+}
+
+/// A depth attachment cleared to 1.0 (the far plane) and stored.
+fn cleared_depth(view: &wgpu::TextureView) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: wgpu::LoadOp::Clear(1.0),
+            store: wgpu::StoreOp::Store,
+        }),
+        stencil_ops: None,
+    }
 }
 
 fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
@@ -1080,14 +1093,7 @@ pub(crate) fn draw(ctx: Res<GpuContext>, mut state: ResMut<GpuState>) {
                     store: wgpu::StoreOp::Store,
                 },
             })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
+            depth_stencil_attachment: Some(cleared_depth(depth_view)),
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,

@@ -369,14 +369,7 @@ pub(super) fn record_passes(
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("limner shadow pass"),
             color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.layer_views[v],
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
+            depth_stencil_attachment: Some(super::cleared_depth(&targets.layer_views[v])),
             timestamp_writes,
             occlusion_query_set: queries.occlusion.as_ref(),
             multiview_mask: None,

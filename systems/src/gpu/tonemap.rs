@@ -117,33 +117,14 @@ impl TonePass {
         if self.pipeline.as_ref().is_some_and(|(f, _)| *f == output) {
             return;
         }
-        let pipeline = ctx
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("limner tone mapping"),
-                layout: Some(&self.pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &self.shader,
-                    entry_point: Some("vs_tonemap"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &self.shader,
-                    entry_point: Some("fs_tonemap"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: output,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
+        let pipeline = super::full_screen::pipeline(
+            ctx,
+            "limner tone mapping",
+            (&self.shader, "vs_tonemap", "fs_tonemap"),
+            Some(&self.pipeline_layout),
+            Some(output),
+            None,
+        );
         self.pipeline = Some((output, pipeline));
     }
 
@@ -184,25 +165,7 @@ impl TonePass {
         let Some((_, pipeline)) = &self.pipeline else {
             return;
         };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("limner tone mapping"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: output,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    // Every pixel is written.
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &hdr.group, &[]);
-        pass.draw(0..3, 0..1);
+        let pass = (pipeline, &hdr.group);
+        super::full_screen::record(encoder, "limner tone mapping", pass, Some(output), None);
     }
 }
