@@ -20,9 +20,6 @@ pub struct GpuContext {
     /// Whether the device copies depth textures into buffers (not on OpenGL: WebGPU's
     /// downlevel `DEPTH_TEXTURE_AND_BUFFER_COPIES`).
     pub(crate) copies_depth: bool,
-    /// Whether the backend renders into multisampled targets that may also be bound, as
-    /// the multisampled depth resolve needs (not wgpu's OpenGL backend, gfx-rs/wgpu#6084).
-    pub(crate) renders_bindable_multisampled: bool,
     /// Errors wgpu reported asynchronously (validation, out of memory, device lost).
     reported: Arc<Mutex<Vec<LimnerError>>>,
 }
@@ -81,6 +78,12 @@ impl GpuContext {
     pub fn reading_depth_through_color(mut self) -> Self {
         self.copies_depth = false;
         self
+    }
+
+    /// Whether the backend renders into multisampled targets that may also be bound, as
+    /// the multisampled depth resolve needs (not wgpu's OpenGL backend, gfx-rs/wgpu#6084).
+    pub(crate) fn renders_bindable_multisampled(&self) -> bool {
+        self.info.backend != wgpu::Backend::Gl
     }
 
     /// A 2D render target of `width × height` pixels, `samples` per pixel, one mip level,
@@ -209,13 +212,11 @@ impl GpuContext {
                 });
             });
         }
-        let renders_bindable_multisampled = info.backend != wgpu::Backend::Gl;
         Ok(Self {
             device,
             queue,
             info,
             copies_depth,
-            renders_bindable_multisampled,
             reported,
         })
     }

@@ -1,7 +1,8 @@
 //! The frame's depth read back where the device cannot copy a depth texture into a buffer
 //! (WebGPU's downlevel `DEPTH_TEXTURE_AND_BUFFER_COPIES`, which OpenGL lacks): a full-screen
 //! pass writes each depth's bits into an `R32Uint` target of the frame's size
-//! (`depth_bits.wgsl`), and that target is copied instead, byte for byte the same.
+//! (`fs_depth_bits` in `resolve.wgsl`), and that target is copied instead, byte for byte the
+//! same.
 
 use super::context::GpuContext;
 
@@ -23,7 +24,7 @@ impl DepthBits {
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("limner depth bits"),
-                source: wgpu::ShaderSource::Wgsl(include_str!("depth_bits.wgsl").into()),
+                source: wgpu::ShaderSource::Wgsl(include_str!("resolve.wgsl").into()),
             });
         let entries = (&module, "vs_full", "fs_depth_bits");
         let format = Some(wgpu::TextureFormat::R32Uint);
@@ -50,7 +51,7 @@ impl DepthBits {
             label: Some("limner depth bits"),
             layout: &self.pipeline.get_bind_group_layout(0),
             entries: &[wgpu::BindGroupEntry {
-                binding: 0,
+                binding: 2,
                 resource: wgpu::BindingResource::TextureView(depth),
             }],
         });

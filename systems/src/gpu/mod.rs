@@ -613,7 +613,7 @@ pub(crate) fn extract(
     mut environment: crate::lighting::ibl::EnvironmentInputs,
 ) {
     let state = &mut *state;
-    if aa.samples() > 1 && !ctx.renders_bindable_multisampled {
+    if aa.samples() > 1 && !ctx.renders_bindable_multisampled() {
         errors.push(LimnerError::Gpu {
             adapter: ctx.adapter_name(),
             message: "4x multisampling resolves a multisampled depth that is also bound, which \

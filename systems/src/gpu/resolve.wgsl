@@ -1,7 +1,9 @@
-// Anti-aliasing resolves of the GPU backend, drawn as one full-screen triangle each:
-// the nearest of a multisampled depth buffer's four samples (copies out of multisampled
-// textures are not allowed), and supersampling's box filter (the mean of N×N texels in
-// linear color, the nearest of their depths). The depth textures are bound as unfilterable
+// The GPU backend's full-screen passes that read depth, one triangle each: anti-aliasing's
+// resolves, the nearest of a multisampled depth buffer's four samples (copies out of
+// multisampled textures are not allowed) and supersampling's box filter (the mean of N×N
+// texels in linear color, the nearest of their depths); and, for devices that cannot copy
+// depth textures into buffers (OpenGL), the frame's depth as the bits of each `f32` in a
+// `u32` color target, whose copy is the same bytes (`fs_depth_bits`, reading `big_depth`). The depth textures are bound as unfilterable
 // float ones (WebGPU allows it; the depth in `.x`): naga's GLSL output has no `textureLoad`
 // from depth textures, so the GL backend could not build these passes.
 
@@ -48,4 +50,9 @@ fn fs_downsample(@builtin(position) p: vec4<f32>) -> Downsampled {
         }
     }
     return Downsampled(sum / f32(n * n), d);
+}
+
+@fragment
+fn fs_depth_bits(@builtin(position) p: vec4<f32>) -> @location(0) u32 {
+    return bitcast<u32>(textureLoad(big_depth, vec2<i32>(p.xy), 0).x);
 }
