@@ -55,12 +55,7 @@ fn pipeline(
 
 impl Resolve {
     pub(super) fn new(ctx: &GpuContext) -> Self {
-        let module = ctx
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("limner resolve"),
-                source: wgpu::ShaderSource::Wgsl(include_str!("resolve.wgsl").into()),
-            });
+        let module = super::full_screen::depth_passes(ctx);
         let depth_pipeline = pipeline(ctx, &module, "fs_depth_resolve", None);
         Self {
             module,

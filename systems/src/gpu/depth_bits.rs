@@ -20,12 +20,7 @@ pub(super) struct DepthBitsTarget {
 
 impl DepthBits {
     pub(super) fn new(ctx: &GpuContext) -> Self {
-        let module = ctx
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("limner depth bits"),
-                source: wgpu::ShaderSource::Wgsl(include_str!("resolve.wgsl").into()),
-            });
+        let module = super::full_screen::depth_passes(ctx);
         let entries = (&module, "vs_full", "fs_depth_bits");
         let format = Some(wgpu::TextureFormat::R32Uint);
         let pipeline =

@@ -4,6 +4,16 @@
 
 use super::context::GpuContext;
 
+/// The full-screen passes that read depth (`resolve.wgsl`: the anti-aliasing resolves and the
+/// depth bits), compiled for `ctx`.
+pub(super) fn depth_passes(ctx: &GpuContext) -> wgpu::ShaderModule {
+    ctx.device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("limner depth passes"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("resolve.wgsl").into()),
+        })
+}
+
 /// A full-screen pipeline of `module`'s entry points `(vertex, fragment)`: the layout given
 /// or the shader's own, writing a color target of `color` and a depth target as `depth`
 /// says (each where given).
