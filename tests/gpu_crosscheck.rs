@@ -842,7 +842,7 @@ fn depth_read_through_color_is_the_copied_depth() {
     };
     let context = GpuContext::new().unwrap().reading_depth_through_color();
     // wgpu's OpenGL backend has no 4× multisampling here (a typed error, gfx-rs/wgpu#6084).
-    let multisamples = !context.adapter_name().ends_with("(Gl)");
+    let multisamples = context.renders_bindable_multisampled();
     let mut through_color = limner::engine::App::new(96, 64).unwrap();
     through_color.add_plugin(GpuPipeline::with_context(context));
     for (k, aa) in [

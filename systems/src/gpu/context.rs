@@ -82,7 +82,7 @@ impl GpuContext {
 
     /// Whether the backend renders into multisampled targets that may also be bound, as
     /// the multisampled depth resolve needs (not wgpu's OpenGL backend, gfx-rs/wgpu#6084).
-    pub(crate) fn renders_bindable_multisampled(&self) -> bool {
+    pub fn renders_bindable_multisampled(&self) -> bool {
         self.info.backend != wgpu::Backend::Gl
     }
 

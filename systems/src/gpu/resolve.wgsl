@@ -3,9 +3,10 @@
 // multisampled textures are not allowed) and supersampling's box filter (the mean of N×N
 // texels in linear color, the nearest of their depths); and, for devices that cannot copy
 // depth textures into buffers (OpenGL), the frame's depth as the bits of each `f32` in a
-// `u32` color target, whose copy is the same bytes (`fs_depth_bits`, reading `big_depth`). The depth textures are bound as unfilterable
-// float ones (WebGPU allows it; the depth in `.x`): naga's GLSL output has no `textureLoad`
-// from depth textures, so the GL backend could not build these passes.
+// `u32` color target, whose copy is the same bytes (`fs_depth_bits`, reading `big_depth`).
+// The depth textures are bound as unfilterable float ones (WebGPU allows it; the depth in
+// `.x`): naga's GLSL output has no `textureLoad` from depth textures, so the GL backend
+// could not build these passes.
 
 struct Params {
     n: u32,
