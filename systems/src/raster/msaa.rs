@@ -154,7 +154,7 @@ impl SampleBand {
         index: u32,
         tri: &ScreenTriangle,
         cov: &Coverage,
-        offsets: &[[i64; 4]; 3],
+        offsets: &[[f64; 4]; 3],
     ) {
         #[cfg(target_arch = "x86_64")]
         if let Some(token) = self.avx {
@@ -174,7 +174,7 @@ impl SampleBand {
         index: u32,
         tri: &ScreenTriangle,
         cov: &Coverage,
-        offsets: &[[i64; 4]; 3],
+        offsets: &[[f64; 4]; 3],
     ) {
         self.walk::<quad::Avx4>(index, tri, cov, offsets);
     }
@@ -186,9 +186,9 @@ impl SampleBand {
         index: u32,
         tri: &ScreenTriangle,
         cov: &Coverage,
-        offsets: &[[i64; 4]; 3],
+        offsets: &[[f64; 4]; 3],
     ) {
-        let offsets = offsets.map(|o| Q::from_array(o.map(|o| o as f64)));
+        let offsets = offsets.map(Q::from_array);
         let steps = cov.steps().map(|s| Q::splat(s as f64));
         let biases = cov.biases().map(|b| Q::splat(b as f64));
         let plane = DepthPlane::new(tri, cov.inv_area);

@@ -115,20 +115,23 @@ impl Coverage {
     /// function raised at each pixel center to that edge's greatest value at the pixel's
     /// four samples. Its rows (see [`Self::rows`]) are then the pixels where some sample
     /// may be inside (a sample inside is inside each edge); the second value gives, per
-    /// edge and sample, what to add to a raised value for the sample's exact edge value.
+    /// edge and sample, what to add to a raised value for the sample's exact edge value
+    /// (whole numbers below 2⁵³, exact in `f64`, as the walk adds them).
     #[inline(always)]
-    pub fn of_samples(tri: &ScreenTriangle, rect: PixelRect) -> Option<(Self, [[i64; 4]; 3])> {
+    pub fn of_samples(tri: &ScreenTriangle, rect: PixelRect) -> Option<(Self, [[f64; 4]; 3])> {
         let mut cov = Self::over(tri, |tri| sample_bounding_rect(tri, rect))?;
         // An edge function moves by `(step_x·ox + step_y·oy) / 256` from a pixel center to
-        // the sample at offset `(ox, oy)` (in 1/256 pixel): whole numbers, as the steps
-        // are multiples of 256.
-        let moves: [[i64; 4]; 3] = cov.edges.map(|e| {
-            SAMPLE_OFFSETS_4
-                .map(|(ox, oy)| (e.step_x * ox + e.step_y * oy) / i64::from(SUBPIXEL_ONE))
+        // the sample at offset `(ox, oy)` (in 1/256 pixel): whole numbers, as the steps are
+        // multiples of 256 (so the shifts below divide exactly), well below 2⁵³.
+        let moves: [[f64; 4]; 3] = cov.edges.map(|e| {
+            let (sx, sy) = (e.step_x >> SUBPIXEL_BITS, e.step_y >> SUBPIXEL_BITS);
+            SAMPLE_OFFSETS_4_F64.map(|(ox, oy)| sx as f64 * ox + sy as f64 * oy)
         });
-        let most = moves.map(|m| m[0].max(m[1]).max(m[2]).max(m[3]));
+        // Never NaN: the plain comparison (one `maxsd`).
+        let greater = |a: f64, b: f64| if a > b { a } else { b };
+        let most = moves.map(|m| greater(greater(m[0], m[1]), greater(m[2], m[3])));
         for (origin, most) in cov.origin.iter_mut().zip(most) {
-            *origin += most;
+            *origin += most as i64;
         }
         Some((cov, std::array::from_fn(|i| moves[i].map(|m| m - most[i]))))
     }
@@ -310,6 +313,17 @@ pub const SAMPLE_OFFSETS_4: [(i64, i64); 4] = {
     let mut k = 0;
     while k < 4 {
         o[k] = (s[k].0 as i64 - half, s[k].1 as i64 - half);
+        k += 1;
+    }
+    o
+};
+
+/// [`SAMPLE_OFFSETS_4`] in `f64` (exact).
+const SAMPLE_OFFSETS_4_F64: [(f64, f64); 4] = {
+    let mut o = [(0.0, 0.0); 4];
+    let mut k = 0;
+    while k < 4 {
+        o[k] = (SAMPLE_OFFSETS_4[k].0 as f64, SAMPLE_OFFSETS_4[k].1 as f64);
         k += 1;
     }
     o
