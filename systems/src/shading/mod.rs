@@ -36,6 +36,18 @@ use rayon::prelude::*;
 /// set of 2048 cost more in lookups than it saved.
 const PREPARED_SLOTS: usize = 2048;
 
+/// Prepared triangles each worker keeps under 4× multisampling. The edge pixels' pass
+/// meets a row's triangles about twice per pixel, so a triangle comes round again more
+/// preparations later: at a million triangles 2048 slots prepared 587 k triangles for
+/// 350 k distinct ones, and 8192 prepare 410 k. Shading with 8192 against 2048, one thread:
+/// −4 % at a million triangles, −0.5 to −1 % at 102 400 and 10 000 (with one sample, 8192
+/// cost 3.6 % more at a million). Two threads: −2 % at a million and +0.6 to +0.8 % at the
+/// others in a calm hour, −11 / −4.5 / −1.3 % in a busy one (re-preparations go to memory,
+/// which a busy neighbour makes slower). Powers of two: a slot is found with a mask.
+const PREPARED_SLOTS_MULTISAMPLED: usize = 8192;
+const _: () =
+    assert!(PREPARED_SLOTS.is_power_of_two() && PREPARED_SLOTS_MULTISAMPLED.is_power_of_two());
+
 /// How many pixels past a run's end Shading prefetches the source record of the triangle
 /// there (1M triangles: −6 to −10 % CPU time per frame).
 const SOURCE_AHEAD: usize = 8;
@@ -48,6 +60,8 @@ pub struct PreparedCache {
     workers: Vec<std::sync::Mutex<WorkerSlots>>,
     /// Frames shaded so far: slots filled in another frame are stale (ids are per frame).
     frame: u64,
+    /// Slots per worker this frame ([`PREPARED_SLOTS`] or [`PREPARED_SLOTS_MULTISAMPLED`]).
+    slots: usize,
 }
 
 impl PreparedCache {
@@ -59,7 +73,7 @@ impl PreparedCache {
             .and_then(|i| self.workers.get(i))
             .map(|m| m.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
         let worker = held.as_deref_mut().unwrap_or(&mut own);
-        f(&mut worker.for_frame(self.frame))
+        f(&mut worker.for_frame(self.frame, self.slots))
     }
 }
 
@@ -73,11 +87,13 @@ pub struct WorkerSlots {
 }
 
 impl WorkerSlots {
-    /// The slots for frame `frame` (allocated on first use).
-    fn for_frame(&mut self, frame: u64) -> FrameSlots<'_> {
-        if self.slots.len() != PREPARED_SLOTS {
-            self.slots = vec![TriangleShader::EMPTY; PREPARED_SLOTS];
-            self.filled_in = vec![0; PREPARED_SLOTS];
+    /// `count` slots (a power of two) for frame `frame`, allocated on first use and when
+    /// the count changes.
+    fn for_frame(&mut self, frame: u64, count: usize) -> FrameSlots<'_> {
+        debug_assert!(count.is_power_of_two());
+        if self.slots.len() != count {
+            self.slots = vec![TriangleShader::EMPTY; count];
+            self.filled_in = vec![0; count];
         }
         FrameSlots {
             frame,
@@ -104,7 +120,7 @@ impl FrameSlots<'_> {
         id: u32,
         prepare: impl FnOnce(&mut TriangleShader),
     ) -> &TriangleShader {
-        let k = id as usize % PREPARED_SLOTS;
+        let k = id as usize & (self.slots.len() - 1);
         let slot = &mut self.slots[k];
         if slot.id != id || self.filled_in[k] != self.frame {
             prepare(slot);
@@ -169,14 +185,23 @@ pub fn shade_pixels(
     let chunk = width * ROWS_PER_TASK;
     let cache = &mut *cache;
     cache.frame += 1;
-    if cache.workers.len() < pool.threads() {
-        // Every worker's slots at once: a worker that first shades after warm-up (on a busy
-        // machine one may not have run yet) allocates nothing then.
-        cache.workers.resize_with(pool.threads(), || {
-            let mut slots = WorkerSlots::default();
-            slots.for_frame(0);
-            std::sync::Mutex::new(slots)
-        });
+    let slots = if vis.samples.count > 1 {
+        PREPARED_SLOTS_MULTISAMPLED
+    } else {
+        PREPARED_SLOTS
+    };
+    if cache.workers.len() < pool.threads() || cache.slots != slots {
+        // Every worker's slots at once (again when the sample count changes how many): a
+        // worker that first shades after warm-up (on a busy machine one may not have run
+        // yet) allocates nothing then.
+        cache.slots = slots;
+        if cache.workers.len() < pool.threads() {
+            cache.workers.resize_with(pool.threads(), Default::default);
+        }
+        for worker in &mut cache.workers {
+            let worker = worker.get_mut().unwrap_or_else(|p| p.into_inner());
+            worker.for_frame(0, slots);
+        }
     }
     let cache = &*cache;
     let (count, samples): (u64, u64) = pool.install(|| {
@@ -381,7 +406,7 @@ mod tests {
         };
         let (a, b) = (5, 6);
         {
-            let mut slots = worker.for_frame(1);
+            let mut slots = worker.for_frame(1, PREPARED_SLOTS);
             for id in [a, b, a, b, a] {
                 get(&mut slots, id, &mut prepared);
             }
@@ -393,8 +418,43 @@ mod tests {
             assert_eq!(prepared, [a, b, a + PREPARED_SLOTS as u32, a]);
         }
         // Ids are per frame: the next frame prepares every triangle again.
-        let mut slots = worker.for_frame(2);
+        let mut slots = worker.for_frame(2, PREPARED_SLOTS);
         get(&mut slots, b, &mut prepared);
         assert_eq!(prepared, [a, b, a + PREPARED_SLOTS as u32, a, b]);
+    }
+
+    #[test]
+    fn multisampled_frames_keep_more_prepared_triangles() {
+        // The ids prepared when a frame of `count` slots looks up `ids`.
+        fn frame(worker: &mut WorkerSlots, frame: u64, count: usize, ids: &[u32]) -> Vec<u32> {
+            let mut prepared = Vec::new();
+            let mut slots = worker.for_frame(frame, count);
+            for &id in ids {
+                let t = slots.get(id, |slot| {
+                    prepared.push(id);
+                    slot.id = id;
+                });
+                assert_eq!(t.id, id);
+            }
+            prepared
+        }
+        let mut worker = WorkerSlots::default();
+        let (one, many) = (PREPARED_SLOTS as u32, PREPARED_SLOTS_MULTISAMPLED as u32);
+        // With the multisampled count, ids one sample's slots would share stay apart...
+        let ids = [7, 7 + one, 7, 7 + one];
+        let prepared = frame(&mut worker, 1, PREPARED_SLOTS_MULTISAMPLED, &ids);
+        assert_eq!(prepared, [7, 7 + one]);
+        // ...until they are that count apart.
+        let prepared = frame(
+            &mut worker,
+            2,
+            PREPARED_SLOTS_MULTISAMPLED,
+            &[7, 7 + many, 7],
+        );
+        assert_eq!(prepared, [7, 7 + many, 7]);
+        // Back to one sample: the fewer slots again.
+        let prepared = frame(&mut worker, 3, PREPARED_SLOTS, &[7, 7 + one, 7]);
+        assert_eq!(prepared, [7, 7 + one, 7]);
+        assert_eq!(worker.slots.len(), PREPARED_SLOTS);
     }
 }
