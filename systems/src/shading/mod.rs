@@ -43,7 +43,8 @@ const PREPARED_SLOTS: usize = 2048;
 /// −4 % at a million triangles, −0.5 to −1 % at 102 400 and 10 000 (with one sample, 8192
 /// cost 3.6 % more at a million). Two threads: −2 % at a million and +0.6 to +0.8 % at the
 /// others in a calm hour, −11 / −4.5 / −1.3 % in a busy one (re-preparations go to memory,
-/// which a busy neighbour makes slower). Powers of two: a slot is found with a mask.
+/// which a busy neighbour makes slower). 1.7 MB per worker, against 0.4 MB. Powers of two:
+/// a slot is found with a mask.
 const PREPARED_SLOTS_MULTISAMPLED: usize = 8192;
 const _: () =
     assert!(PREPARED_SLOTS.is_power_of_two() && PREPARED_SLOTS_MULTISAMPLED.is_power_of_two());
